@@ -1,0 +1,84 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+The controller interface, its registry, gain validation and saturation.
+
+A controller maps (state X, reference X_d, reference input u_d) to a command
+u = (Omega, v). The same call serves a scalar state (``m=math``, floats) and
+a batch of states (``m=numpy``, arrays), so each law is written once. A law
+needs no time step: the only dt-dependent piece, the ``discrete``
+feed-forward, is computed from the reference by
+:mod:`unicycle_tracking.core.feedforward` and passed in as u_d.
+
+Gains are dataclass fields declared with :func:`gain`; their metadata (a
+description and the allowed range) is what the ROS node turns into parameter
+descriptors, so the node and the core cannot disagree on what is allowed.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+import dataclasses
+import math
+from typing import Any, ClassVar, TypeVar
+
+from unicycle_tracking.core.se2 import Pose, UnicycleInput
+
+
+def gain(default: float, description: str, *, above: float = 0.0) -> Any:
+    """Declare a gain field: finite and strictly greater than ``above``."""
+    return dataclasses.field(default=default,
+                             metadata={'description': description, 'above': above})
+
+
+@dataclasses.dataclass(frozen=True)
+class Controller(ABC):
+    """A tracking law; subclasses are frozen dataclasses of their gains."""
+
+    name: ClassVar[str]
+
+    def __post_init__(self) -> None:
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            if 'above' not in field.metadata:
+                continue
+            above = field.metadata['above']
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > above):
+                raise ValueError(
+                    f'{self.name}.{field.name}: got {value!r}, allowed: a finite number > {above}')
+
+    @abstractmethod
+    def command(self, state: Pose, reference: Pose, reference_input: UnicycleInput,
+                m: Any = math) -> UnicycleInput:
+        """Return u = (Omega, v) for the state, the reference and its input."""
+
+
+CONTROLLERS: dict[str, type[Controller]] = {}
+ControllerType = TypeVar('ControllerType', bound=type[Controller])
+
+
+def register(cls: ControllerType) -> ControllerType:
+    """Class decorator: make a controller constructible by its ``name``."""
+    CONTROLLERS[cls.name] = cls
+    return cls
+
+
+def make_controller(name: str, **gains: Any) -> Controller:
+    """Build a registered controller; ValueError naming the problem otherwise."""
+    try:
+        cls = CONTROLLERS[name]
+    except KeyError:
+        raise ValueError(
+            f'controller: got {name!r}, allowed: {", ".join(sorted(CONTROLLERS))}') from None
+    known = {f.name for f in dataclasses.fields(cls)}
+    unknown = set(gains) - known
+    if unknown:
+        raise ValueError(f'{name}: unknown gains {sorted(unknown)}; allowed: {sorted(known)}')
+    return cls(**gains)
+
+
+def saturate(command: UnicycleInput, max_angular_speed: float = math.inf,
+             max_linear_speed: float = math.inf) -> UnicycleInput:
+    """Clip |Omega| and |v| to their limits (inf: no limit)."""
+    return UnicycleInput(min(max(command.omega, -max_angular_speed), max_angular_speed),
+                         min(max(command.v, -max_linear_speed), max_linear_speed))

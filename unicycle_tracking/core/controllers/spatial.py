@@ -1,0 +1,83 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+The paper's spatial-error gradient law (Theorem 5.1, eq. (u_tilde)).
+
+u = u_d + u_tilde with, for E = X X_d^-1 = (R_E, p_E),
+
+    u_tilde = -K B^T Ad_{X_d}^vee^T S P_se(2)(E^T E - E^T)^vee,
+
+in components (w = R_E^T p_E = R_E^T p - p_d):
+
+    Omega_tilde = -k_omega (2 sin theta_E + p_d^T 1^x w)
+    v_tilde     = -k_v e_1^T R_d^T w.
+
+With K = diag(k_omega, k_v) > 0, dL/dt = -g^T K g <= 0 for the gradient
+g = B^T Ad^vee^T S P(...)^vee; K = I (the defaults) is the paper's law.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+import numpy as np
+
+from unicycle_tracking.core import se2
+from unicycle_tracking.core.controllers.base import Controller, gain, register
+from unicycle_tracking.core.errors import spatial_error
+from unicycle_tracking.core.se2 import FloatArray, Pose, UnicycleInput
+
+
+def spatial_correction(state: Pose, reference: Pose, m: Any = math) -> UnicycleInput:
+    """u_tilde of eq. (u_tilde) with K = I, component form (floats or arrays)."""
+    theta_e = state.theta - reference.theta
+    c, s = m.cos(theta_e), m.sin(theta_e)
+    w_x = c * state.x + s * state.y - reference.x
+    w_y = -s * state.x + c * state.y - reference.y
+    omega = -2.0 * s - (reference.y * w_x - reference.x * w_y)
+    v = -(m.cos(reference.theta) * w_x + m.sin(reference.theta) * w_y)
+    return UnicycleInput(omega, v)
+
+
+def spatial_correction_matrix(X: Any, X_d: Any) -> FloatArray:
+    """
+    u_tilde of eq. (u_tilde) with K = I, transcribed in matrices.
+
+    ``-B^T Ad_{X_d}^vee^T S P_se(2)(E^T E - E^T)^vee``; returns (Omega, v).
+    """
+    E = spatial_error(X, X_d)
+    E_t = np.swapaxes(E, -1, -2)
+    gradient = se2.vee(se2.project_se2(E_t @ E - E_t))
+    ad_t = np.swapaxes(se2.adjoint_matrix(X_d), -1, -2)
+    return -np.einsum('ij,...jk,kl,...l->...i', se2.B.T, ad_t, se2.S, gradient)
+
+
+@register
+@dataclasses.dataclass(frozen=True)
+class SpatialController(Controller):
+    """The paper's controller, with optional gains and error-frame origin."""
+
+    name = 'spatial'
+    k_omega: float = gain(1.0, 'gain on the angular correction Omega_tilde (1 = paper)')
+    k_v: float = gain(1.0, 'gain on the forward correction v_tilde (1 = paper)')
+    error_origin: tuple[float, float] = dataclasses.field(
+        default=(0.0, 0.0),
+        metadata={'description': 'origin [x, y] (m) of the frame in which E = X X_d^-1 is '
+                                 'computed; the paper uses the odometry frame origin'})
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if len(self.error_origin) != 2 or not all(math.isfinite(c) for c in self.error_origin):
+            raise ValueError(f'spatial.error_origin: got {self.error_origin!r}, '
+                             'allowed: two finite numbers [x, y]')
+
+    def command(self, state: Pose, reference: Pose, reference_input: UnicycleInput,
+                m: Any = math) -> UnicycleInput:
+        ox, oy = self.error_origin
+        correction = spatial_correction(Pose(state.x - ox, state.y - oy, state.theta),
+                                        Pose(reference.x - ox, reference.y - oy,
+                                             reference.theta), m)
+        return UnicycleInput(reference_input.omega + self.k_omega * correction.omega,
+                             reference_input.v + self.k_v * correction.v)

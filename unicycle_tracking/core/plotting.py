@@ -1,0 +1,59 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+The paper's four-panel figure (Figures 5 and 6 of Section 6).
+
+(a) trajectories, reference in black; (b) the Lyapunov function L of the
+spatial error on a log axis; (c) heading error; (d) position error. One line
+per run; runs are :class:`Trajectory` objects, simulated or read from a bag.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping
+
+import matplotlib
+
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from unicycle_tracking.core.errors import (  # noqa: E402
+    heading_error, lyapunov_pose, position_error, spatial_error_pose)
+from unicycle_tracking.core.simulation import Trajectory  # noqa: E402
+
+#: Fixed colours so that every figure shows a controller the same way.
+COLOURS = {'spatial': 'tab:red', 'kanayama': 'tab:blue', 'panteley': 'tab:green',
+           'ramsete': 'tab:purple'}
+
+
+def four_panel_figure(runs: Mapping[str, Trajectory], title: str, path: Path) -> Path:
+    """Write the four-panel comparison of ``runs`` (label -> trajectory) to a PNG."""
+    fig, axes = plt.subplots(2, 2, figsize=(12, 9), constrained_layout=True)
+    ax_xy, ax_lyap, ax_head, ax_pos = axes.ravel()
+    first = next(iter(runs.values()))
+    ax_xy.plot(first.reference.x, first.reference.y, color='black', linewidth=2.5,
+               label='reference')
+    for label, run in runs.items():
+        colour = COLOURS.get(label.split()[0])
+        ax_xy.plot(run.state.x, run.state.y, color=colour, label=label)
+        ax_xy.plot(run.state.x[0], run.state.y[0], 'o', color=colour)
+        lyap = lyapunov_pose(spatial_error_pose(run.state, run.reference, np), np)
+        ax_lyap.semilogy(run.t, np.maximum(lyap, 1e-16), color=colour, label=label)
+        ax_head.plot(run.t, heading_error(run.state, run.reference), color=colour, label=label)
+        ax_pos.plot(run.t, position_error(run.state, run.reference, np), color=colour,
+                    label=label)
+    ax_xy.set(title='(a) trajectories', xlabel='x (m)', ylabel='y (m)', aspect='equal')
+    ax_lyap.set(title='(b) Lyapunov function L(E) of the spatial error', xlabel='t (s)',
+                ylabel='L')
+    ax_head.set(title='(c) heading error', xlabel='t (s)', ylabel='theta - theta_d (rad)')
+    ax_pos.set(title='(d) position error', xlabel='t (s)', ylabel='|p - p_d| (m)')
+    for ax in axes.ravel():
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize='small')
+    fig.suptitle(title)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,81 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+Closed-loop simulation of the kinematic unicycle under zero-order hold.
+
+Each step holds the command u_k for dt and integrates exactly on SE(2):
+X_{k+1} = X_k exp(dt (B u_k)^wedge) (paper eq. (lie_group_dynamics)).
+
+One loop serves both paths. Given a scalar initial pose it runs on Python
+floats with ``math`` (the path a node takes once per message); given arrays
+of N initial poses it runs all N at once with ``numpy`` -- a loop over time
+steps, never over runs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+from typing import Any
+
+import numpy as np
+
+from unicycle_tracking.core import se2
+from unicycle_tracking.core.controllers.base import Controller
+from unicycle_tracking.core.feedforward import reference_input
+from unicycle_tracking.core.references import CurveReference
+from unicycle_tracking.core.se2 import FloatArray, Pose, UnicycleInput
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """
+    A recorded closed-loop run.
+
+    ``t`` has shape (K+1,); ``state`` fields (K+1,) for one run or (K+1, N)
+    for a batch; ``reference`` fields (K+1,); ``command`` fields (K,) or (K, N).
+    With ``record_every = r`` only every r-th sample is kept.
+    """
+
+    t: FloatArray
+    state: Pose
+    reference: Pose
+    command: UnicycleInput
+
+
+def simulate(controller: Controller, reference: CurveReference, initial_pose: Pose,
+             duration: float, dt: float, feedforward: str = 'continuous',
+             record_every: int = 1) -> Trajectory:
+    """Run the closed loop from ``initial_pose`` (floats, or arrays for a batch)."""
+    if not (dt > 0.0 and duration > 0.0 and record_every >= 1):
+        raise ValueError('dt and duration must be positive and record_every >= 1')
+    steps = int(round(duration / dt))
+    t = np.arange(steps + 1) * dt
+    ref = reference.pose(t)
+    ff = reference_input(reference, t[:-1], dt, feedforward)
+    batch = np.ndim(initial_pose.x) > 0
+    m: Any = np if batch else math
+    if batch:
+        state = Pose(*(np.asarray(f, dtype=float).copy() for f in initial_pose))
+        ref_k, ff_k = ref, ff
+    else:
+        state = Pose(*(float(f) for f in initial_pose))
+        ref_k = Pose(*(f.tolist() for f in ref))
+        ff_k = UnicycleInput(*(f.tolist() for f in ff))
+    kept = np.arange(0, steps + 1, record_every)
+    width = np.shape(state.x)
+    states = np.empty((len(kept), 3) + width)
+    commands = np.empty(((steps + record_every - 1) // record_every, 2) + width)
+    states[0] = state
+    row = 1
+    for k in range(steps):
+        u = controller.command(state, Pose(ref_k.x[k], ref_k.y[k], ref_k.theta[k]),
+                               UnicycleInput(ff_k.omega[k], ff_k.v[k]), m)
+        if k % record_every == 0:
+            commands[k // record_every] = u
+        state = se2.plus(state, (dt * u.omega, dt * u.v, 0.0), m)
+        if (k + 1) % record_every == 0:
+            states[row] = state
+            row += 1
+    return Trajectory(t[kept], Pose(*np.moveaxis(states, 1, 0)),
+                      Pose(*(f[kept] for f in ref)), UnicycleInput(*np.moveaxis(commands, 1, 0)))

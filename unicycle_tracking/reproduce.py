@@ -1,0 +1,62 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+Offline reproduction of the paper's Section 6, without ROS.
+
+``reproduce_paper --output DIR`` simulates both ellipse origins with every
+controller and writes ``DIR/<origin>.png`` (the four panels) and
+``DIR/metrics.md`` / ``DIR/metrics.csv``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+import sys
+from typing import Sequence
+
+from unicycle_tracking.core.analysis import tracking_metrics
+from unicycle_tracking.core.controllers import CONTROLLERS, make_controller
+from unicycle_tracking.core.feedforward import FEEDFORWARD_MODES
+from unicycle_tracking.core.paper import PAPER_CASES, PAPER_DURATION, PAPER_RATE_HZ
+from unicycle_tracking.core.plotting import four_panel_figure
+from unicycle_tracking.core.report import write_tables
+from unicycle_tracking.core.simulation import simulate
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog='reproduce_paper', description=__doc__.splitlines()[0],
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument('--output', type=Path, default=Path('output/offline'),
+                        help='directory for the figures and the metrics table')
+    parser.add_argument('--controllers', nargs='+', default=sorted(CONTROLLERS),
+                        choices=sorted(CONTROLLERS), help='controllers to compare')
+    parser.add_argument('--rate', type=float, default=PAPER_RATE_HZ, help='control rate (Hz)')
+    parser.add_argument('--duration', type=float, default=PAPER_DURATION, help='seconds')
+    parser.add_argument('--feedforward', default='continuous', choices=FEEDFORWARD_MODES,
+                        help='feed-forward of the reference input')
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    rows = []
+    for case in PAPER_CASES:
+        runs = {}
+        for name in args.controllers:
+            run = simulate(make_controller(name), case.reference, case.initial_pose,
+                           args.duration, 1.0 / args.rate, args.feedforward)
+            runs[name] = run
+            metrics = tracking_metrics(run.t, run.state, run.reference, run.command)
+            rows.append({'origin': case.label, 'controller': name, **metrics.as_dict()})
+        figure = four_panel_figure(runs, f'Ellipse centred at {case.origin}, offline',
+                                   args.output / f'{case.label}.png')
+        print(f'wrote {figure}')
+    md_path, _ = write_tables(rows, args.output / 'metrics')
+    print(md_path.read_text(), end='')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
