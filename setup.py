@@ -28,6 +28,9 @@ setup(
     entry_points={
         'console_scripts': [
             'reproduce_paper = unicycle_tracking.reproduce:main',
+            'reference_publisher = unicycle_tracking.nodes.reference_publisher:main',
+            'unicycle_simulator = unicycle_tracking.nodes.unicycle_simulator:main',
+            'tracking_controller = unicycle_tracking.nodes.tracking_controller:main',
         ],
     },
 )

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from unicycle_tracking.core import errors, se2
-from unicycle_tracking.core.controllers import CONTROLLERS, make_controller, saturate
+from unicycle_tracking.core.controllers import CONTROLLERS, make_controller
 from unicycle_tracking.core.controllers.spatial import (
     spatial_correction, spatial_correction_matrix)
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
@@ -89,7 +89,3 @@ def test_invalid_gains_are_rejected_with_reason(name, gains, message):
     with pytest.raises(ValueError, match=message):
         make_controller(name, **gains)
 
-
-def test_saturate():
-    assert saturate(UnicycleInput(5.0, -9.0), 1.0, 2.0) == (1.0, -2.0)
-    assert saturate(UnicycleInput(0.5, 1.0)) == (0.5, 1.0)

@@ -10,4 +10,4 @@ other comparison, is not implemented: its law is not in the material we have.
 
 from unicycle_tracking.core.controllers import kanayama, panteley, ramsete, spatial  # noqa: F401
 from unicycle_tracking.core.controllers.base import (  # noqa: F401
-    Controller, CONTROLLERS, make_controller, saturate)
+    Controller, CONTROLLERS, make_controller)

@@ -76,9 +76,3 @@ def make_controller(name: str, **gains: Any) -> Controller:
         raise ValueError(f'{name}: unknown gains {sorted(unknown)}; allowed: {sorted(known)}')
     return cls(**gains)
 
-
-def saturate(command: UnicycleInput, max_angular_speed: float = math.inf,
-             max_linear_speed: float = math.inf) -> UnicycleInput:
-    """Clip |Omega| and |v| to their limits (inf: no limit)."""
-    return UnicycleInput(min(max(command.omega, -max_angular_speed), max_angular_speed),
-                         min(max(command.v, -max_linear_speed), max_linear_speed))

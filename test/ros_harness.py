@@ -1,0 +1,139 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+Helpers for the DDS tests: installed executables as processes, and a probe.
+
+:func:`executable` resolves ``ros2 run unicycle_tracking NAME`` the way
+ros2cli does: the package prefix from the ament index (AMENT_PREFIX_PATH),
+then ``<prefix>/lib/unicycle_tracking/NAME``, which must be executable.
+:class:`Probe` is an in-process rclpy node in a context of its own, spun in a
+background thread, that records what it subscribes to and can publish.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+import signal
+import subprocess
+import tempfile
+import threading
+import time
+from typing import Any, Callable
+
+from ament_index_python.packages import get_package_prefix
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+PACKAGE = 'unicycle_tracking'
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG = ROOT / 'config'
+KEEP_ALL = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def executable(name: str) -> str:
+    """Return the path ``ros2 run unicycle_tracking <name>`` would execute."""
+    path = Path(get_package_prefix(PACKAGE)) / 'lib' / PACKAGE / name
+    if not (path.is_file() and os.access(path, os.X_OK)):
+        raise FileNotFoundError(f'no executable {name!r} in {path.parent}')
+    return str(path)
+
+
+class NodeProcess:
+    """One installed executable running as its own process, output to a log file."""
+
+    def __init__(self, name: str, *ros_args: str) -> None:
+        self.name = name
+        self.log_file = tempfile.NamedTemporaryFile(prefix=f'{name}-', suffix='.log',
+                                                    delete=False)
+        self.process = subprocess.Popen([executable(name), '--ros-args', *ros_args],
+                                        stdout=self.log_file, stderr=subprocess.STDOUT)
+
+    def wait(self, timeout: float) -> int:
+        """Wait for the process to exit by itself; return its exit code."""
+        return self.process.wait(timeout=timeout)
+
+    def stop(self, signum: int = signal.SIGINT, timeout: float = 10.0) -> int:
+        """Send ``signum`` and wait for the exit code (kill after ``timeout``)."""
+        if self.process.poll() is None:
+            self.process.send_signal(signum)
+            try:
+                return self.process.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+                raise AssertionError(f'{self.name} ignored signal {signum}:\n{self.log()}')
+        return self.process.returncode
+
+    def log(self) -> str:
+        """Return everything the process printed."""
+        return Path(self.log_file.name).read_text()
+
+    def __enter__(self) -> 'NodeProcess':
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if self.process.poll() is None:
+            self.process.kill()
+            self.process.wait()
+
+
+class Probe:
+    """An rclpy node in its own context, spun in a thread: records and publishes."""
+
+    def __init__(self, name: str = 'probe', use_sim_time: bool = False) -> None:
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node(name, context=self.context)
+        if use_sim_time:
+            self.node.set_parameters([rclpy.parameter.Parameter('use_sim_time', value=True)])
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.lock = threading.Lock()
+        self.received: dict[str, list[Any]] = {}
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _spin(self) -> None:
+        while self.context.ok():
+            try:
+                self.executor.spin_once(timeout_sec=0.05)
+            except Exception:  # context shut down under us
+                return
+
+    def record(self, msg_type: Any, topic: str, qos: Any = KEEP_ALL) -> list[Any]:
+        """Subscribe to ``topic``; return the (growing) list of received messages."""
+        store = self.received.setdefault(topic, [])
+
+        def callback(msg: Any) -> None:
+            with self.lock:
+                store.append(msg)
+        self.node.create_subscription(msg_type, topic, callback, qos)
+        return store
+
+    def publisher(self, msg_type: Any, topic: str, qos: Any = 10) -> Any:
+        """Create a publisher on ``topic``."""
+        return self.node.create_publisher(msg_type, topic, qos)
+
+    def wait_for(self, condition: Callable[[], bool], timeout: float, what: str) -> None:
+        """Poll ``condition`` until true; AssertionError naming ``what`` after ``timeout``."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if condition():
+                return
+            time.sleep(0.01)
+        raise AssertionError(f'timed out after {timeout} s waiting for {what}')
+
+    def close(self) -> None:
+        """Destroy the node and shut the context down."""
+        self.executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+        self.thread.join(timeout=2.0)
+
+    def __enter__(self) -> 'Probe':
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()

@@ -1,0 +1,71 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+The three installed executables in closed loop, over DDS, in lockstep.
+
+Each paper configuration runs for 30 simulated seconds with every
+controller. In lockstep the simulator integrates with exactly the held
+command the core's offline simulation uses, and the controller takes the
+reference sample stamped at the odometry's time, so the ROS run must match
+:func:`core.simulation.simulate` at every one of the 3001 steps. The only
+differences are rounding in the quaternions of the messages (~1e-16 rad), far
+inside the 1e-6 m / 1e-6 rad the issue asks for.
+"""
+
+import math
+
+from nav_msgs.msg import Odometry
+import numpy as np
+import pytest
+from ros_harness import CONFIG, NodeProcess, Probe
+
+from unicycle_tracking.core import se2
+from unicycle_tracking.core.controllers import CONTROLLERS, make_controller
+from unicycle_tracking.core.paper import PAPER_CASES, PAPER_DURATION, PAPER_RATE_HZ
+from unicycle_tracking.core.simulation import simulate
+
+pytestmark = pytest.mark.dds
+
+
+def poses_from(messages):
+    stamps = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in messages])
+    x = np.array([m.pose.pose.position.x for m in messages])
+    y = np.array([m.pose.pose.position.y for m in messages])
+    theta = np.array([se2.from_quaternion(m.pose.pose.orientation.x, m.pose.pose.orientation.y,
+                                          m.pose.pose.orientation.z, m.pose.pose.orientation.w)
+                      for m in messages])
+    return stamps, se2.Pose(x, y, theta)
+
+
+@pytest.mark.parametrize('controller', sorted(CONTROLLERS))
+@pytest.mark.parametrize('case', PAPER_CASES, ids=lambda c: c.label)
+def test_lockstep_run_matches_offline_simulation_and_converges(case, controller):
+    params = str(CONFIG / f'paper_{case.label}.yaml')
+    with Probe() as probe:
+        odometry = probe.record(Odometry, 'odom')
+        with NodeProcess('reference_publisher', '--params-file', params) as reference, \
+                NodeProcess('unicycle_simulator', '--params-file', params) as simulator:
+            # The simulator re-sends step 0 until answered: once the probe has it,
+            # the probe is matched and will see every step.
+            probe.wait_for(lambda: len(odometry) > 0, 30, 'the first odometry')
+            with NodeProcess('tracking_controller', '--params-file', params,
+                             '-p', f'controller:={controller}') as tracker:
+                assert simulator.wait(timeout=120) == 0, simulator.log()
+                steps = int(PAPER_DURATION * PAPER_RATE_HZ)
+                probe.wait_for(lambda: len(odometry) >= steps + 1, 10, 'all odometry')
+                assert tracker.stop() == 0, tracker.log()
+            assert reference.stop() == 0, reference.log()
+        with probe.lock:
+            messages = list(odometry)
+    stamps, ros = poses_from(messages)
+    # Re-sent odometry (while the nodes start) repeats stamps; keep one per step.
+    _, first = np.unique(stamps, return_index=True)
+    stamps, ros = stamps[first], se2.Pose(*(f[first] for f in ros))
+    np.testing.assert_allclose(stamps, np.arange(steps + 1) / PAPER_RATE_HZ, atol=1e-9)
+    offline = simulate(make_controller(controller), case.reference, case.initial_pose,
+                       PAPER_DURATION, 1.0 / PAPER_RATE_HZ)
+    assert np.max(np.abs(ros.x - offline.state.x)) < 1e-6
+    assert np.max(np.abs(ros.y - offline.state.y)) < 1e-6
+    assert np.max(np.abs(se2.wrap_angle(ros.theta - offline.state.theta))) < 1e-6
+    final = case.reference.pose(PAPER_DURATION)
+    assert math.hypot(ros.x[-1] - final.x, ros.y[-1] - final.y) < 0.05

@@ -1,0 +1,95 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+The reference at an arbitrary time, from a stream of stamped samples.
+
+A sample is (t, X_d, u_d) as a reference message carries it. The reference at
+time t is:
+
+* the sample itself when one is stamped exactly t;
+* between two samples, the SE(2) geodesic X_a exp(s log(X_a^-1 X_b)) with
+  s = (t - t_a) / (t_b - t_a), and u_d linear in s;
+* outside the samples, the nearest one propagated exactly with its own twist,
+  X_s exp((t - t_s) (B u_s)^wedge) (the reference's own dynamics, eq.
+  (desired_trajectory_dynamics), with u_d held).
+"""
+
+from __future__ import annotations
+
+from bisect import bisect_left
+from collections import deque
+from dataclasses import dataclass
+
+from unicycle_tracking.core import se2
+from unicycle_tracking.core.se2 import Pose, UnicycleInput
+
+
+@dataclass(frozen=True)
+class ReferenceSample:
+    """One reference message: stamp (s), pose X_d and input u_d."""
+
+    t: float
+    pose: Pose
+    control_input: UnicycleInput
+
+
+def propagate(sample: ReferenceSample, t: float) -> ReferenceSample:
+    """Move a sample to time t along its own (held) twist."""
+    dt = t - sample.t
+    u = sample.control_input
+    return ReferenceSample(t, se2.plus(sample.pose, (dt * u.omega, dt * u.v, 0.0)), u)
+
+
+def interpolate(a: ReferenceSample, b: ReferenceSample, t: float) -> ReferenceSample:
+    """The geodesic between two samples at time t (t_a <= t <= t_b)."""
+    s = (t - a.t) / (b.t - a.t)
+    step = se2.log(se2.compose(se2.inverse(se2.from_pose(*a.pose)), se2.from_pose(*b.pose)))
+    pose = se2.plus(a.pose, tuple(float(c) for c in s * step))
+    return ReferenceSample(t, pose, UnicycleInput(
+        a.control_input.omega + s * (b.control_input.omega - a.control_input.omega),
+        a.control_input.v + s * (b.control_input.v - a.control_input.v)))
+
+
+class ReferenceBuffer:
+    """The latest reference samples, in stamp order, covering ``horizon`` seconds."""
+
+    def __init__(self, horizon: float = 2.0) -> None:
+        self.horizon = horizon
+        self._samples: deque[ReferenceSample] = deque()
+
+    def __len__(self) -> int:
+        return len(self._samples)
+
+    def clear(self) -> None:
+        """Forget every sample (after time went backwards)."""
+        self._samples.clear()
+
+    @property
+    def latest(self) -> ReferenceSample | None:
+        """Return the newest sample, if any."""
+        return self._samples[-1] if self._samples else None
+
+    def add(self, sample: ReferenceSample) -> bool:
+        """Append a sample; False (and nothing kept) if it is older than the newest."""
+        if self._samples and sample.t < self._samples[-1].t:
+            return False
+        if self._samples and sample.t == self._samples[-1].t:
+            self._samples.pop()
+        self._samples.append(sample)
+        while self._samples[-1].t - self._samples[0].t > self.horizon:
+            self._samples.popleft()
+        return True
+
+    def at(self, t: float) -> ReferenceSample | None:
+        """Return the reference at time t (None without samples)."""
+        if not self._samples:
+            return None
+        samples = self._samples
+        index = bisect_left([s.t for s in samples], t)
+        if index < len(samples) and samples[index].t == t:
+            return samples[index]
+        if index == 0:
+            return propagate(samples[0], t)
+        if index == len(samples):
+            return propagate(samples[-1], t)
+        return interpolate(samples[index - 1], samples[index], t)

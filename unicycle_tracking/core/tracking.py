@@ -1,0 +1,112 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+One tracking step as the controller node runs it, without ROS.
+
+Given odometry (stamp t, pose X) and the reference samples received so far,
+:class:`TrackingLoop` takes the reference at t (:mod:`reference_buffer`),
+the feed-forward, the control law and the speed limits, and returns the
+command with the diagnostics, or a zero command with the reason when it
+cannot act safely (no reference, a stale one, a non-finite result).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import enum
+import math
+
+from unicycle_tracking.core.controllers.base import Controller
+from unicycle_tracking.core.errors import (
+    heading_error, lyapunov_pose, position_error, spatial_error_pose)
+from unicycle_tracking.core.feedforward import discrete_input_from_poses, FEEDFORWARD_MODES
+from unicycle_tracking.core.limits import CommandLimits, is_finite, saturate, ZERO
+from unicycle_tracking.core.reference_buffer import ReferenceBuffer, ReferenceSample
+from unicycle_tracking.core.se2 import Pose, UnicycleInput
+
+
+class Status(enum.Enum):
+    """Why a command is what it is."""
+
+    OK = 'ok'
+    NO_REFERENCE = 'no reference received yet'
+    STALE_REFERENCE = 'reference older than reference_timeout'
+    NON_FINITE = 'the law gave a non-finite command'
+
+
+@dataclass(frozen=True)
+class TrackingOutput:
+    """A command and what it was computed from (diagnostics are NaN unless OK)."""
+
+    status: Status
+    command: UnicycleInput
+    reference: ReferenceSample | None = None
+    spatial_error: Pose = Pose(math.nan, math.nan, math.nan)
+    lyapunov: float = math.nan
+    position_error: float = math.nan
+    heading_error: float = math.nan
+
+
+class TrackingLoop:
+    """Controller, feed-forward, limits and reference buffer of one robot."""
+
+    def __init__(self, controller: Controller, feedforward: str = 'continuous',
+                 limits: CommandLimits = CommandLimits(), reference_timeout: float = 0.5) -> None:
+        if feedforward not in FEEDFORWARD_MODES:
+            raise ValueError(f'feedforward: got {feedforward!r}, allowed: '
+                             f'{", ".join(FEEDFORWARD_MODES)}')
+        self.controller = controller
+        self.feedforward = feedforward
+        self.limits = limits
+        self.reference_timeout = reference_timeout
+        self.references = ReferenceBuffer()
+        self._last_odometry_time: float | None = None
+        self._last_step = math.nan
+
+    def reset(self) -> None:
+        """Forget references and timing (time went backwards)."""
+        self.references.clear()
+        self._last_odometry_time = None
+        self._last_step = math.nan
+
+    def add_reference(self, sample: ReferenceSample) -> bool:
+        """Store a reference sample; False if it is older than the newest one."""
+        return self.references.add(sample)
+
+    def odometry_goes_back(self, t: float) -> bool:
+        """Return True if odometry stamped t is older than the last one."""
+        return self._last_odometry_time is not None and t < self._last_odometry_time
+
+    def reference_needed_until(self, t: float) -> float:
+        """Return the latest stamp the reference must reach to act on odometry at t."""
+        if self.feedforward == 'discrete' and self._step_at(t) > 0.0:
+            return t + self._step_at(t)
+        return t
+
+    def _step_at(self, t: float) -> float:
+        if self._last_odometry_time is None or t <= self._last_odometry_time:
+            return self._last_step
+        return t - self._last_odometry_time
+
+    def step(self, t: float, state: Pose) -> TrackingOutput:
+        """Compute the command for odometry (t, X)."""
+        dt = self._step_at(t)
+        if self._last_odometry_time is None or t > self._last_odometry_time:
+            self._last_step, self._last_odometry_time = dt, t
+        latest = self.references.latest
+        if latest is None:
+            return TrackingOutput(Status.NO_REFERENCE, ZERO)
+        if t - latest.t > self.reference_timeout:
+            return TrackingOutput(Status.STALE_REFERENCE, ZERO)
+        reference = self.references.at(t)
+        u_d = reference.control_input
+        if self.feedforward == 'discrete' and dt > 0.0:
+            u_d = discrete_input_from_poses(reference.pose, self.references.at(t + dt).pose, dt)
+            u_d = UnicycleInput(float(u_d.omega), float(u_d.v))
+        command = saturate(self.controller.command(state, reference.pose, u_d), self.limits)
+        if not is_finite(command):
+            return TrackingOutput(Status.NON_FINITE, ZERO, reference)
+        error = spatial_error_pose(state, reference.pose)
+        return TrackingOutput(Status.OK, command, reference, error, lyapunov_pose(error),
+                              position_error(state, reference.pose),
+                              heading_error(state, reference.pose))

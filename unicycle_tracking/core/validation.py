@@ -1,0 +1,122 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+Checks of configuration values, each raising ValueError('allowed: ...').
+
+Every check returns the value normalised (ints accepted where floats are
+asked for), so a parameter file may write ``1`` for ``1.0``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable, Sequence
+
+Check = Callable[[Any], Any]
+
+
+def _number(value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError('allowed: a number')
+    return float(value)
+
+
+def finite(value: Any) -> float:
+    """Any finite number."""
+    number = _number(value)
+    if not math.isfinite(number):
+        raise ValueError('allowed: a finite number')
+    return number
+
+
+def positive(value: Any) -> float:
+    """A finite number > 0."""
+    number = _number(value)
+    if not (math.isfinite(number) and number > 0.0):
+        raise ValueError('allowed: a finite number > 0')
+    return number
+
+
+def non_negative(value: Any) -> float:
+    """A finite number >= 0 (0 usually meaning off)."""
+    number = _number(value)
+    if not (math.isfinite(number) and number >= 0.0):
+        raise ValueError('allowed: a finite number >= 0')
+    return number
+
+
+def finite_array(length: int) -> Check:
+    """An array of ``length`` finite numbers."""
+    def check(value: Any) -> list[float]:
+        if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) and not hasattr(
+                value, 'tolist'):
+            raise ValueError(f'allowed: an array of {length} finite numbers')
+        items = list(value.tolist() if hasattr(value, 'tolist') else value)
+        if len(items) != length:
+            raise ValueError(f'allowed: an array of {length} finite numbers')
+        try:
+            return [finite(item) for item in items]
+        except ValueError:
+            raise ValueError(f'allowed: an array of {length} finite numbers') from None
+    return check
+
+
+def non_negative_array(length: int) -> Check:
+    """An array of ``length`` finite numbers >= 0."""
+    as_array = finite_array(length)
+
+    def check(value: Any) -> list[float]:
+        items = as_array(value)
+        if min(items) < 0.0:
+            raise ValueError(f'allowed: an array of {length} finite numbers >= 0')
+        return items
+    return check
+
+
+def positive_array(length: int) -> Check:
+    """An array of ``length`` finite numbers > 0."""
+    as_array = finite_array(length)
+
+    def check(value: Any) -> list[float]:
+        items = as_array(value)
+        if min(items) <= 0.0:
+            raise ValueError(f'allowed: an array of {length} finite numbers > 0')
+        return items
+    return check
+
+
+def one_of(choices: Sequence[str]) -> Check:
+    """One of the given strings."""
+    def check(value: Any) -> str:
+        if value not in choices:
+            raise ValueError(f'allowed: {", ".join(choices)}')
+        return value
+    return check
+
+
+def boolean(value: Any) -> bool:
+    """True or false."""
+    if not isinstance(value, bool):
+        raise ValueError('allowed: true or false')
+    return value
+
+
+def text(value: Any) -> str:
+    """Any non-empty string."""
+    if not isinstance(value, str) or not value:
+        raise ValueError('allowed: a non-empty string')
+    return value
+
+
+def integer(value: Any) -> int:
+    """Any integer."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ValueError('allowed: an integer')
+    return value
+
+
+def direction(value: Any) -> int:
+    """+1 (anticlockwise) or -1 (clockwise)."""
+    if isinstance(value, bool) or value not in (1, -1):
+        raise ValueError('allowed: 1 (anticlockwise) or -1 (clockwise)')
+    return int(value)

@@ -1,0 +1,180 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+unicycle_simulator: a kinematic unicycle that integrates exactly on SE(2).
+
+Subscribes ``cmd_vel`` (geometry_msgs/Twist, or TwistStamped with
+``stamped_cmd_vel``); publishes ``odom`` (nav_msgs/Odometry: pose in
+``frame_id``, body twist in ``child_frame_id``) at ``rate_hz``, holding the
+latest command, zero when none came within ``cmd_timeout``.
+
+Time modes:
+
+* real time (``publish_clock: false``): the wall clock, a stand-in for a robot;
+* simulated time (``publish_clock: true``): the node owns ``/clock`` and
+  advances it by 1/rate_hz per step, at ``real_time_factor`` times real time;
+  the other nodes run with ``use_sim_time: true``;
+* lockstep (``publish_clock`` and ``lockstep``): step k publishes ``/clock`` =
+  t_k and odometry stamped t_k, then waits for the command that answers it and
+  only then integrates to t_{k+1}. With TwistStamped the answer is the command
+  stamped t_k. With plain Twist it is the first Twist received after the
+  odometry went out: that is right when one controller answers each odometry
+  once and nothing else publishes on cmd_vel (the odometry is re-sent after
+  a second without an answer, e.g. while the controller starts, and a late
+  answer to a re-sent message can then be taken for the next step's;
+  use TwistStamped where that matters). Runs are deterministic and as fast as
+  the nodes answer.
+
+With ``duration`` > 0 the node exits 0 once that much time has been simulated.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from geometry_msgs.msg import Twist, TwistStamped
+from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
+from rosgraph_msgs.msg import Clock as ClockMsg
+
+from unicycle_tracking.core import validation
+from unicycle_tracking.core.limits import CommandLimits, from_parameter
+from unicycle_tracking.core.se2 import Pose
+from unicycle_tracking.core.unicycle_model import UnicycleModel
+from unicycle_tracking.ros.conversions import (
+    BadMessage, odometry_msg, read_twist, to_nanoseconds, to_stamp)
+from unicycle_tracking.ros.parameters import declare, ParameterError, ParameterSpec
+from unicycle_tracking.ros.runner import ManagedNode, run
+
+RESEND_AFTER = 1.0  # s of wall time without an answer in lockstep
+
+SPECS = (
+    ParameterSpec('initial_pose', [0.0, 0.0, 0.0], '[x (m), y (m), theta (rad)] at start',
+                  validation.finite_array(3)),
+    ParameterSpec('rate_hz', 100.0, 'integration and odometry rate (Hz)', validation.positive),
+    ParameterSpec('cmd_timeout', 0.5, 'hold a command this long (s), then stop',
+                  validation.positive),
+    ParameterSpec('max_linear_speed', 0.0, '|v| limit (m/s), 0 = none', validation.non_negative),
+    ParameterSpec('max_angular_speed', 0.0, '|Omega| limit (rad/s), 0 = none',
+                  validation.non_negative),
+    ParameterSpec('max_linear_acceleration', 0.0, '|dv/dt| limit (m/s^2), 0 = none',
+                  validation.non_negative),
+    ParameterSpec('max_angular_acceleration', 0.0, '|dOmega/dt| limit (rad/s^2), 0 = none',
+                  validation.non_negative),
+    ParameterSpec('odom_noise_std', [0.0, 0.0, 0.0], 'std of the noise on the reported pose '
+                  '[x (m), y (m), theta (rad)]', validation.non_negative_array(3)),
+    ParameterSpec('noise_seed', 0, 'seed of the odometry noise', validation.integer),
+    ParameterSpec('publish_clock', False, 'own /clock (simulated time)', validation.boolean),
+    ParameterSpec('lockstep', False, 'advance /clock only once the controller answered',
+                  validation.boolean),
+    ParameterSpec('real_time_factor', 1.0, 'simulated seconds per wall second (not lockstep)',
+                  validation.positive),
+    ParameterSpec('stamped_cmd_vel', False, 'cmd_vel is TwistStamped', validation.boolean),
+    ParameterSpec('frame_id', 'odom', 'odometry frame', validation.text),
+    ParameterSpec('child_frame_id', 'base_link', 'robot body frame', validation.text),
+    ParameterSpec('duration', 0.0, 'exit after this much simulated time (s), 0 = run on',
+                  validation.non_negative),
+)
+
+
+class UnicycleSimulator(ManagedNode):
+    """Wire the unicycle model to cmd_vel, odom and /clock."""
+
+    def __init__(self) -> None:
+        super().__init__('unicycle_simulator')
+        p = self.params = declare(self, SPECS)
+        if p['lockstep'] and not p['publish_clock']:
+            raise ParameterError("parameter 'lockstep': got True, allowed: only with "
+                                 'publish_clock: true')
+        if self.get_parameter('use_sim_time').value:
+            raise ParameterError("parameter 'use_sim_time': got True, allowed: false (the "
+                                 'simulator is the clock; set publish_clock instead)')
+        limits = CommandLimits(*(from_parameter(p[name]) for name in (
+            'max_angular_speed', 'max_linear_speed', 'max_angular_acceleration',
+            'max_linear_acceleration')))
+        self.model = UnicycleModel(Pose(*p['initial_pose']), p['cmd_timeout'], limits,
+                                   tuple(p['odom_noise_std']), p['noise_seed'])
+        self.step_ns = round(1e9 / p['rate_hz'])
+        self.odom_publisher = self.create_publisher(Odometry, 'odom', 10)
+        command_type = TwistStamped if p['stamped_cmd_vel'] else Twist
+        self.create_subscription(command_type, 'cmd_vel', self.on_command, 10)
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+        if p['publish_clock']:
+            self.clock_publisher = self.create_publisher(ClockMsg, '/clock', 10)
+            self.sim_ns = 0
+            self.publish_state()
+            if p['lockstep']:
+                self.last_sent = time.monotonic()
+                self.create_timer(0.1, self.resend_if_unanswered, clock=self.steady)
+            else:
+                self.create_timer(1.0 / (p['rate_hz'] * p['real_time_factor']),
+                                  self.advance, clock=self.steady)
+        else:
+            self.last_tick = time.monotonic()
+            self.create_timer(1.0 / p['rate_hz'], self.tick_real_time)
+
+    # --- time -------------------------------------------------------------
+    def now_ns(self) -> int:
+        """Return the simulated time, or the wall-clock ROS time in real-time mode."""
+        if self.params['publish_clock']:
+            return self.sim_ns
+        return self.get_clock().now().nanoseconds
+
+    def publish_state(self) -> None:
+        """Publish /clock (simulated time) and the odometry for the current instant."""
+        stamp = self.now_ns()
+        if self.params['publish_clock']:
+            self.clock_publisher.publish(ClockMsg(clock=to_stamp(stamp)))
+        self.odom_publisher.publish(odometry_msg(
+            stamp, self.params['frame_id'], self.params['child_frame_id'],
+            self.model.measured_pose(), self.model.applied))
+        duration = self.params['duration']
+        if self.params['publish_clock'] and duration > 0.0 and stamp >= round(duration * 1e9):
+            self.finished = True
+
+    def advance(self) -> None:
+        """Integrate one step with the held command and publish the new instant."""
+        self.model.step(self.now_ns() * 1e-9, self.step_ns * 1e-9)
+        if self.params['publish_clock']:
+            self.sim_ns += self.step_ns
+        self.publish_state()
+
+    def tick_real_time(self) -> None:
+        """Real-time mode: integrate over the wall time since the last tick."""
+        now = time.monotonic()
+        dt, self.last_tick = now - self.last_tick, now
+        self.model.step(self.now_ns() * 1e-9, dt)
+        self.publish_state()
+
+    # --- commands ---------------------------------------------------------
+    def on_command(self, msg: Twist | TwistStamped) -> None:
+        """Hold a new command; in lockstep, step once it answers the last odometry."""
+        twist = msg.twist if self.params['stamped_cmd_vel'] else msg
+        try:
+            command = read_twist(twist)
+        except BadMessage as error:
+            self.get_logger().error(f'dropped cmd_vel: {error}', throttle_duration_sec=2.0)
+            return
+        if self.params['lockstep']:
+            if self.params['stamped_cmd_vel'] and to_nanoseconds(msg.header.stamp) != self.sim_ns:
+                return  # answers another step
+            self.model.set_command(command, self.sim_ns * 1e-9)
+            self.advance()
+            self.last_sent = time.monotonic()
+        else:
+            self.model.set_command(command, self.now_ns() * 1e-9)
+
+    def resend_if_unanswered(self) -> None:
+        """Lockstep: re-send the current instant when nobody answered it."""
+        if time.monotonic() - self.last_sent > RESEND_AFTER:
+            self.publish_state()
+            self.last_sent = time.monotonic()
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run('unicycle_simulator', UnicycleSimulator, __doc__, SPECS, argv)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

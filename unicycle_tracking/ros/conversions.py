@@ -1,0 +1,133 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+Messages to and from the core's types, with the checks the nodes need.
+
+REP 103 / 105: poses in ``odom`` (x forward, y left, z up, radians), the body
+twist of a unicycle in the child frame (``base_link``): linear.x = v,
+angular.z = Omega.
+"""
+
+from __future__ import annotations
+
+import math
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Pose as PoseMsg, PoseStamped, Twist, TwistStamped
+from nav_msgs.msg import Odometry
+
+from unicycle_tracking.core import se2
+from unicycle_tracking.core.reference_buffer import ReferenceSample
+from unicycle_tracking.core.se2 import Pose, UnicycleInput
+
+
+class BadMessage(ValueError):
+    """A message that must be dropped; the text says why."""
+
+
+def to_seconds(stamp: Time) -> float:
+    """A builtin_interfaces/Time in seconds."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def to_nanoseconds(stamp: Time) -> int:
+    """A builtin_interfaces/Time in integer nanoseconds."""
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def to_stamp(nanoseconds: int) -> Time:
+    """Integer nanoseconds to a builtin_interfaces/Time."""
+    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+
+
+def pose_to_msg(pose: Pose) -> PoseMsg:
+    """A planar pose as geometry_msgs/Pose (z = 0, rotation about z)."""
+    msg = PoseMsg()
+    msg.position.x, msg.position.y = float(pose.x), float(pose.y)
+    qx, qy, qz, qw = se2.to_quaternion(pose.theta)
+    msg.orientation.x, msg.orientation.y = float(qx), float(qy)
+    msg.orientation.z, msg.orientation.w = float(qz), float(qw)
+    return msg
+
+
+def pose_from_msg(msg: PoseMsg) -> Pose:
+    """Read a planar pose; BadMessage on NaN/Inf or a zero quaternion."""
+    q = msg.orientation
+    values = (msg.position.x, msg.position.y, q.x, q.y, q.z, q.w)
+    if not all(math.isfinite(v) for v in values):
+        raise BadMessage(f'non-finite pose {values}')
+    try:
+        theta = se2.from_quaternion(q.x, q.y, q.z, q.w)
+    except ValueError as error:
+        raise BadMessage(str(error)) from None
+    return Pose(msg.position.x, msg.position.y, theta)
+
+
+def odometry_msg(stamp_ns: int, frame_id: str, child_frame_id: str, pose: Pose,
+                 control_input: UnicycleInput) -> Odometry:
+    """Odometry with the pose in frame_id and the body twist (v, 0, Omega) in child_frame_id."""
+    msg = Odometry()
+    msg.header.stamp = to_stamp(stamp_ns)
+    msg.header.frame_id = frame_id
+    msg.child_frame_id = child_frame_id
+    msg.pose.pose = pose_to_msg(pose)
+    msg.twist.twist.linear.x = float(control_input.v)
+    msg.twist.twist.angular.z = float(control_input.omega)
+    return msg
+
+
+def read_odometry(msg: Odometry, frame_id: str, child_frame_id: str | None
+                  ) -> tuple[float, Pose, UnicycleInput]:
+    """
+    Return (stamp in s, pose, body input) or raise BadMessage.
+
+    Rejects an unexpected frame_id (and child_frame_id, unless None), NaN or
+    Inf anywhere in the pose or twist, and a zero quaternion.
+    """
+    if msg.header.frame_id != frame_id or child_frame_id not in (None, msg.child_frame_id):
+        raise BadMessage(f"frames '{msg.header.frame_id}'/'{msg.child_frame_id}', expected "
+                         f"'{frame_id}'/'{child_frame_id}'")
+    pose = pose_from_msg(msg.pose.pose)
+    twist = msg.twist.twist
+    if not (math.isfinite(twist.linear.x) and math.isfinite(twist.angular.z)):
+        raise BadMessage('non-finite twist')
+    return to_seconds(msg.header.stamp), pose, UnicycleInput(twist.angular.z, twist.linear.x)
+
+
+def read_reference(msg: Odometry, frame_id: str) -> ReferenceSample:
+    """A reference message as a sample; BadMessage if unusable (any child frame)."""
+    t, pose, control_input = read_odometry(msg, frame_id, None)
+    return ReferenceSample(t, pose, control_input)
+
+
+def twist_msg(command: UnicycleInput) -> Twist:
+    """A unicycle command as geometry_msgs/Twist."""
+    msg = Twist()
+    msg.linear.x = float(command.v)
+    msg.angular.z = float(command.omega)
+    return msg
+
+
+def twist_stamped_msg(command: UnicycleInput, stamp_ns: int, frame_id: str) -> TwistStamped:
+    """A unicycle command as geometry_msgs/TwistStamped."""
+    msg = TwistStamped()
+    msg.header.stamp = to_stamp(stamp_ns)
+    msg.header.frame_id = frame_id
+    msg.twist = twist_msg(command)
+    return msg
+
+
+def read_twist(msg: Twist) -> UnicycleInput:
+    """Read (Omega, v) off a Twist; BadMessage on NaN/Inf."""
+    if not (math.isfinite(msg.linear.x) and math.isfinite(msg.angular.z)):
+        raise BadMessage('non-finite twist')
+    return UnicycleInput(msg.angular.z, msg.linear.x)
+
+
+def pose_stamped_msg(pose: Pose, stamp_ns: int, frame_id: str) -> PoseStamped:
+    """A pose as geometry_msgs/PoseStamped."""
+    msg = PoseStamped()
+    msg.header.stamp = to_stamp(stamp_ns)
+    msg.header.frame_id = frame_id
+    msg.pose = pose_to_msg(pose)
+    return msg
