@@ -88,4 +88,3 @@ def test_error_origin_is_a_change_of_frame():
 def test_invalid_gains_are_rejected_with_reason(name, gains, message):
     with pytest.raises(ValueError, match=message):
         make_controller(name, **gains)
-

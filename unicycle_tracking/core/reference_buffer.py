@@ -41,7 +41,7 @@ def propagate(sample: ReferenceSample, t: float) -> ReferenceSample:
 
 
 def interpolate(a: ReferenceSample, b: ReferenceSample, t: float) -> ReferenceSample:
-    """The geodesic between two samples at time t (t_a <= t <= t_b)."""
+    """Return the geodesic between two samples at time t (t_a <= t <= t_b)."""
     s = (t - a.t) / (b.t - a.t)
     step = se2.log(se2.compose(se2.inverse(se2.from_pose(*a.pose)), se2.from_pose(*b.pose)))
     pose = se2.plus(a.pose, tuple(float(c) for c in s * step))

@@ -52,7 +52,7 @@ class UnicycleModel:
         return self.pose
 
     def measured_pose(self) -> Pose:
-        """The pose as odometry reports it (with noise when noise_std > 0)."""
+        """Return the pose as odometry reports it (with noise when noise_std > 0)."""
         if not any(self.noise_std):
             return self.pose
         noise = self._rng.normal(0.0, self.noise_std)

@@ -30,7 +30,7 @@ def finite(value: Any) -> float:
 
 
 def positive(value: Any) -> float:
-    """A finite number > 0."""
+    """Accept a finite number > 0."""
     number = _number(value)
     if not (math.isfinite(number) and number > 0.0):
         raise ValueError('allowed: a finite number > 0')
@@ -38,7 +38,7 @@ def positive(value: Any) -> float:
 
 
 def non_negative(value: Any) -> float:
-    """A finite number >= 0 (0 usually meaning off)."""
+    """Accept a finite number >= 0 (0 usually meaning off)."""
     number = _number(value)
     if not (math.isfinite(number) and number >= 0.0):
         raise ValueError('allowed: a finite number >= 0')
@@ -46,7 +46,7 @@ def non_negative(value: Any) -> float:
 
 
 def finite_array(length: int) -> Check:
-    """An array of ``length`` finite numbers."""
+    """Accept an array of ``length`` finite numbers."""
     def check(value: Any) -> list[float]:
         if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) and not hasattr(
                 value, 'tolist'):
@@ -62,7 +62,7 @@ def finite_array(length: int) -> Check:
 
 
 def non_negative_array(length: int) -> Check:
-    """An array of ``length`` finite numbers >= 0."""
+    """Accept an array of ``length`` finite numbers >= 0."""
     as_array = finite_array(length)
 
     def check(value: Any) -> list[float]:
@@ -74,7 +74,7 @@ def non_negative_array(length: int) -> Check:
 
 
 def positive_array(length: int) -> Check:
-    """An array of ``length`` finite numbers > 0."""
+    """Accept an array of ``length`` finite numbers > 0."""
     as_array = finite_array(length)
 
     def check(value: Any) -> list[float]:
@@ -95,7 +95,7 @@ def one_of(choices: Sequence[str]) -> Check:
 
 
 def boolean(value: Any) -> bool:
-    """True or false."""
+    """Accept true or false."""
     if not isinstance(value, bool):
         raise ValueError('allowed: true or false')
     return value

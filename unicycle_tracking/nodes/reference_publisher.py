@@ -23,8 +23,8 @@ import math
 import sys
 import time
 
-import numpy as np
 from nav_msgs.msg import Odometry, Path
+import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 

@@ -109,7 +109,7 @@ SPECS = (
 
 
 def build_loop(values: dict[str, Any]) -> TrackingLoop:
-    """The tracking loop a configuration describes; ValueError naming a bad value."""
+    """Return the tracking loop a configuration describes; ValueError naming a bad value."""
     name = values['controller']
     for other in CONTROLLERS:  # every declared gain must be valid, not only the active ones
         gains = {field.name: values[f'{other}.{field.name}']

@@ -26,12 +26,12 @@ class BadMessage(ValueError):
 
 
 def to_seconds(stamp: Time) -> float:
-    """A builtin_interfaces/Time in seconds."""
+    """Return a builtin_interfaces/Time in seconds."""
     return stamp.sec + stamp.nanosec * 1e-9
 
 
 def to_nanoseconds(stamp: Time) -> int:
-    """A builtin_interfaces/Time in integer nanoseconds."""
+    """Return a builtin_interfaces/Time in integer nanoseconds."""
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
@@ -41,7 +41,7 @@ def to_stamp(nanoseconds: int) -> Time:
 
 
 def pose_to_msg(pose: Pose) -> PoseMsg:
-    """A planar pose as geometry_msgs/Pose (z = 0, rotation about z)."""
+    """Return a planar pose as geometry_msgs/Pose (z = 0, rotation about z)."""
     msg = PoseMsg()
     msg.position.x, msg.position.y = float(pose.x), float(pose.y)
     qx, qy, qz, qw = se2.to_quaternion(pose.theta)
@@ -95,13 +95,13 @@ def read_odometry(msg: Odometry, frame_id: str, child_frame_id: str | None
 
 
 def read_reference(msg: Odometry, frame_id: str) -> ReferenceSample:
-    """A reference message as a sample; BadMessage if unusable (any child frame)."""
+    """Return a reference message as a sample; BadMessage if unusable (any child frame)."""
     t, pose, control_input = read_odometry(msg, frame_id, None)
     return ReferenceSample(t, pose, control_input)
 
 
 def twist_msg(command: UnicycleInput) -> Twist:
-    """A unicycle command as geometry_msgs/Twist."""
+    """Return a unicycle command as geometry_msgs/Twist."""
     msg = Twist()
     msg.linear.x = float(command.v)
     msg.angular.z = float(command.omega)
@@ -109,7 +109,7 @@ def twist_msg(command: UnicycleInput) -> Twist:
 
 
 def twist_stamped_msg(command: UnicycleInput, stamp_ns: int, frame_id: str) -> TwistStamped:
-    """A unicycle command as geometry_msgs/TwistStamped."""
+    """Return a unicycle command as geometry_msgs/TwistStamped."""
     msg = TwistStamped()
     msg.header.stamp = to_stamp(stamp_ns)
     msg.header.frame_id = frame_id
@@ -125,7 +125,7 @@ def read_twist(msg: Twist) -> UnicycleInput:
 
 
 def pose_stamped_msg(pose: Pose, stamp_ns: int, frame_id: str) -> PoseStamped:
-    """A pose as geometry_msgs/PoseStamped."""
+    """Return a pose as geometry_msgs/PoseStamped."""
     msg = PoseStamped()
     msg.header.stamp = to_stamp(stamp_ns)
     msg.header.frame_id = frame_id

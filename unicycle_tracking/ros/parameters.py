@@ -43,7 +43,7 @@ class ParameterSpec:
 
     @property
     def descriptor(self) -> ParameterDescriptor:
-        """The descriptor ``ros2 param describe`` shows."""
+        """Return the descriptor ``ros2 param describe`` shows."""
         if isinstance(self.default, (list, tuple)):
             kind = ParameterType.PARAMETER_DOUBLE_ARRAY
         else:

@@ -75,4 +75,3 @@ def make_controller(name: str, **gains: Any) -> Controller:
     if unknown:
         raise ValueError(f'{name}: unknown gains {sorted(unknown)}; allowed: {sorted(known)}')
     return cls(**gains)
-
