@@ -113,6 +113,46 @@ class FigureEight(CurveReference):
                 -a * s, -2.0 * b * s2)
 
 
+@dataclass(frozen=True)
+class Anchored:
+    """
+    A reference moved rigidly by the SE(2) transform ``anchor``: T X_d(t).
+
+    The unicycle's dynamics are left-invariant, so T X_d(t) is feasible with
+    the same input u_d(t). :func:`anchored_at` picks T so that the reference
+    starts at a given pose (a robot's pose when it starts).
+    """
+
+    reference: CurveReference
+    anchor: Pose
+
+    @property
+    def period(self) -> float:
+        """Return the period of the moved reference (unchanged)."""
+        return self.reference.period
+
+    def pose(self, t: Any) -> Pose:
+        """Return T X_d(t)."""
+        pose = self.reference.pose(t)
+        c, s = math.cos(self.anchor.theta), math.sin(self.anchor.theta)
+        return Pose(self.anchor.x + c * pose.x - s * pose.y,
+                    self.anchor.y + s * pose.x + c * pose.y, pose.theta + self.anchor.theta)
+
+    def control_input(self, t: Any) -> UnicycleInput:
+        """Return u_d(t), unchanged by the move."""
+        return self.reference.control_input(t)
+
+
+def anchored_at(reference: CurveReference, start: Pose) -> Anchored:
+    """Move ``reference`` rigidly so that its pose at t = 0 is ``start``."""
+    initial = reference.pose(0.0)
+    theta = start.theta - float(initial.theta)
+    c, s = math.cos(theta), math.sin(theta)
+    return Anchored(reference, Pose(start.x - (c * float(initial.x) - s * float(initial.y)),
+                                    start.y - (s * float(initial.x) + c * float(initial.y)),
+                                    theta))
+
+
 def circle(radius: float = PAPER_SEMI_AXES[0], **kwargs: Any) -> Ellipse:
     """Return a circle of the given radius: an ellipse with a = b."""
     return Ellipse(semi_axes=(radius, radius), **kwargs)

@@ -45,44 +45,37 @@ def non_negative(value: Any) -> float:
     return number
 
 
+def _array(length: int, condition: Callable[[float], bool], what: str) -> Check:
+    message = f'allowed: an array of {length} {what}'
+
+    def check(value: Any) -> list[float]:
+        if hasattr(value, 'tolist'):
+            value = value.tolist()
+        if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
+            raise ValueError(message)
+        try:
+            items = [finite(item) for item in value]
+        except ValueError:
+            raise ValueError(message) from None
+        if len(items) != length or not all(condition(item) for item in items):
+            raise ValueError(message)
+        return items
+    return check
+
+
 def finite_array(length: int) -> Check:
     """Accept an array of ``length`` finite numbers."""
-    def check(value: Any) -> list[float]:
-        if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) and not hasattr(
-                value, 'tolist'):
-            raise ValueError(f'allowed: an array of {length} finite numbers')
-        items = list(value.tolist() if hasattr(value, 'tolist') else value)
-        if len(items) != length:
-            raise ValueError(f'allowed: an array of {length} finite numbers')
-        try:
-            return [finite(item) for item in items]
-        except ValueError:
-            raise ValueError(f'allowed: an array of {length} finite numbers') from None
-    return check
+    return _array(length, lambda item: True, 'finite numbers')
 
 
 def non_negative_array(length: int) -> Check:
     """Accept an array of ``length`` finite numbers >= 0."""
-    as_array = finite_array(length)
-
-    def check(value: Any) -> list[float]:
-        items = as_array(value)
-        if min(items) < 0.0:
-            raise ValueError(f'allowed: an array of {length} finite numbers >= 0')
-        return items
-    return check
+    return _array(length, lambda item: item >= 0.0, 'finite numbers >= 0')
 
 
 def positive_array(length: int) -> Check:
     """Accept an array of ``length`` finite numbers > 0."""
-    as_array = finite_array(length)
-
-    def check(value: Any) -> list[float]:
-        items = as_array(value)
-        if min(items) <= 0.0:
-            raise ValueError(f'allowed: an array of {length} finite numbers > 0')
-        return items
-    return check
+    return _array(length, lambda item: item > 0.0, 'finite numbers > 0')
 
 
 def one_of(choices: Sequence[str]) -> Check:

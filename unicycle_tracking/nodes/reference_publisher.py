@@ -10,7 +10,10 @@ Topics (relative names; remap or push into a namespace with ``-r __ns:=/robot1``
 * ``reference_path`` (nav_msgs/Path, transient local): one whole lap, for
   RViz and Foxglove.
 
-t = 0 is the first publication unless ``start_time`` (node-clock seconds)
+With ``start_at_robot`` the node first waits for one ``odom`` message and
+moves the whole curve rigidly so that it starts at the robot's pose (for a
+real robot, wherever it stands); t = 0 is then that odometry's stamp.
+Otherwise t = 0 is the first publication unless ``start_time`` (node-clock seconds)
 says otherwise; with ``use_sim_time`` the node follows ``/clock``. While the
 clock stands still (a lockstep simulator waiting for its first command) the
 current sample is re-sent every 0.1 s of wall time, so a controller that
@@ -30,9 +33,10 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from unicycle_tracking.core import validation
 from unicycle_tracking.core.references import (
-    make_reference, PAPER_ANGULAR_FREQUENCY, PAPER_SEMI_AXES, REFERENCES)
+    anchored_at, make_reference, PAPER_ANGULAR_FREQUENCY, PAPER_SEMI_AXES, REFERENCES)
 from unicycle_tracking.core.se2 import Pose
-from unicycle_tracking.ros.conversions import odometry_msg, pose_stamped_msg, to_stamp
+from unicycle_tracking.ros.conversions import (
+    BadMessage, odometry_msg, pose_stamped_msg, read_odometry, to_nanoseconds, to_stamp)
 from unicycle_tracking.ros.parameters import declare, ParameterError, ParameterSpec
 from unicycle_tracking.ros.runner import ManagedNode, run
 
@@ -57,6 +61,8 @@ SPECS = (
                   validation.text),
     ParameterSpec('start_time', -1.0, 'node-clock time (s) at which t = 0; negative: at the '
                   'first publication', validation.finite),
+    ParameterSpec('start_at_robot', False, 'wait for odom and start the curve at the robot',
+                  validation.boolean),
     ParameterSpec('lookahead', 0.0, 'publish each sample this far ahead of the clock (s); '
                   'lets a controller use the discrete feed-forward', validation.non_negative),
 )
@@ -77,6 +83,9 @@ class ReferencePublisher(ManagedNode):
         except ValueError as error:
             raise ParameterError(f'reference: {error}') from None
         self.start_ns = None if p['start_time'] < 0.0 else round(p['start_time'] * 1e9)
+        self.waiting_for_robot = p['start_at_robot']
+        if self.waiting_for_robot:
+            self.create_subscription(Odometry, 'odom', self.on_first_odometry, 10)
         self.lookahead_ns = round(p['lookahead'] * 1e9)
         self.publisher = self.create_publisher(Odometry, 'reference', 10)
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
@@ -92,8 +101,24 @@ class ReferencePublisher(ManagedNode):
         """Return the reference's own time t for a node-clock stamp."""
         return (stamp_ns - self.start_ns) * 1e-9
 
+    def on_first_odometry(self, msg: Odometry) -> None:
+        """Anchor the curve at the robot's first pose (start_at_robot)."""
+        if not self.waiting_for_robot:
+            return
+        try:
+            _, pose, _ = read_odometry(msg, self.params['frame_id'], None)
+        except BadMessage as error:
+            self.get_logger().error(f'dropped odometry: {error}', throttle_duration_sec=2.0)
+            return
+        self.reference = anchored_at(self.reference, pose)
+        self.start_ns = to_nanoseconds(msg.header.stamp)
+        self.waiting_for_robot = False
+        self.get_logger().info(f'reference starts at the robot: {pose}')
+
     def publish_sample(self) -> None:
         """Publish X_d, u_d at now + lookahead."""
+        if self.waiting_for_robot:
+            return
         now_ns = self.get_clock().now().nanoseconds
         if self.start_ns is None:
             self.start_ns = now_ns

@@ -1,0 +1,34 @@
+# A real differential-drive base (no simulator): the reference starts where the
+# robot stands, the controller speaks TwistStamped (Jazzy diff_drive_controller),
+# with speed limits and timeouts on. Remap odometry and command to the base's
+# topics on the command line (or use launch/tracking.launch.py real_robot:=true):
+#
+#   ros2 run unicycle_tracking reference_publisher --ros-args --params-file real_robot.yaml \
+#       -r odom:=/diff_drive_controller/odom
+#   ros2 run unicycle_tracking tracking_controller --ros-args --params-file real_robot.yaml \
+#       -r odom:=/diff_drive_controller/odom -r cmd_vel:=/diff_drive_controller/cmd_vel
+#
+# A small ellipse at walking pace: |v| <= 0.44 m/s, |Omega| <= 0.5 rad/s nominally.
+/**:
+  ros__parameters:
+    use_sim_time: false
+    controller: spatial
+
+reference_publisher:
+  ros__parameters:
+    trajectory: ellipse
+    semi_axes: [1.0, 1.5]
+    angular_frequency: 0.3  # one lap in about 21 s
+    rate_hz: 50.0
+    start_at_robot: true
+
+tracking_controller:
+  ros__parameters:
+    stamped_cmd_vel: true
+    odom_frame_id: odom
+    base_frame_id: base_link
+    max_linear_speed: 0.6  # m/s
+    max_angular_speed: 1.5  # rad/s
+    odom_timeout: 0.25  # s
+    reference_timeout: 0.25  # s
+    best_effort_odometry: true

@@ -1,0 +1,192 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+The tracking_controller executable against a probe that plays odom and reference.
+
+Real-time mode (wall clock); the probe stamps its messages itself, so every
+check is about what the node does with given input.
+"""
+
+import math
+import signal
+import time
+
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
+import pytest
+from rcl_interfaces.srv import GetParameters, SetParameters
+from rclpy.parameter import Parameter, parameter_value_to_python
+from ros_harness import NodeProcess, Probe
+
+from unicycle_tracking.core.controllers import CONTROLLERS, make_controller
+from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.ros.conversions import odometry_msg, read_twist
+
+pytestmark = pytest.mark.dds
+
+REFERENCE = Pose(1.0, 2.0, 0.4)
+REFERENCE_INPUT = UnicycleInput(0.3, 1.5)
+STATE = Pose(1.6, 1.7, 1.0)
+SECOND = 1_000_000_000
+
+
+class Rig:
+    """A running tracking_controller, a probe, and helpers to drive one step."""
+
+    def __init__(self, probe, node):
+        self.probe, self.node = probe, node
+        self.commands = probe.record(Twist, 'cmd_vel')
+        self.reference_pub = probe.publisher(Odometry, 'reference')
+        self.odom_pub = probe.publisher(Odometry, 'odom')
+        probe.wait_for(lambda: self.odom_pub.get_subscription_count() > 0
+                       and self.reference_pub.get_subscription_count() > 0
+                       and probe.node.count_publishers('cmd_vel') > 0, 20, 'discovery')
+
+    def send_reference(self, stamp_ns, pose=REFERENCE, control_input=REFERENCE_INPUT,
+                       frame='odom'):
+        self.reference_pub.publish(odometry_msg(stamp_ns, frame, 'reference', pose,
+                                                control_input))
+
+    def send_odometry(self, stamp_ns, pose=STATE, frame='odom', child='base_link'):
+        self.odom_pub.publish(odometry_msg(stamp_ns, frame, child, pose,
+                                           UnicycleInput(0.0, 0.0)))
+
+    def step(self, stamp_ns, state=STATE, reference=REFERENCE, timeout=5.0):
+        """Publish reference then odometry at one stamp; return the answer."""
+        count = len(self.commands)
+        self.send_reference(stamp_ns, reference)
+        self.send_odometry(stamp_ns, state)
+        self.probe.wait_for(lambda: len(self.commands) > count, timeout, 'a command')
+        return read_twist(self.commands[count])
+
+    def no_answer(self, seconds=0.5):
+        """Return True when no command arrives within ``seconds``."""
+        count = len(self.commands)
+        time.sleep(seconds)
+        return len(self.commands) == count
+
+    def call(self, service_type, name, request):
+        client = self.probe.node.create_client(service_type, f'/tracking_controller/{name}')
+        assert client.wait_for_service(timeout_sec=10.0)
+        future = client.call_async(request)
+        self.probe.wait_for(future.done, 10, name)
+        return future.result()
+
+    def set_parameter(self, name, value):
+        request = SetParameters.Request(
+            parameters=[Parameter(name, value=value).to_parameter_msg()])
+        return self.call(SetParameters, 'set_parameters', request).results[0]
+
+    def get_parameter(self, name):
+        response = self.call(GetParameters, 'get_parameters', GetParameters.Request(names=[name]))
+        return parameter_value_to_python(response.values[0])
+
+
+@pytest.fixture
+def rig(request):
+    args = getattr(request, 'param', ())
+    with Probe() as probe, NodeProcess('tracking_controller', '-p', 'wait_for_reference:=true',
+                                       '-p', 'odom_timeout:=0.3', *args) as node:
+        yield Rig(probe, node)
+
+
+@pytest.mark.parametrize('name', sorted(CONTROLLERS))
+def test_command_equals_the_core_law(rig, name):
+    assert rig.set_parameter('controller', name).successful
+    stamp = 100 * SECOND + len(rig.commands) * 10_000_000
+    command = rig.step(stamp)
+    expected = make_controller(name).command(STATE, REFERENCE, REFERENCE_INPUT)
+    # The poses cross the wire as quaternions: ~1e-16 rad, times gains and |p| < 10.
+    assert command == pytest.approx(expected, abs=1e-12)
+
+
+def test_stale_odometry_gives_zero_then_resumes(rig):
+    assert rig.step(50 * SECOND) != (0.0, 0.0)
+    count = len(rig.commands)
+    rig.probe.wait_for(lambda: len(rig.commands) > count + 3, 3, 'watchdog zeros')
+    assert all(read_twist(c) == (0.0, 0.0) for c in rig.commands[count:])
+    assert rig.step(50 * SECOND + SECOND) != (0.0, 0.0)
+    assert 'no odometry within odom_timeout' in rig.node.log()
+
+
+def test_stale_reference_gives_zero(rig):
+    rig.step(60 * SECOND)
+    count = len(rig.commands)
+    rig.send_odometry(61 * SECOND)  # the newest reference is 1 s older: > reference_timeout
+    rig.probe.wait_for(lambda: len(rig.commands) > count, 5, 'the zero command')
+    assert read_twist(rig.commands[count]) == (0.0, 0.0)
+    assert 'reference older than reference_timeout' in rig.node.log()
+
+
+@pytest.mark.parametrize('field, bad', [
+    ('x', math.nan), ('x', math.inf), ('quaternion', 0.0), ('frame', 'map'), ('child', 'lidar'),
+])
+def test_bad_odometry_is_dropped(rig, field, bad):
+    rig.step(70 * SECOND)
+    msg = odometry_msg(71 * SECOND, 'odom', 'base_link', STATE, UnicycleInput(0.0, 0.0))
+    if field == 'x':
+        msg.pose.pose.position.x = bad
+    elif field == 'quaternion':
+        q = msg.pose.pose.orientation
+        q.x = q.y = q.z = q.w = bad
+    elif field == 'frame':
+        msg.header.frame_id = bad
+    else:
+        msg.child_frame_id = bad
+    rig.send_reference(71 * SECOND)
+    rig.odom_pub.publish(msg)
+    assert rig.no_answer(0.25)
+    assert 'dropped odometry' in rig.node.log()
+    assert rig.step(72 * SECOND) != (0.0, 0.0)  # good data is used again
+
+
+def test_bad_reference_is_dropped(rig):
+    rig.step(80 * SECOND)
+    rig.send_reference(81 * SECOND, Pose(math.nan, 0.0, 0.0))
+    rig.send_reference(81 * SECOND, frame='map')
+    time.sleep(0.3)
+    assert rig.node.log().count('dropped reference') >= 1
+    # the bad samples were not used: the law still sees the good reference
+    command = rig.step(81 * SECOND)
+    assert command == pytest.approx(make_controller('spatial').command(
+        STATE, REFERENCE, REFERENCE_INPUT), abs=1e-12)
+
+
+def test_live_parameters_rejected_with_reason_and_old_value_kept(rig):
+    result = rig.set_parameter('kanayama.k_x', -1.0)
+    assert not result.successful
+    assert "parameter 'kanayama.k_x': got -1.0, allowed: a finite number > 0" in result.reason
+    assert rig.get_parameter('kanayama.k_x') == 1.0
+    result = rig.set_parameter('controller', 'pid')
+    assert not result.successful
+    assert 'allowed: kanayama, panteley, ramsete, spatial' in result.reason
+    assert not rig.set_parameter('stamped_cmd_vel', True).successful  # read-only
+    assert rig.set_parameter('kanayama.k_x', 3.0).successful
+    assert rig.set_parameter('controller', 'kanayama').successful
+    command = rig.step(90 * SECOND)
+    assert command == pytest.approx(make_controller('kanayama', k_x=3.0).command(
+        STATE, REFERENCE, REFERENCE_INPUT), abs=1e-12)
+
+
+def test_speed_limits_live(rig):
+    assert rig.set_parameter('max_angular_speed', 0.05).successful
+    assert rig.set_parameter('max_linear_speed', 0.1).successful
+    command = rig.step(95 * SECOND)
+    assert abs(command.omega) <= 0.05 and abs(command.v) <= 0.1
+
+
+def test_time_going_backwards_resets(rig):
+    rig.step(200 * SECOND)
+    command = rig.step(10 * SECOND, reference=Pose(0.5, 2.5, 0.1))
+    assert command == pytest.approx(make_controller('spatial').command(
+        STATE, Pose(0.5, 2.5, 0.1), REFERENCE_INPUT), abs=1e-12), rig.node.log()
+    assert 'went backwards: state reset' in rig.node.log()
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_zero_command_on_shutdown_and_exit_zero(rig, signum):
+    assert rig.step(300 * SECOND) != (0.0, 0.0)
+    count = len(rig.commands)
+    assert rig.node.stop(signum) == 0
+    rig.probe.wait_for(lambda: len(rig.commands) > count, 5, 'the final zero command')
+    assert read_twist(rig.commands[-1]) == (0.0, 0.0)

@@ -1,0 +1,73 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+Bad parameter files and values: exit 2 with one line naming the parameter.
+
+The line says the parameter, the value given and what is allowed; nothing
+else is printed (no traceback).
+"""
+
+import subprocess
+
+import pytest
+from ros_harness import CONFIG, executable, NodeProcess
+
+CASES = [
+    # (executable, parameter file text or None, -p overrides, expected line)
+    ('tracking_controller', None, ['controller:=pid'],
+     "parameter 'controller': got 'pid', allowed: kanayama, panteley, ramsete, spatial"),
+    ('tracking_controller', 'tracking_controller:\n  ros__parameters:\n    kanayama.k_x: -2.0\n',
+     [], "parameter 'kanayama.k_x': got -2.0, allowed: a finite number > 0"),
+    ('tracking_controller', 'tracking_controller:\n  ros__parameters:\n    spatial.k_v: fast\n',
+     [], "parameter 'spatial.k_v': got 'fast', allowed: a number"),
+    ('tracking_controller', None, ['odom_timeout:=.nan'],
+     "parameter 'odom_timeout': got nan, allowed: a finite number > 0"),
+    ('tracking_controller', None, ['error_origin:=[1.0]'],
+     "parameter 'error_origin': got [1.0], allowed: an array of 2 finite numbers"),
+    ('tracking_controller', None, ['stamped_cmd_vel:=1'],
+     "parameter 'stamped_cmd_vel': got 1, allowed: true or false"),
+    ('unicycle_simulator', None, ['initial_pose:=[0.0, 1.0]'],
+     "parameter 'initial_pose': got [0.0, 1.0], allowed: an array of 3 finite numbers"),
+    ('unicycle_simulator', None, ['rate_hz:=-100.0'],
+     "parameter 'rate_hz': got -100.0, allowed: a finite number > 0"),
+    ('unicycle_simulator', None, ['lockstep:=true'],
+     "parameter 'lockstep': got True, allowed: only with publish_clock: true"),
+    ('reference_publisher', None, ['trajectory:=spiral'],
+     "parameter 'trajectory': got 'spiral', allowed: ellipse, circle, figure_eight"),
+    ('reference_publisher', None, ['semi_axes:=[3.0, .inf]'],
+     "parameter 'semi_axes': got [3.0, inf], allowed: an array of 2 finite numbers > 0"),
+    ('reference_publisher', None, ['direction:=0'],
+     "parameter 'direction': got 0, allowed: 1 (anticlockwise) or -1 (clockwise)"),
+]
+
+
+@pytest.mark.parametrize('name, file_text, overrides, expected', CASES,
+                         ids=[f'{c[0]}-{c[3].split(chr(39))[1]}' for c in CASES])
+def test_bad_parameter_exits_with_one_clear_line(tmp_path, name, file_text, overrides, expected):
+    args = []
+    if file_text is not None:
+        path = tmp_path / 'params.yaml'
+        path.write_text(file_text)
+        args += ['--params-file', str(path)]
+    for override in overrides:
+        args += ['-p', override]
+    with NodeProcess(name, *args) as process:
+        assert process.wait(timeout=30) == 2
+        lines = process.log().strip().splitlines()
+    assert lines == [f'{name}: {expected}']
+
+
+@pytest.mark.parametrize('path', sorted(CONFIG.glob('*.yaml')), ids=lambda p: p.name)
+def test_shipped_parameter_files_start_cleanly(path):
+    with NodeProcess('tracking_controller', '--params-file', str(path)) as process:
+        with pytest.raises(subprocess.TimeoutExpired):
+            process.wait(timeout=1.5)  # still running: it accepted the file
+        assert process.stop() == 0, process.log()
+
+
+def test_help_lists_parameters():
+    out = subprocess.run([executable('tracking_controller'), '--help'], capture_output=True,
+                         text=True, timeout=30)
+    assert out.returncode == 0
+    assert 'kanayama.k_theta (default 2.0, live)' in out.stdout
+    assert 'usage: ros2 run unicycle_tracking tracking_controller' in out.stdout

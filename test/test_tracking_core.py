@@ -1,0 +1,173 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+The ROS-free pieces the nodes wrap: reference sampling, tracking loop, model.
+
+Tolerances are rounding of the values involved unless stated.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from unicycle_tracking.core import se2, validation
+from unicycle_tracking.core.controllers import make_controller
+from unicycle_tracking.core.limits import (
+    CommandLimits, from_parameter, limit_command, saturate, ZERO)
+from unicycle_tracking.core.reference_buffer import ReferenceBuffer, ReferenceSample
+from unicycle_tracking.core.references import anchored_at, circle, Ellipse
+from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.tracking import Status, TrackingLoop
+from unicycle_tracking.core.unicycle_model import UnicycleModel
+
+
+def sample(reference, t):
+    pose = reference.pose(t)
+    u = reference.control_input(t)
+    return ReferenceSample(t, Pose(*(float(c) for c in pose)),
+                           UnicycleInput(float(u.omega), float(u.v)))
+
+
+def test_buffer_exact_sample_interpolation_and_propagation():
+    reference = circle(2.0, angular_frequency=0.5)
+    buffer = ReferenceBuffer()
+    for t in (0.0, 0.1, 0.2):
+        assert buffer.add(sample(reference, t))
+    assert buffer.at(0.1) == sample(reference, 0.1)
+    # A circle is a one-parameter subgroup orbit: geodesic interpolation and
+    # propagation with the held twist are exact for it.
+    for t in (0.05, 0.17, 0.35, -0.1):
+        got, want = buffer.at(t), sample(reference, t)
+        assert got.pose == pytest.approx(want.pose, abs=1e-12)
+        assert got.control_input == pytest.approx(want.control_input, abs=1e-12)
+    assert not buffer.add(sample(reference, 0.15))  # older than the newest: refused
+    buffer.clear()
+    assert buffer.at(0.0) is None
+
+
+def test_buffer_interpolation_on_the_ellipse_is_second_order():
+    reference = Ellipse()
+    errors = []
+    for dt in (0.02, 0.01):
+        buffer = ReferenceBuffer()
+        buffer.add(sample(reference, 1.0))
+        buffer.add(sample(reference, 1.0 + dt))
+        got, want = buffer.at(1.0 + dt / 2), reference.pose(1.0 + dt / 2)
+        errors.append(math.hypot(got.pose.x - want.x, got.pose.y - want.y))
+    assert 3.0 < errors[0] / errors[1] < 5.0
+
+
+def test_tracking_loop_equals_the_law_and_reports_diagnostics():
+    reference = Ellipse()
+    controller = make_controller('kanayama')
+    loop = TrackingLoop(controller)
+    ref = sample(reference, 2.0)
+    loop.add_reference(ref)
+    state = Pose(ref.pose.x + 0.5, ref.pose.y - 0.2, ref.pose.theta + 0.3)
+    out = loop.step(2.0, state)
+    assert out.status is Status.OK
+    assert out.command == controller.command(state, ref.pose, ref.control_input)
+    assert out.position_error == pytest.approx(math.hypot(0.5, 0.2))
+    assert out.heading_error == pytest.approx(0.3)
+    assert out.lyapunov > 0.0
+
+
+def test_tracking_loop_safe_outcomes():
+    reference = Ellipse()
+    loop = TrackingLoop(make_controller('spatial'), reference_timeout=0.5)
+    state = Pose(1.0, 2.0, 0.0)
+    assert loop.step(1.0, state).status is Status.NO_REFERENCE
+    loop.add_reference(sample(reference, 1.0))
+    assert loop.step(1.4, state).status is Status.OK
+    stale = loop.step(1.6, state)
+    assert stale.status is Status.STALE_REFERENCE and stale.command == ZERO
+    huge = Pose(1e308, 1e308, 0.0)
+    bad = loop.step(1.1, huge)
+    assert bad.status is Status.NON_FINITE and bad.command == ZERO
+    assert loop.odometry_goes_back(1.0)
+
+
+def test_tracking_loop_saturates_and_rejects_unknown_feedforward():
+    reference = Ellipse()
+    limits = CommandLimits(max_angular_speed=0.1, max_linear_speed=0.2)
+    loop = TrackingLoop(make_controller('spatial'), limits=limits)
+    loop.add_reference(sample(reference, 0.0))
+    out = loop.step(0.0, Pose(10.0, 10.0, 2.0))
+    assert abs(out.command.omega) <= 0.1 and abs(out.command.v) <= 0.2
+    with pytest.raises(ValueError, match='feedforward'):
+        TrackingLoop(make_controller('spatial'), feedforward='magic')
+
+
+def test_discrete_feedforward_in_the_loop_uses_the_next_sample():
+    reference = Ellipse()
+    loop = TrackingLoop(make_controller('spatial'), feedforward='discrete')
+    for t in (0.0, 0.01, 0.02):
+        loop.add_reference(sample(reference, t))
+    on_reference = Pose(*sample(reference, 0.0).pose)
+    loop.step(0.0, on_reference)  # first step: no odometry period yet
+    assert loop.reference_needed_until(0.01) == pytest.approx(0.02)
+    exact = Pose(*sample(reference, 0.01).pose)
+    out = loop.step(0.01, exact)
+    moved = se2.plus(exact, (0.01 * out.command.omega, 0.01 * out.command.v, 0.0))
+    target = reference.pose(0.02)
+    # With no error the held twist carries X_d(t) to X_d(t + dt) up to its
+    # dropped lateral part, O(dt^3) (core.feedforward).
+    assert math.hypot(moved.x - target.x, moved.y - target.y) < 1e-5
+
+
+def test_limits():
+    limits = CommandLimits(1.0, 2.0, 10.0, 100.0)
+    assert saturate(UnicycleInput(5.0, -9.0), limits) == (1.0, -2.0)
+    assert limit_command(UnicycleInput(1.0, 2.0), ZERO, 0.01, limits) == pytest.approx(
+        (0.1, 1.0))
+    assert from_parameter(0.0) == math.inf and from_parameter(3.0) == 3.0
+    with pytest.raises(ValueError):
+        from_parameter(-1.0)
+
+
+def test_model_holds_command_then_stops_after_timeout():
+    model = UnicycleModel(Pose(0.0, 0.0, 0.0), cmd_timeout=0.1)
+    model.set_command(UnicycleInput(0.0, 1.0), 0.0)
+    for k in range(10):
+        model.step(k * 0.01, 0.01)
+    assert model.pose.x == pytest.approx(0.1, abs=1e-12)
+    for k in range(10, 30):
+        model.step(k * 0.01, 0.01)
+    assert model.pose.x == pytest.approx(0.11, abs=1e-12)  # the step at t = 0.10 still moves
+    assert model.applied == ZERO
+
+
+def test_model_noise_only_in_the_measurement():
+    model = UnicycleModel(Pose(1.0, 2.0, 0.5), noise_std=(0.1, 0.1, 0.01), seed=3)
+    measured = model.measured_pose()
+    assert model.pose == Pose(1.0, 2.0, 0.5) and measured != model.pose
+
+
+def test_anchored_reference_starts_at_the_pose_and_keeps_its_input():
+    reference = Ellipse()
+    start = Pose(-4.0, 7.0, 2.0)
+    moved = anchored_at(reference, start)
+    assert moved.pose(0.0) == pytest.approx(start)
+    t = np.linspace(0.0, 5.0, 11)
+    assert np.allclose(moved.control_input(t).v, reference.control_input(t).v)
+    # rigid: distances between poses are preserved
+    a, b = moved.pose(t), reference.pose(t)
+    np.testing.assert_allclose(np.hypot(np.diff(a.x), np.diff(a.y)),
+                               np.hypot(np.diff(b.x), np.diff(b.y)), atol=1e-12)
+
+
+@pytest.mark.parametrize('check, value, ok', [
+    (validation.positive, 1, 1.0), (validation.positive, 0.0, None),
+    (validation.finite, math.inf, None), (validation.finite_array(2), [1, 2], [1.0, 2.0]),
+    (validation.finite_array(2), [1.0], None), (validation.finite_array(2), 'ab', None),
+    (validation.boolean, 1, None), (validation.one_of(('a', 'b')), 'c', None),
+    (validation.direction, -1, -1), (validation.direction, 2, None),
+    (validation.non_negative_array(3), [0, 1, 2], [0.0, 1.0, 2.0]),
+])
+def test_validation(check, value, ok):
+    if ok is None:
+        with pytest.raises(ValueError, match='allowed'):
+            check(value)
+    else:
+        assert check(value) == ok
