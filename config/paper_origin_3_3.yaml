@@ -1,12 +1,13 @@
 # The paper's Section 6.2 run with the ellipse centred at (3, 3), in lockstep
 # simulated time: p(0) = p_d(0) + (3, -2), theta(0) = theta_d(0) + pi/2.
-# The controller is one parameter, kept under /** so that a -p after the file
-# overrides it:  tracking_controller --ros-args --params-file THIS -p controller:=kanayama
+# The controller and the duration are kept under /** so that a -p after the file
+# overrides them:  tracking_controller --ros-args --params-file THIS -p controller:=kanayama
 # (ROS 2 stores -p values under /**, and a node-specific entry would win over them).
 /**:
   ros__parameters:
     use_sim_time: true
     controller: spatial
+    duration: 30.0  # simulated seconds, then the simulator exits
 
 reference_publisher:
   ros__parameters:
@@ -25,7 +26,6 @@ unicycle_simulator:
     publish_clock: true
     lockstep: true
     stamped_cmd_vel: true
-    duration: 30.0
 
 tracking_controller:
   ros__parameters:

@@ -1,82 +1,29 @@
 # Copyright 2026 The unicycle_tracking authors
 # Licensed under the Apache License, Version 2.0 (see LICENSE)
 """
-Helpers for the DDS tests: installed executables as processes, and a probe.
+Helpers for the DDS tests: a probe node, and the package's process helpers.
 
-:func:`executable` resolves ``ros2 run unicycle_tracking NAME`` the way
-ros2cli does: the package prefix from the ament index (AMENT_PREFIX_PATH),
-then ``<prefix>/lib/unicycle_tracking/NAME``, which must be executable.
-:class:`Probe` is an in-process rclpy node in a context of its own, spun in a
-background thread, that records what it subscribes to and can publish.
+Executables are resolved and run with :mod:`unicycle_tracking.processes`
+(the way ``ros2 run`` resolves them). :class:`Probe` is an in-process rclpy
+node in a context of its own, spun in a background thread, that records what
+it subscribes to and can publish.
 """
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
-import signal
-import subprocess
-import tempfile
 import threading
 import time
 from typing import Any, Callable
 
-from ament_index_python.packages import get_package_prefix
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from unicycle_tracking.processes import executable, NodeProcess  # noqa: F401 (re-exported)
 
-PACKAGE = 'unicycle_tracking'
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / 'config'
 KEEP_ALL = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
-
-
-def executable(name: str) -> str:
-    """Return the path ``ros2 run unicycle_tracking <name>`` would execute."""
-    path = Path(get_package_prefix(PACKAGE)) / 'lib' / PACKAGE / name
-    if not (path.is_file() and os.access(path, os.X_OK)):
-        raise FileNotFoundError(f'no executable {name!r} in {path.parent}')
-    return str(path)
-
-
-class NodeProcess:
-    """One installed executable running as its own process, output to a log file."""
-
-    def __init__(self, name: str, *ros_args: str) -> None:
-        self.name = name
-        self.log_file = tempfile.NamedTemporaryFile(prefix=f'{name}-', suffix='.log',
-                                                    delete=False)
-        self.process = subprocess.Popen([executable(name), '--ros-args', *ros_args],
-                                        stdout=self.log_file, stderr=subprocess.STDOUT)
-
-    def wait(self, timeout: float) -> int:
-        """Wait for the process to exit by itself; return its exit code."""
-        return self.process.wait(timeout=timeout)
-
-    def stop(self, signum: int = signal.SIGINT, timeout: float = 10.0) -> int:
-        """Send ``signum`` and wait for the exit code (kill after ``timeout``)."""
-        if self.process.poll() is None:
-            self.process.send_signal(signum)
-            try:
-                return self.process.wait(timeout=timeout)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait()
-                raise AssertionError(f'{self.name} ignored signal {signum}:\n{self.log()}')
-        return self.process.returncode
-
-    def log(self) -> str:
-        """Return everything the process printed."""
-        return Path(self.log_file.name).read_text()
-
-    def __enter__(self) -> 'NodeProcess':
-        return self
-
-    def __exit__(self, *exc: Any) -> None:
-        if self.process.poll() is None:
-            self.process.kill()
-            self.process.wait()
 
 
 class Probe:

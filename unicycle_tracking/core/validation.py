@@ -101,6 +101,22 @@ def text(value: Any) -> str:
     return value
 
 
+def text_array(value: Any) -> list[str]:
+    """Accept an array of non-empty strings."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or not all(
+            isinstance(item, str) and item for item in value):
+        raise ValueError('allowed: an array of non-empty strings')
+    return list(value)
+
+
+def optional_text_array(value: Any) -> list[str]:
+    """Accept an array of strings, dropping empty ones (an empty list is written [''])."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or not all(
+            isinstance(item, str) for item in value):
+        raise ValueError('allowed: an array of strings')
+    return [item for item in value if item]
+
+
 def integer(value: Any) -> int:
     """Any integer."""
     if isinstance(value, bool) or not isinstance(value, int):

@@ -44,7 +44,10 @@ class ParameterSpec:
     @property
     def descriptor(self) -> ParameterDescriptor:
         """Return the descriptor ``ros2 param describe`` shows."""
-        if isinstance(self.default, (list, tuple)):
+        if isinstance(self.default, (list, tuple)) and all(
+                isinstance(item, str) for item in self.default):
+            kind = ParameterType.PARAMETER_STRING_ARRAY
+        elif isinstance(self.default, (list, tuple)):
             kind = ParameterType.PARAMETER_DOUBLE_ARRAY
         else:
             kind = _TYPES[type(self.default)]

@@ -6,8 +6,11 @@ Run a node as an executable: ``--help``, bad parameters, signals, exit codes.
 * ``--help`` prints the node's description and its parameters (name,
   default, live or not, allowed values) and exits 0.
 * A bad parameter prints one line, ``<node>: parameter 'x': got ..., allowed:
-  ...``, and exits 2.
-* SIGINT and SIGTERM end the spin loop; the node's ``on_shutdown`` runs while
+  ...``, and exits 2; any other reason not to start (:class:`StartupError`,
+  e.g. an unreadable bag) prints one line and exits 1.
+* SIGINT and SIGTERM end the spin loop; a node that is ``busy`` (the recorder
+  with messages still queued) is spun on until it is done, for at most
+  ``DRAIN_TIMEOUT``; then its ``on_shutdown`` runs while
   the context is still valid (the tracking controller publishes a zero
   command there), then the node is destroyed and the process exits 0.
   rclpy's own handlers would shut the context down first, so they are not
@@ -19,9 +22,11 @@ from __future__ import annotations
 import signal
 import sys
 import threading
+import time
 from typing import Callable, Sequence
 
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
@@ -29,10 +34,21 @@ from rclpy.signals import SignalHandlerOptions
 from unicycle_tracking.ros.parameters import ParameterError, ParameterSpec
 
 
+DRAIN_TIMEOUT = 2.0  # s a node may keep working after a stop signal (recorder backlog)
+
+
+class StartupError(Exception):
+    """A node that cannot start for a reason other than a parameter (exit 1)."""
+
+
 class ManagedNode(Node):
     """A node the runner can stop: ``finished`` ends the loop, ``on_shutdown`` cleans up."""
 
     finished = False
+
+    def busy(self) -> bool:
+        """Return True while the node still has work that must not be cut (drained at stop)."""
+        return False
 
     def on_shutdown(self) -> None:
         """Last words while the context is valid; nothing by default."""
@@ -62,17 +78,24 @@ def run(name: str, factory: Callable[[], ManagedNode], description: str,
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except RCLError as error:  # unparsable --ros-args
+        print(f'{name}: {str(error).splitlines()[0]}', file=sys.stderr, flush=True)
+        return 2
     try:
         node = factory()
-    except ParameterError as error:
+    except (ParameterError, StartupError) as error:
         print(f'{name}: {error}', file=sys.stderr, flush=True)
         rclpy.try_shutdown()
-        return 2
+        return 2 if isinstance(error, ParameterError) else 1
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
         while not stop.is_set() and not node.finished and rclpy.ok():
+            executor.spin_once(timeout_sec=0.05)
+        drain_until = time.monotonic() + DRAIN_TIMEOUT
+        while node.busy() and time.monotonic() < drain_until:
             executor.spin_once(timeout_sec=0.05)
         node.on_shutdown()
     finally:

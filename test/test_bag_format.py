@@ -1,0 +1,132 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+The bag format without ROS: written by BagWriter, read by two independent readers.
+
+rosbags (through metadata.yaml) and mcap + mcap-ros2-support (straight from
+the MCAP file) must both read what was written, byte for byte, and agree
+with metadata.yaml. A bag cut short (a killed writer) is recovered up to its
+last complete chunk.
+"""
+
+from pathlib import Path
+
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+import numpy as np
+import pytest
+from rosbags.typesys import get_typestore, Stores
+from unicycle_tracking.bag.metadata import default_qos, TopicRecord
+from unicycle_tracking.bag.reader import Bag
+from unicycle_tracking.bag.recover import recover
+from unicycle_tracking.bag.writer import BagExists, BagWriter, type_hash
+import yaml
+
+STORE = get_typestore(Stores.ROS2_JAZZY)
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def odometry(i):
+    """Return a nav_msgs/Odometry (rosbags' class) stamped i * 10 ms, x = i."""
+    t = STORE.types
+    time = t['builtin_interfaces/msg/Time'](sec=i // 100, nanosec=(i % 100) * 10_000_000)
+    vec = t['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=0.0)
+    point = t['geometry_msgs/msg/Point'](x=float(i), y=0.0, z=0.0)
+    quat = t['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=0.0, w=1.0)
+    return t['nav_msgs/msg/Odometry'](
+        header=t['std_msgs/msg/Header'](stamp=time, frame_id='odom'), child_frame_id='base_link',
+        pose=t['geometry_msgs/msg/PoseWithCovariance'](
+            pose=t['geometry_msgs/msg/Pose'](position=point, orientation=quat),
+            covariance=np.zeros(36)),
+        twist=t['geometry_msgs/msg/TwistWithCovariance'](
+            twist=t['geometry_msgs/msg/Twist'](linear=vec, angular=vec), covariance=np.zeros(36)))
+
+
+def odometry_bytes(i):
+    return bytes(STORE.serialize_cdr(odometry(i), 'nav_msgs/msg/Odometry'))
+
+
+def write_bag(directory, count, chunk_size=4096, close=True):
+    writer = BagWriter(directory, chunk_size=chunk_size)
+    topic = writer.add_topic(TopicRecord('/odom', 'nav_msgs/msg/Odometry', [default_qos()]))
+    payloads = [odometry_bytes(i) for i in range(count)]
+    for i, data in enumerate(payloads):
+        writer.write(topic, data, 1_000_000_000 + i * 10_000_000)
+    if close:
+        writer.close()
+    else:
+        writer.flush()
+    return writer, payloads
+
+
+def read_with_mcap(directory):
+    (path,) = directory.glob('*.mcap')
+    with open(path, 'rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        header = reader.get_header()
+        out = [(channel.topic, message.log_time, message.data, decoded, schema, channel)
+               for schema, channel, message, decoded in reader.iter_decoded_messages()]
+    return header, out
+
+
+def assert_bag_readable(directory):
+    """Both readers read the bag; they agree with each other and with metadata.yaml."""
+    info = yaml.safe_load((directory / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['version'] == 9 and info['storage_identifier'] == 'mcap'
+    counts = {t['topic_metadata']['name']: t['message_count']
+              for t in info['topics_with_message_count']}
+    with Bag(directory) as bag:
+        via_rosbags = [(m.topic, m.log_time_ns, m.data) for m in bag.raw_messages()]
+        for name, topic in bag.topics.items():
+            assert topic.type_hash == type_hash(topic.msgtype)
+    header, via_mcap = read_with_mcap(directory)
+    assert header.profile == 'ros2'
+    for _, _, _, decoded, schema, channel in via_mcap:
+        assert schema.encoding == 'ros2msg' and channel.message_encoding == 'cdr'
+        assert channel.metadata['topic_type_hash'] == type_hash(schema.name)
+        assert yaml.safe_load(channel.metadata['offered_qos_profiles'])
+    assert sorted(via_rosbags) == sorted((t, lt, bytes(d)) for t, lt, d, *_ in via_mcap)
+    assert info['message_count'] == len(via_rosbags) == sum(counts.values())
+    for name, count in counts.items():
+        assert sum(1 for m in via_rosbags if m[0] == name) == count
+    return via_rosbags, via_mcap
+
+
+def test_written_bag_reads_identically_with_both_readers(tmp_path):
+    _, payloads = write_bag(tmp_path / 'bag', 500)
+    via_rosbags, via_mcap = assert_bag_readable(tmp_path / 'bag')
+    assert [m[2] for m in via_rosbags] == payloads  # byte for byte, in order
+    decoded = [entry[3] for entry in via_mcap]
+    assert [d.pose.pose.position.x for d in decoded[:3]] == [0.0, 1.0, 2.0]
+    assert decoded[-1].header.frame_id == 'odom'
+
+
+def test_existing_bag_is_not_overwritten(tmp_path):
+    write_bag(tmp_path / 'bag', 3)
+    with pytest.raises(BagExists):
+        BagWriter(tmp_path / 'bag')
+    BagWriter(tmp_path / 'bag', overwrite=True).close()
+
+
+@pytest.mark.parametrize('cut', [0.3, 0.6, 0.999])
+def test_recovery_of_an_unfinished_bag_keeps_every_complete_chunk(tmp_path, cut):
+    count, chunk_size = 2000, 8192
+    _, payloads = write_bag(tmp_path / 'bag', count, chunk_size=chunk_size, close=False)
+    # Like SIGKILL: no summary, no metadata.yaml, and the file cut at some byte.
+    (path,) = (tmp_path / 'bag').glob('*.mcap')
+    with open(path, 'r+b') as stream:
+        stream.truncate(int(path.stat().st_size * cut))
+    assert not (tmp_path / 'bag' / 'metadata.yaml').exists()
+    _, kept = recover(tmp_path / 'bag')
+    via_rosbags, _ = assert_bag_readable(tmp_path / 'bag')
+    assert [m[2] for m in via_rosbags] == payloads[:kept]  # a prefix, byte for byte
+    # Alike messages compress alike, so bytes are proportional to messages; the
+    # chunk that was cut (about chunk_size / message size messages) is lost.
+    per_chunk = chunk_size // len(payloads[0]) + 1
+    assert cut * count - 2 * per_chunk <= kept <= cut * count + per_chunk
+
+
+@pytest.mark.parametrize('bag', sorted(p.parent for p in (ROOT / 'bags').glob('*/metadata.yaml')),
+                         ids=lambda p: p.name)
+def test_shipped_bags_pass_both_readers(bag):
+    assert_bag_readable(bag)

@@ -1,0 +1,116 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+Recorder, experiment runner and replay with the installed executables over DDS.
+
+* experiment: a short lockstep run, twice: the same numbers both times; its
+  bag passes both readers and holds what the recorder says it received.
+* a failing node makes the run fail with that node's log.
+* record -> replay -> record gives the same messages, byte for byte, in order.
+* SIGTERM finishes the bag; SIGKILL leaves one that recover_bag repairs.
+"""
+
+import re
+import signal
+import subprocess
+import time
+
+import pytest
+from test_bag_format import assert_bag_readable
+
+from unicycle_tracking.bag.reader import Bag
+from unicycle_tracking.experiment import run_one, RunFailed, RunSpec
+from unicycle_tracking.processes import executable, NodeProcess
+
+pytestmark = pytest.mark.dds
+
+
+@pytest.fixture(scope='module')
+def experiment_runs(tmp_path_factory):
+    outputs = []
+    for attempt in range(2):
+        output = tmp_path_factory.mktemp(f'experiment{attempt}')
+        done = subprocess.run([executable('experiment'), '--output', str(output), '--origins',
+                               '3_3', '--controllers', 'ramsete', '--duration', '3'],
+                              capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stdout + done.stderr
+        outputs.append(output)
+    return outputs
+
+
+def test_experiment_is_deterministic_and_writes_its_outputs(experiment_runs):
+    first, second = ((o / 'summary.csv').read_text() for o in experiment_runs)
+    assert first == second and 'ramsete' in first
+    run = experiment_runs[0] / 'runs' / 'origin_3_3_ramsete'
+    assert (run / 'figure.png').stat().st_size > 10_000
+    assert (experiment_runs[0] / 'origin_3_3.png').stat().st_size > 10_000
+    assert (experiment_runs[0] / 'summary.md').read_text().startswith('| origin |')
+
+
+def test_experiment_bag_passes_both_readers_and_counts_match_the_recorder(experiment_runs):
+    run = experiment_runs[0] / 'runs' / 'origin_3_3_ramsete'
+    via_rosbags, _ = assert_bag_readable(run / 'bag')
+    log = (run / 'logs' / 'recorder.log').read_text()
+    received = int(re.search(r'wrote .* \((\d+) messages', log).group(1))
+    assert received == len(via_rosbags)
+    with Bag(run / 'bag') as bag:
+        topics = bag.topics
+    for topic in ('/odom', '/reference', '/cmd_vel', '/clock', '/tracking_error',
+                  '/tracking_error_metrics', '/reference_path'):
+        assert topics[topic].message_count > 0, topic
+    assert topics['/odom'].message_count >= 301  # 3 s at 100 Hz, step 0 maybe re-sent
+
+
+def test_a_node_that_dies_fails_the_run_with_its_log(tmp_path):
+    with pytest.raises(RunFailed, match="parameter 'controller': got 'pid'"):
+        run_one(RunSpec('3_3', 'pid', 1.0), tmp_path / 'run', lambda total: None)
+
+
+def test_record_replay_record_gives_the_same_messages(experiment_runs, tmp_path):
+    source = experiment_runs[0] / 'runs' / 'origin_3_3_ramsete' / 'bag'
+    with NodeProcess('recorder', '-p', f'output:={tmp_path / "again"}') as recorder:
+        time.sleep(1.0)  # the recorder subscribes as the replay's publishers appear
+        replay = subprocess.run([executable('replay'), str(source), '--rate', '5',
+                                 '--start-delay', '20'],
+                                capture_output=True, text=True, timeout=120)
+        assert replay.returncode == 0, replay.stderr
+        time.sleep(0.5)
+        assert recorder.stop() == 0, recorder.log()
+    with Bag(source) as a, Bag(tmp_path / 'again') as b:
+        assert set(a.topics) == set(b.topics), recorder.log()
+        for topic in a.topics:
+            original = [m.data for m in a.raw_messages([topic])]
+            again = [m.data for m in b.raw_messages([topic])]
+            assert again == original, topic
+
+
+def test_sigterm_finishes_the_bag_and_existing_output_is_refused(tmp_path):
+    with NodeProcess('reference_publisher') as publisher, \
+            NodeProcess('recorder', '-p', f'output:={tmp_path / "bag"}') as recorder:
+        time.sleep(2.0)
+        assert recorder.stop(signal.SIGTERM) == 0, recorder.log()
+        publisher.stop()
+    via_rosbags, _ = assert_bag_readable(tmp_path / 'bag')
+    assert len(via_rosbags) > 50
+    with NodeProcess('recorder', '-p', f'output:={tmp_path / "bag"}') as again:
+        assert again.wait(timeout=30) == 2
+        assert again.log().strip().splitlines() == [
+            f"recorder: parameter 'output': {tmp_path / 'bag'} exists; pass overwrite to "
+            'replace it']
+
+
+def test_sigkill_leaves_a_bag_that_recover_bag_repairs(tmp_path):
+    with NodeProcess('reference_publisher') as publisher, \
+            NodeProcess('recorder', '-p', f'output:={tmp_path / "bag"}', '-p',
+                        'chunk_size:=4096', '-p', 'flush_period:=0.2') as recorder:
+        time.sleep(3.0)
+        recorder.process.kill()
+        recorder.process.wait()
+        publisher.stop()
+    assert not (tmp_path / 'bag' / 'metadata.yaml').exists()
+    done = subprocess.run([executable('recover_bag'), str(tmp_path / 'bag')],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    kept = int(re.search(r'recovered (\d+) messages', done.stdout).group(1))
+    via_rosbags, _ = assert_bag_readable(tmp_path / 'bag')
+    assert kept == len(via_rosbags) > 100  # ~3 s at 100 Hz, less the last chunk

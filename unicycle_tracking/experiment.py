@@ -1,0 +1,249 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+experiment: run configurations end to end and turn the bags into figures.
+
+Each run starts the installed recorder, reference_publisher,
+unicycle_simulator and tracking_controller as separate processes (as a
+launch file would), in lockstep simulated time, for ``--duration``
+simulated seconds; stops them cleanly; then reads the bag back and writes
+the run's four-panel figure and metrics row. Per ellipse origin a figure
+compares the controllers (the paper's Figures 5 and 6), and a summary table
+(Markdown and CSV) lists every run. With no arguments: the paper's Section 6,
+both origins x every controller.
+
+Output (``--output``, default ``output/experiment``)::
+
+    runs/<origin>_<controller>/bag/       the rosbag2 MCAP bag
+    runs/<origin>_<controller>/figure.png the run's four panels, from the bag
+    runs/<origin>_<controller>/logs/      every node's output
+    <origin>.png                          the controllers compared, from the bags
+    summary.md, summary.csv               one row per run
+
+A run that fails (a node dies, a time-out) is reported with that node's log
+and makes the exit code 1; the runs that finished are kept. Runs are
+deterministic: the same configuration gives the same numbers.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+from pathlib import Path
+import shutil
+import sys
+import threading
+import time
+from typing import Callable, Sequence
+
+from unicycle_tracking.bag.reader import BagError
+from unicycle_tracking.bag.trajectory import trajectory_from_bag
+from unicycle_tracking.core.analysis import tracking_metrics
+from unicycle_tracking.core.controllers import CONTROLLERS
+from unicycle_tracking.core.paper import PAPER_CASES, PAPER_DURATION
+from unicycle_tracking.core.plotting import four_panel_figure
+from unicycle_tracking.core.report import markdown_table, write_tables
+from unicycle_tracking.processes import NodeProcess, share_file
+
+ORIGINS = {case.label.removeprefix('origin_'): case for case in PAPER_CASES}
+CONTROLLER_TOPICS = ('cmd_vel=geometry_msgs/msg/TwistStamped',
+                     'tracking_error=geometry_msgs/msg/PoseStamped',
+                     'tracking_error_metrics=geometry_msgs/msg/Vector3Stamped')
+START_TIMEOUT = 30.0  # s of wall time for the recorder to see odometry and reference
+
+
+class RunFailed(RuntimeError):
+    """A run that did not finish; the message carries the failing node's log."""
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One configuration: ellipse origin and controller."""
+
+    origin: str
+    controller: str
+    duration: float
+
+    @property
+    def label(self) -> str:
+        """Return the run's directory name."""
+        return f'origin_{self.origin}_{self.controller}'
+
+
+class ClockWatcher:
+    """Follow /clock in a background rclpy context, for progress reports."""
+
+    def __init__(self) -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rosgraph_msgs.msg import Clock
+        self.seconds = 0.0
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node('experiment_progress', context=self.context)
+        self.node.create_subscription(Clock, '/clock', self._on_clock, 10)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _on_clock(self, msg: object) -> None:
+        self.seconds = msg.clock.sec + msg.clock.nanosec * 1e-9
+
+    def _spin(self) -> None:
+        while self.context.ok():
+            try:
+                self.executor.spin_once(timeout_sec=0.1)
+            except Exception:
+                return
+
+    def close(self) -> None:
+        """Stop following the clock."""
+        import rclpy
+        rclpy.try_shutdown(context=self.context)
+        self.thread.join(timeout=2.0)
+        self.executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+
+
+def _wait_for_log(process: NodeProcess, texts: Sequence[str], others: Sequence[NodeProcess],
+                  timeout: float) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        log = process.log()
+        if all(text in log for text in texts):
+            return
+        for node in (process, *others):
+            if not node.running():
+                raise RunFailed(f'{node.name} exited with {node.process.returncode}:\n'
+                                f'{node.log()}')
+        time.sleep(0.05)
+    raise RunFailed(f'{process.name} did not report {texts} within {timeout} s:\n{process.log()}')
+
+
+def run_one(spec: RunSpec, directory: Path, report: Callable[[float], None]) -> Path:
+    """Run one configuration; return its bag directory (RunFailed on failure)."""
+    if directory.exists():
+        shutil.rmtree(directory)
+    logs = directory / 'logs'
+    bag = directory / 'bag'
+    params = str(share_file('config', f'paper_origin_{spec.origin}.yaml'))
+    duration = ['-p', f'duration:={spec.duration}']
+    recorder = NodeProcess('recorder', '-p', 'use_sim_time:=true', '-p', f'output:={bag}',
+                           '-p', f'topic_types:=[{",".join(CONTROLLER_TOPICS)}]', log_dir=logs)
+    processes = [recorder]
+    try:
+        processes.append(NodeProcess('reference_publisher', '--params-file', params,
+                                     log_dir=logs))
+        simulator = NodeProcess('unicycle_simulator', '--params-file', params, *duration,
+                                log_dir=logs)
+        processes.append(simulator)
+        # The simulator re-sends its first step until answered: once the recorder
+        # has it, starting the controller loses nothing.
+        _wait_for_log(recorder, ('first message on /odom', 'first message on /reference'),
+                      processes, START_TIMEOUT)
+        processes.append(NodeProcess('tracking_controller', '--params-file', params, '-p',
+                                     f'controller:={spec.controller}', log_dir=logs))
+        deadline = time.monotonic() + max(120.0, 20.0 * spec.duration)
+        while simulator.running():
+            for node in processes:
+                if not node.running():
+                    raise RunFailed(f'{node.name} exited with {node.process.returncode}:\n'
+                                    f'{node.log()}')
+            if time.monotonic() > deadline:
+                raise RunFailed(f'time-out: the run did not finish in {deadline} s')
+            report(spec.duration)
+            time.sleep(0.1)
+        if simulator.process.returncode != 0:
+            raise RunFailed(f'unicycle_simulator exited with {simulator.process.returncode}:\n'
+                            f'{simulator.log()}')
+        for node in processes[1:]:
+            if node.stop() != 0:
+                raise RunFailed(f'{node.name} exited with {node.process.returncode}:\n'
+                                f'{node.log()}')
+        time.sleep(0.3)  # let the last messages reach the recorder
+        if recorder.stop() != 0:
+            raise RunFailed(f'recorder exited with {recorder.process.returncode}:\n'
+                            f'{recorder.log()}')
+    finally:
+        for node in processes:
+            node.__exit__()
+    return bag
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog='experiment', description=__doc__.strip().split('\n')[0],
+        epilog='Example: experiment --origins 3_3 --controllers spatial kanayama --duration 10',
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument('--output', type=Path, default=Path('output/experiment'),
+                        help='directory for bags, figures and tables')
+    parser.add_argument('--origins', nargs='+', default=list(ORIGINS), choices=list(ORIGINS),
+                        help='ellipse origins (x_y)')
+    parser.add_argument('--controllers', nargs='+', default=sorted(CONTROLLERS),
+                        choices=sorted(CONTROLLERS), help='controllers to run')
+    parser.add_argument('--duration', type=float, default=PAPER_DURATION,
+                        help='simulated seconds per run')
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.duration <= 0:
+        build_parser().error('--duration must be positive')
+    from unicycle_tracking.ros.domain import isolate
+    domain = isolate()
+    specs = [RunSpec(o, c, args.duration) for o in args.origins for c in args.controllers]
+    print(f'{len(specs)} runs, {args.duration:g} s each, ROS_DOMAIN_ID={domain} (localhost)',
+          flush=True)
+    watcher = ClockWatcher()
+    rows, failures, finished = [], [], {}
+    try:
+        for index, spec in enumerate(specs, 1):
+            directory = args.output / 'runs' / spec.label
+            started = time.monotonic()
+            interactive = sys.stdout.isatty()
+
+            def report(total: float, spec: RunSpec = spec, index: int = index,
+                       started: float = started) -> None:
+                if interactive:
+                    elapsed = max(time.monotonic() - started, 1e-9)
+                    print(f'\r[{index}/{len(specs)}] {spec.label}: {watcher.seconds:5.1f}/'
+                          f'{total:g} s simulated, {watcher.seconds / elapsed:4.1f}x real time',
+                          end='', flush=True)
+            try:
+                bag = run_one(spec, directory, report)
+                run = trajectory_from_bag(bag)
+            except (RunFailed, BagError) as error:
+                print(f'\n[{index}/{len(specs)}] {spec.label}: FAILED\n{error}', flush=True)
+                failures.append(spec.label)
+                continue
+            wall = time.monotonic() - started
+            finished.setdefault(spec.origin, {})[spec.controller] = run
+            four_panel_figure({spec.controller: run}, f'{spec.label} (from its bag)',
+                              directory / 'figure.png')
+            metrics = tracking_metrics(run.t, run.state, run.reference, run.command)
+            rows.append({'origin': spec.origin, 'controller': spec.controller,
+                         **metrics.as_dict()})
+            print(f'\r[{index}/{len(specs)}] {spec.label}: done, {run.t[-1]:g} s simulated in '
+                  f'{wall:.1f} s ({run.t[-1] / wall:.1f}x real time), final position error '
+                  f'{metrics.final_position_error:.4g} m', flush=True)
+    finally:
+        watcher.close()
+    for origin, runs in finished.items():
+        path = four_panel_figure(runs, f'Ellipse centred at {ORIGINS[origin].origin} '
+                                 '(lockstep ROS runs, from the bags)',
+                                 args.output / f'origin_{origin}.png')
+        print(f'figure: {path}')
+    if rows:
+        md_path, csv_path = write_tables(rows, args.output / 'summary')
+        print(markdown_table(rows), end='')
+        print(f'tables: {md_path}, {csv_path}')
+    if failures:
+        print(f'{len(failures)} of {len(specs)} runs failed: {", ".join(failures)}')
+        return 1
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,150 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+recorder: record topics into a rosbag2 bag directory in MCAP storage.
+
+Subscribes serialized (raw): messages are written byte for byte as they
+arrived, stamped with their receive time on the node's clock (simulated
+time with ``use_sim_time``), into zstd-compressed chunks. Topics are found
+by discovery (their type and offered QoS come from the publishers); a hint
+``topic=pkg/msg/Type`` in ``topic_types`` subscribes before any
+publisher exists, so nothing published later is missed. Names are resolved like any
+topic name (relative ones under the node's namespace).
+
+On SIGINT/SIGTERM the recorder first takes the messages already queued for
+it (until none has come for 0.2 s, at most 2 s), then finishes the bag:
+summary, ``metadata.yaml`` with the message counts received. A bag left by
+SIGKILL keeps every complete chunk: ``recover_bag BAG`` rewrites it. An existing output directory is refused
+unless ``overwrite`` is true.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+from rclpy.clock import Clock, ClockType
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from unicycle_tracking.bag.metadata import TopicRecord
+from unicycle_tracking.bag.writer import BagExists, BagWriter, DEFAULT_CHUNK_SIZE
+from unicycle_tracking.core import validation
+from unicycle_tracking.ros.messages import message_class, qos_to_dict
+from unicycle_tracking.ros.parameters import declare, ParameterError, ParameterSpec
+from unicycle_tracking.ros.runner import ManagedNode, run
+
+DEFAULT_TOPICS = ['reference', 'reference_path', 'odom', 'cmd_vel', 'tracking_error',
+                  'tracking_error_metrics', '/clock']
+DISCOVERY_PERIOD = 0.1  # s of wall time
+QUIET_BEFORE_CLOSE = 0.2  # s without a message before a stopped recorder closes the bag
+
+SPECS = (
+    ParameterSpec('output', 'bag', 'bag directory to write', validation.text),
+    ParameterSpec('topics', DEFAULT_TOPICS, 'topics to record', validation.text_array),
+    ParameterSpec('topic_types', [''], 'optional hints topic=pkg/msg/Type to subscribe '
+                  'before the topic has publishers', validation.optional_text_array),
+    ParameterSpec('overwrite', False, 'replace an existing output directory',
+                  validation.boolean),
+    ParameterSpec('chunk_size', DEFAULT_CHUNK_SIZE, 'MCAP chunk size (bytes)',
+                  validation.integer),
+    ParameterSpec('flush_period', 1.0, 'push complete chunks to disk every this many s',
+                  validation.positive),
+)
+
+
+class Recorder(ManagedNode):
+    """Subscribe raw and write every message to the bag."""
+
+    def __init__(self) -> None:
+        super().__init__('recorder')
+        p = self.params = declare(self, SPECS)
+        try:
+            self.writer = BagWriter(p['output'], p['overwrite'], p['chunk_size'])
+        except BagExists as error:
+            raise ParameterError(f"parameter 'output': {error}") from None
+        self.wanted = [self.resolve_topic_name(t) for t in p['topics']]
+        self.records: dict[str, TopicRecord] = {}
+        self.last_message = -math.inf
+        for hint in p['topic_types']:
+            name, _, type_name = hint.partition('=')
+            if not name or self.resolve_topic_name(name) not in self.wanted:
+                raise ParameterError(f"parameter 'topic_types': got {hint!r}, allowed: "
+                                     'topic=pkg/msg/Type for a recorded topic')
+            try:
+                self.start_recording(self.resolve_topic_name(name), type_name, None)
+            except ValueError as error:
+                raise ParameterError(f"parameter 'topic_types': {error}") from None
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(DISCOVERY_PERIOD, self.discover, clock=steady)
+        self.create_timer(p['flush_period'], self.writer.flush, clock=steady)
+        self.get_logger().info(f'recording {", ".join(self.wanted)} into {p["output"]}')
+
+    def discover(self) -> None:
+        """Subscribe to wanted topics that have publishers."""
+        for name in self.wanted:
+            if name not in self.records:
+                infos = self.get_publishers_info_by_topic(name)
+                if infos:
+                    self.start_recording(name, infos[0].topic_type, infos)
+
+    def describe(self, name: str, type_name: str) -> TopicRecord:
+        """
+        Return the bag record of a topic: its type, offered QoS and type hash.
+
+        Taken from the publishers when the first message arrives, and kept:
+        the MCAP channel and metadata.yaml must carry the same description.
+        """
+        record = TopicRecord(name, type_name)
+        for info in self.get_publishers_info_by_topic(name):
+            profile = qos_to_dict(info.qos_profile)
+            if profile not in record.offered_qos_profiles:
+                record.offered_qos_profiles.append(profile)
+            if not record.type_description_hash and str(info.topic_type_hash):
+                record.type_description_hash = str(info.topic_type_hash)
+        return record
+
+    def start_recording(self, name: str, type_name: str, infos: list | None) -> None:
+        """Subscribe raw to ``name`` with a QoS every publisher can serve."""
+        msg_type = message_class(type_name)
+        reliable = infos is None or all(
+            i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in infos)
+        latched = infos is not None and all(
+            i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
+        qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST, depth=1000,
+            reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+        topic_ids: list[int] = []
+
+        def on_message(data: bytes) -> None:
+            now = self.get_clock().now().nanoseconds
+            if not topic_ids:
+                topic_ids.append(self.writer.add_topic(self.describe(name, type_name)))
+                self.get_logger().info(f'first message on {name}')
+            self.writer.write(topic_ids[0], data, now)
+            self.last_message = time.monotonic()
+
+        self.records[name] = TopicRecord(name, type_name)  # subscribed, nothing written yet
+        self.get_logger().debug(f'subscribed to {name} ({type_name})')
+        self.create_subscription(msg_type, name, on_message, qos, raw=True)
+
+    def busy(self) -> bool:
+        """Return True while messages still arrive (drain the queues before closing)."""
+        return time.monotonic() - self.last_message < QUIET_BEFORE_CLOSE
+
+    def on_shutdown(self) -> None:
+        """Finish the bag: summary and metadata.yaml."""
+        started = time.monotonic()
+        directory = self.writer.close()
+        counts = ', '.join(f'{r.name} {r.message_count}' for r in self.writer.topics)
+        self.get_logger().info(f'wrote {directory} ({self.writer.message_count} messages: '
+                               f'{counts}) in {time.monotonic() - started:.2f} s')
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run('recorder', Recorder, __doc__, SPECS, argv)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
