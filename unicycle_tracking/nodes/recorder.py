@@ -14,8 +14,8 @@ topic name (relative ones under the node's namespace).
 On SIGINT/SIGTERM the recorder first takes the messages already queued for
 it (until none has come for 0.2 s, at most 2 s), then finishes the bag:
 summary, ``metadata.yaml`` with the message counts received. A bag left by
-SIGKILL keeps every complete chunk: ``recover_bag BAG`` rewrites it. An existing output directory is refused
-unless ``overwrite`` is true.
+SIGKILL keeps every complete chunk: ``recover_bag BAG`` rewrites it. An
+existing output directory is refused unless ``overwrite`` is true.
 """
 
 from __future__ import annotations
