@@ -126,7 +126,7 @@ def test_recovery_of_an_unfinished_bag_keeps_every_complete_chunk(tmp_path, cut)
     assert cut * count - 2 * per_chunk <= kept <= cut * count + per_chunk
 
 
-@pytest.mark.parametrize('bag', sorted(p.parent for p in (ROOT / 'bags').glob('*/metadata.yaml')),
-                         ids=lambda p: p.name)
+@pytest.mark.parametrize('bag', sorted(p.parent for p in (ROOT / 'bags').rglob('metadata.yaml')),
+                         ids=lambda p: p.parent.name)
 def test_shipped_bags_pass_both_readers(bag):
     assert_bag_readable(bag)

@@ -81,12 +81,12 @@ class BagWriter:
         if topic.msgtype not in self._schemas:
             self._schemas[topic.msgtype] = self._mcap.register_schema(
                 topic.msgtype, 'ros2msg', message_definition(topic.msgtype).encode())
-        if not topic.msgtype_description_hash:
-            topic.msgtype_description_hash = type_hash(topic.msgtype)
+        if not topic.type_description_hash:
+            topic.type_description_hash = type_hash(topic.msgtype)
         self._channels.append(self._mcap.register_channel(
             topic.name, 'cdr', self._schemas[topic.msgtype],
             {'offered_qos_profiles': qos_to_yaml(topic.offered_qos_profiles),
-             'topic_type_hash': topic.msgtype_description_hash}))
+             'topic_type_hash': topic.type_description_hash}))
         self.topics.append(topic)
         return len(self.topics) - 1
 
