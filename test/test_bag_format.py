@@ -59,17 +59,26 @@ def write_bag(directory, count, chunk_size=4096, close=True):
     return writer, payloads
 
 
-def read_with_mcap(directory):
+def read_with_mcap(directory, decode_every=1):
+    """Read every record with mcap; decode every ``decode_every``-th message with mcap_ros2."""
     (path,) = directory.glob('*.mcap')
+    decoder = DecoderFactory()
+    decoders = {}
+    out = []
     with open(path, 'rb') as stream:
-        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        reader = make_reader(stream)
         header = reader.get_header()
-        out = [(channel.topic, message.log_time, message.data, decoded, schema, channel)
-               for schema, channel, message, decoded in reader.iter_decoded_messages()]
+        for i, (schema, channel, message) in enumerate(reader.iter_messages()):
+            decoded = None
+            if i % decode_every == 0:
+                if schema.id not in decoders:
+                    decoders[schema.id] = decoder.decoder_for(channel.message_encoding, schema)
+                decoded = decoders[schema.id](message.data)
+            out.append((channel.topic, message.log_time, message.data, decoded, schema, channel))
     return header, out
 
 
-def assert_bag_readable(directory):
+def assert_bag_readable(directory, decode_every=1):
     """Both readers read the bag; they agree with each other and with metadata.yaml."""
     info = yaml.safe_load((directory / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     assert info['version'] == 9 and info['storage_identifier'] == 'mcap'
@@ -79,9 +88,10 @@ def assert_bag_readable(directory):
         via_rosbags = [(m.topic, m.log_time_ns, m.data) for m in bag.raw_messages()]
         for name, topic in bag.topics.items():
             assert topic.type_hash == type_hash(topic.msgtype)
-    header, via_mcap = read_with_mcap(directory)
+    header, via_mcap = read_with_mcap(directory, decode_every)
     assert header.profile == 'ros2'
-    for _, _, _, decoded, schema, channel in via_mcap:
+    channels = {channel.id: (schema, channel) for *_, schema, channel in via_mcap}
+    for schema, channel in channels.values():
         assert schema.encoding == 'ros2msg' and channel.message_encoding == 'cdr'
         assert channel.metadata['topic_type_hash'] == type_hash(schema.name)
         assert yaml.safe_load(channel.metadata['offered_qos_profiles'])
@@ -129,4 +139,8 @@ def test_recovery_of_an_unfinished_bag_keeps_every_complete_chunk(tmp_path, cut)
 @pytest.mark.parametrize('bag', sorted(p.parent for p in (ROOT / 'bags').rglob('metadata.yaml')),
                          ids=lambda p: p.parent.name)
 def test_shipped_bags_pass_both_readers(bag):
-    assert_bag_readable(bag)
+    # Every record read by both; every 50th message also decoded by mcap_ros2 (all
+    # 18,000 would take most of a minute a bag in pure Python).
+    _, via_mcap = assert_bag_readable(bag, decode_every=50)
+    decoded = [entry[3] for entry in via_mcap if entry[3] is not None]
+    assert len(decoded) >= len(via_mcap) // 50

@@ -19,6 +19,7 @@ Run a node as an executable: ``--help``, bad parameters, signals, exit codes.
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import threading
@@ -52,6 +53,19 @@ class ManagedNode(Node):
 
     def on_shutdown(self) -> None:
         """Last words while the context is valid; nothing by default."""
+
+
+def _make_executor() -> object:
+    """
+    Return the executor: SingleThreadedExecutor, or rclpy's EventsExecutor.
+
+    ``UNICYCLE_TRACKING_EXECUTOR=events`` selects the experimental
+    EventsExecutor (benchmark 3 compares both; README says which is kept).
+    """
+    if os.environ.get('UNICYCLE_TRACKING_EXECUTOR') == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    return SingleThreadedExecutor()
 
 
 def help_text(name: str, description: str, specs: Sequence[ParameterSpec]) -> str:
@@ -89,7 +103,7 @@ def run(name: str, factory: Callable[[], ManagedNode], description: str,
         print(f'{name}: {error}', file=sys.stderr, flush=True)
         rclpy.try_shutdown()
         return 2 if isinstance(error, ParameterError) else 1
-    executor = SingleThreadedExecutor()
+    executor = _make_executor()
     executor.add_node(node)
     try:
         while not stop.is_set() and not node.finished and rclpy.ok():

@@ -31,14 +31,8 @@ from unicycle_tracking.core.se2 import FloatArray, Pose, UnicycleInput
 
 
 def spatial_correction(state: Pose, reference: Pose, m: Any = math) -> UnicycleInput:
-    """u_tilde of eq. (u_tilde) with K = I, component form (floats or arrays)."""
-    theta_e = state.theta - reference.theta
-    c, s = m.cos(theta_e), m.sin(theta_e)
-    w_x = c * state.x + s * state.y - reference.x
-    w_y = -s * state.x + c * state.y - reference.y
-    omega = -2.0 * s - (reference.y * w_x - reference.x * w_y)
-    v = -(m.cos(reference.theta) * w_x + m.sin(reference.theta) * w_y)
-    return UnicycleInput(omega, v)
+    """Return u_tilde of eq. (u_tilde) with K = I, component form (floats or arrays)."""
+    return SpatialController().command(state, reference, UnicycleInput(0.0, 0.0), m)
 
 
 def spatial_correction_matrix(X: Any, X_d: Any) -> FloatArray:
@@ -75,9 +69,16 @@ class SpatialController(Controller):
 
     def command(self, state: Pose, reference: Pose, reference_input: UnicycleInput,
                 m: Any = math) -> UnicycleInput:
+        # Component form of eq. (u_tilde), written out here: this is the hot path
+        # of the controller node (benchmark 1 holds it near bare arithmetic).
         ox, oy = self.error_origin
-        correction = spatial_correction(Pose(state.x - ox, state.y - oy, state.theta),
-                                        Pose(reference.x - ox, reference.y - oy,
-                                             reference.theta), m)
-        return UnicycleInput(reference_input.omega + self.k_omega * correction.omega,
-                             reference_input.v + self.k_v * correction.v)
+        x, y, theta = state
+        x_d, y_d, theta_d = reference
+        x, y, x_d, y_d = x - ox, y - oy, x_d - ox, y_d - oy
+        theta_e = theta - theta_d
+        c, s = m.cos(theta_e), m.sin(theta_e)
+        w_x = c * x + s * y - x_d  # w = R_E^T p_E = R_E^T p - p_d
+        w_y = -s * x + c * y - y_d
+        return UnicycleInput(
+            reference_input[0] - self.k_omega * (2.0 * s + y_d * w_x - x_d * w_y),
+            reference_input[1] - self.k_v * (m.cos(theta_d) * w_x + m.sin(theta_d) * w_y))
