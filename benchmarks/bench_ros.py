@@ -143,3 +143,162 @@ def loop_latency(cycles: int) -> list[Row]:
                 f'p99 {p99 / b99:.2f}x echo', 'p99 <= 1.3x echo; 0 missed at 1 kHz',
                 verdict(goal_ok)))
     return rows
+
+
+def _echo_round_trips(steps: int) -> float:
+    """Return the wall seconds of ``steps`` strictly sequential odometry -> echo round trips."""
+    process = subprocess.Popen([sys.executable, str(HERE / 'echo_node.py')],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    driver = Driver()
+    try:
+        driver.wait_matched()
+        time.sleep(0.5)
+        base = 2_000_000_000_000
+        start = time.perf_counter()
+        for k in range(steps):
+            stamp = base + k
+            driver.send(stamp)
+            while stamp not in driver.latency:
+                driver.executor.spin_once(timeout_sec=0.01)
+        return time.perf_counter() - start
+    finally:
+        driver.close()
+        process.send_signal(signal.SIGINT)
+        process.wait(timeout=20)
+
+
+def lockstep_speed() -> list[Row]:
+    from unicycle_tracking.experiment import ClockWatcher, run_one, RunSpec
+    watcher = ClockWatcher()
+    marks: dict[str, float] = {}
+
+    def report(total: float) -> None:
+        if watcher.seconds > 0.0 and 'start' not in marks:
+            marks['start'] = (time.perf_counter(), watcher.seconds)
+        marks['last'] = (time.perf_counter(), watcher.seconds)
+
+    with tempfile.TemporaryDirectory() as directory:
+        run_one(RunSpec('3_3', 'spatial', 30.0), Path(directory) / 'run', report)
+    watcher.close()
+    (t0, s0), (t1, s1) = marks['start'], marks['last']
+    factor = (s1 - s0) / (t1 - t0)
+    floor = 30.0 / _echo_round_trips(3000)
+    return [Row('4. lockstep speed, paper run 30 s at 100 Hz, 3 nodes + recorder',
+                f'{factor:.1f}x real time', f'{floor:.1f}x (one echo round trip a step)',
+                f'{factor / floor:.2f} of the floor', '>= 10x real time',
+                verdict(factor >= 10))]
+
+
+def recorder_throughput(count: int = 20000) -> list[Row]:
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rclpy.serialization import serialize_message
+    sample = serialize_message(odometry_msg(0, 'odom', 'base_link', Pose(1.0, 2.0, 0.3),
+                                            UnicycleInput(0.1, 1.0)))
+    with tempfile.TemporaryDirectory() as directory:
+        start = time.perf_counter()
+        with Writer(Path(directory) / 'direct', version=9,
+                    storage_plugin=StoragePlugin.MCAP) as writer:
+            from rosbags.typesys import get_typestore, Stores
+            connection = writer.add_connection('/odom', 'nav_msgs/msg/Odometry',
+                                               typestore=get_typestore(Stores.ROS2_JAZZY))
+            for i in range(count):
+                writer.write(connection, i, sample)
+        direct = count / (time.perf_counter() - start)
+        best = 0.0
+        results = []
+        for rate in (1000, 2000, 5000, 10000, 20000):
+            bag = Path(directory) / f'rate{rate}'
+            n = min(count, rate * 3)
+            with NodeProcess('recorder', '-p', f'output:={bag}', '-p',
+                             'topics:=[odom]') as recorder:
+                driver = Driver()
+                deadline = time.monotonic() + 20
+                while not driver.odom.get_subscription_count() and time.monotonic() < deadline:
+                    driver.executor.spin_once(timeout_sec=0.05)
+                time.sleep(0.5)
+                period, begin = 1.0 / rate, time.perf_counter()
+                for k in range(n):
+                    while time.perf_counter() < begin + k * period:
+                        pass
+                    driver.odom.publish(odometry_msg(k, 'odom', 'base_link', Pose(1.0, 2.0, 0.3),
+                                                     UnicycleInput(0.1, 1.0)))
+                achieved = n / (time.perf_counter() - begin)
+                driver.odom.wait_for_all_acked()
+                driver.close()
+                recorder.stop()
+            from unicycle_tracking.bag.reader import Bag
+            with Bag(bag) as reader:
+                got = reader.message_count
+            results.append(f'{achieved:.0f}/s: {got}/{n}')
+            if got == n:
+                best = max(best, achieved)
+    return [Row('5. recorder, Odometry without loss', f'{best:.0f} msg/s kept ('
+                + '; '.join(results) + ')', f'{direct:.0f} msg/s rosbags writer, direct',
+                f'{best / direct:.2f} of direct', '(reported)', '-')]
+
+
+def _cpu_seconds(pid: int) -> float:
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def fleet(sizes: tuple[int, ...] = (1, 5, 10), window: float = 10.0) -> list[Row]:
+    from unicycle_tracking.core.reference_buffer import ReferenceBuffer
+    from unicycle_tracking.core.references import Ellipse
+    from unicycle_tracking.ros.conversions import read_odometry, read_reference
+    rows = []
+    for n in sizes:
+        processes, names = [], [f'robot{i}' for i in range(n)]
+        for i, ns in enumerate(names):
+            origin = (12.0 * (i % 10), 12.0 * (i // 10))
+            start = Ellipse(origin=origin).pose(0.0)
+            initial = f'[{float(start.x) + 0.5}, {float(start.y) - 0.3}, {float(start.theta)}]'
+            r = ['-r', f'__ns:=/{ns}']
+            processes += [NodeProcess('reference_publisher', *r, '-p', f'origin:={list(origin)}'),
+                          NodeProcess('unicycle_simulator', *r, '-p', f'initial_pose:={initial}'),
+                          NodeProcess('tracking_controller', *r, '-p', 'controller:=kanayama')]
+        context = rclpy.Context()
+        rclpy.init(context=context)
+        node = rclpy.create_node('fleet_probe', context=context)
+        odom = {ns: [] for ns in names}
+        refs = {ns: [] for ns in names}
+        for ns in names:
+            node.create_subscription(Odometry, f'/{ns}/odom', odom[ns].append, KEEP_ALL)
+            node.create_subscription(Odometry, f'/{ns}/reference', refs[ns].append, KEEP_ALL)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        stop = threading.Event()
+        thread = threading.Thread(target=lambda: [executor.spin_once(timeout_sec=0.05)
+                                                  for _ in iter(stop.is_set, True)], daemon=True)
+        thread.start()
+        time.sleep(8.0 + 0.3 * n)  # start-up and convergence
+        cpu0 = sum(_cpu_seconds(p.process.pid) for p in processes)
+        counts0 = {ns: len(odom[ns]) for ns in names}
+        time.sleep(window)
+        cpu1 = sum(_cpu_seconds(p.process.pid) for p in processes)
+        counts1 = {ns: len(odom[ns]) for ns in names}
+        stop.set()
+        thread.join(timeout=2)
+        for p in processes:
+            p.stop()
+        executor.shutdown(timeout_sec=1)
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        converged = 0
+        for ns in names:
+            buffer = ReferenceBuffer(horizon=math.inf)
+            for msg in refs[ns]:
+                buffer.add(read_reference(msg, 'odom'))
+            last = [read_odometry(m, 'odom', 'base_link') for m in odom[ns][-50:]]
+            if buffer.latest and last and max(
+                    math.hypot(p.x - buffer.at(t).pose.x, p.y - buffer.at(t).pose.y)
+                    for t, p, _ in last) < 0.1:
+                converged += 1
+        expected = 100.0 * window
+        missed = sum(max(0.0, expected - (counts1[ns] - counts0[ns])) for ns in names)
+        rows.append(Row(f'6. fleet of {n} robot(s), real time, 100 Hz',
+                        f'{converged}/{n} converged, CPU {100 * (cpu1 - cpu0) / window / n:.0f}% '
+                        f'of a core per robot', f'{expected:.0f} odometry per robot expected',
+                        f'{missed / (expected * n):.1%} missed', 'all converge, none missed',
+                        verdict(converged == n and missed == 0)))
+    return rows

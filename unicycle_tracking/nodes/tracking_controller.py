@@ -284,7 +284,8 @@ class TrackingController(ManagedNode):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run('tracking_controller', TrackingController, __doc__, SPECS, argv)
+    return run('tracking_controller', TrackingController, __doc__, SPECS, argv,
+               executor='events')
 
 
 if __name__ == '__main__':

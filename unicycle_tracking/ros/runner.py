@@ -55,14 +55,16 @@ class ManagedNode(Node):
         """Last words while the context is valid; nothing by default."""
 
 
-def _make_executor() -> object:
+def _make_executor(default: str) -> object:
     """
-    Return the executor: SingleThreadedExecutor, or rclpy's EventsExecutor.
+    Return the executor: ``single_threaded`` or rclpy's experimental ``events``.
 
-    ``UNICYCLE_TRACKING_EXECUTOR=events`` selects the experimental
-    EventsExecutor (benchmark 3 compares both; README says which is kept).
+    ``UNICYCLE_TRACKING_EXECUTOR`` overrides the node's default. Benchmark 3:
+    with the EventsExecutor the controller's p99 latency at 1 kHz is 1.02x a
+    bare echo node's with no missed cycle, against 4.8x and missed cycles with
+    the SingleThreadedExecutor, so the tracking controller uses it.
     """
-    if os.environ.get('UNICYCLE_TRACKING_EXECUTOR') == 'events':
+    if os.environ.get('UNICYCLE_TRACKING_EXECUTOR', default) == 'events':
         from rclpy.experimental import EventsExecutor
         return EventsExecutor()
     return SingleThreadedExecutor()
@@ -82,7 +84,8 @@ def help_text(name: str, description: str, specs: Sequence[ParameterSpec]) -> st
 
 
 def run(name: str, factory: Callable[[], ManagedNode], description: str,
-        specs: Sequence[ParameterSpec], argv: Sequence[str] | None = None) -> int:
+        specs: Sequence[ParameterSpec], argv: Sequence[str] | None = None,
+        executor: str = 'single_threaded') -> int:
     """Run the node built by ``factory`` until a signal or ``finished``; return the exit code."""
     argv = list(sys.argv if argv is None else argv)
     own = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
@@ -103,17 +106,17 @@ def run(name: str, factory: Callable[[], ManagedNode], description: str,
         print(f'{name}: {error}', file=sys.stderr, flush=True)
         rclpy.try_shutdown()
         return 2 if isinstance(error, ParameterError) else 1
-    executor = _make_executor()
-    executor.add_node(node)
+    spinner = _make_executor(executor)
+    spinner.add_node(node)
     try:
         while not stop.is_set() and not node.finished and rclpy.ok():
-            executor.spin_once(timeout_sec=0.05)
+            spinner.spin_once(timeout_sec=0.05)
         drain_until = time.monotonic() + DRAIN_TIMEOUT
         while node.busy() and time.monotonic() < drain_until:
-            executor.spin_once(timeout_sec=0.05)
+            spinner.spin_once(timeout_sec=0.05)
         node.on_shutdown()
     finally:
-        executor.remove_node(node)
+        spinner.remove_node(node)
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
