@@ -76,7 +76,8 @@ def sinc(a: Any, m: Any = np) -> Any:
     """sin(a)/a, exactly 1 at a = 0 (``m`` is ``math`` or ``numpy``)."""
     if m is math:
         return math.sin(a) / a if a != 0.0 else 1.0
-    return np.sinc(np.asarray(a) / np.pi)
+    a = np.asarray(a, dtype=float)
+    return np.divide(np.sin(a), a, out=np.ones_like(a), where=a != 0.0)
 
 
 def _left_jacobian(theta: FloatArray) -> FloatArray:
