@@ -17,9 +17,9 @@ from __future__ import annotations
 import math
 import time
 
+from benchmarks.timing import per_call, Row, verdict
 import numpy as np
 
-from benchmarks.timing import per_call, Row, verdict
 from unicycle_tracking.core import se2
 from unicycle_tracking.core.controllers import make_controller
 from unicycle_tracking.core.controllers.spatial import spatial_correction_matrix
@@ -29,7 +29,7 @@ from unicycle_tracking.core.simulation import simulate
 
 
 def bare_component_law(x, y, th, xd, yd, thd, omega_d, v_d):
-    """The component form as plain float arithmetic, nothing else."""
+    """Compute the component form as plain float arithmetic, nothing else."""
     c, s = math.cos(th - thd), math.sin(th - thd)
     wx = c * x + s * y - xd
     wy = -s * x + c * y - yd

@@ -22,19 +22,18 @@ import signal
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 
+from benchmarks.timing import Row, verdict
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
 import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-from benchmarks.timing import Row, verdict
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
 from unicycle_tracking.processes import executable, NodeProcess
+from unicycle_tracking.ros.background import BackgroundNode
 from unicycle_tracking.ros.conversions import odometry_msg, to_nanoseconds
 
 HERE = Path(__file__).resolve().parent
@@ -168,8 +167,8 @@ def _echo_round_trips(steps: int) -> float:
 
 
 def lockstep_speed() -> list[Row]:
-    from unicycle_tracking.experiment import ClockWatcher, run_one, RunSpec
-    watcher = ClockWatcher()
+    from unicycle_tracking.experiment import clock_watcher, run_one, RunSpec
+    watcher = clock_watcher()
     marks: dict[str, float] = {}
 
     def report(total: float) -> None:
@@ -257,33 +256,22 @@ def fleet(sizes: tuple[int, ...] = (1, 5, 10), window: float = 10.0) -> list[Row
             processes += [NodeProcess('reference_publisher', *r, '-p', f'origin:={list(origin)}'),
                           NodeProcess('unicycle_simulator', *r, '-p', f'initial_pose:={initial}'),
                           NodeProcess('tracking_controller', *r, '-p', 'controller:=kanayama')]
-        context = rclpy.Context()
-        rclpy.init(context=context)
-        node = rclpy.create_node('fleet_probe', context=context)
+        probe = BackgroundNode('fleet_probe')
         odom = {ns: [] for ns in names}
         refs = {ns: [] for ns in names}
         for ns in names:
-            node.create_subscription(Odometry, f'/{ns}/odom', odom[ns].append, KEEP_ALL)
-            node.create_subscription(Odometry, f'/{ns}/reference', refs[ns].append, KEEP_ALL)
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(node)
-        stop = threading.Event()
-        thread = threading.Thread(target=lambda: [executor.spin_once(timeout_sec=0.05)
-                                                  for _ in iter(stop.is_set, True)], daemon=True)
-        thread.start()
+            probe.node.create_subscription(Odometry, f'/{ns}/odom', odom[ns].append, KEEP_ALL)
+            probe.node.create_subscription(Odometry, f'/{ns}/reference', refs[ns].append,
+                                           KEEP_ALL)
         time.sleep(8.0 + 0.3 * n)  # start-up and convergence
         cpu0 = sum(_cpu_seconds(p.process.pid) for p in processes)
         counts0 = {ns: len(odom[ns]) for ns in names}
         time.sleep(window)
         cpu1 = sum(_cpu_seconds(p.process.pid) for p in processes)
         counts1 = {ns: len(odom[ns]) for ns in names}
-        stop.set()
-        thread.join(timeout=2)
+        probe.close()
         for p in processes:
             p.stop()
-        executor.shutdown(timeout_sec=1)
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
         converged = 0
         for ns in names:
             buffer = ReferenceBuffer(horizon=math.inf)

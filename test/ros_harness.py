@@ -12,42 +12,24 @@ it subscribes to and can publish.
 from __future__ import annotations
 
 from pathlib import Path
-import threading
 import time
 from typing import Any, Callable
 
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from unicycle_tracking.processes import executable, NodeProcess  # noqa: F401 (re-exported)
+from unicycle_tracking.ros.background import BackgroundNode
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / 'config'
 KEEP_ALL = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
 
 
-class Probe:
-    """An rclpy node in its own context, spun in a thread: records and publishes."""
+class Probe(BackgroundNode):
+    """A background node that records what it subscribes to and can publish."""
 
-    def __init__(self, name: str = 'probe', use_sim_time: bool = False) -> None:
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node(name, context=self.context)
-        if use_sim_time:
-            self.node.set_parameters([rclpy.parameter.Parameter('use_sim_time', value=True)])
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self.lock = threading.Lock()
+    def __init__(self, name: str = 'probe') -> None:
+        super().__init__(name)
         self.received: dict[str, list[Any]] = {}
-        self.thread = threading.Thread(target=self._spin, daemon=True)
-        self.thread.start()
-
-    def _spin(self) -> None:
-        while self.context.ok():
-            try:
-                self.executor.spin_once(timeout_sec=0.05)
-            except Exception:  # context shut down under us
-                return
 
     def record(self, msg_type: Any, topic: str, qos: Any = KEEP_ALL) -> list[Any]:
         """Subscribe to ``topic``; return the (growing) list of received messages."""
@@ -71,16 +53,3 @@ class Probe:
                 return
             time.sleep(0.01)
         raise AssertionError(f'timed out after {timeout} s waiting for {what}')
-
-    def close(self) -> None:
-        """Destroy the node and shut the context down."""
-        self.executor.shutdown(timeout_sec=1.0)
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
-        self.thread.join(timeout=2.0)
-
-    def __enter__(self) -> 'Probe':
-        return self
-
-    def __exit__(self, *exc: Any) -> None:
-        self.close()

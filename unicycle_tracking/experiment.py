@@ -32,7 +32,6 @@ from dataclasses import dataclass
 from pathlib import Path
 import shutil
 import sys
-import threading
 import time
 from typing import Callable, Sequence
 
@@ -70,40 +69,19 @@ class RunSpec:
         return f'origin_{self.origin}_{self.controller}'
 
 
-class ClockWatcher:
-    """Follow /clock in a background rclpy context, for progress reports."""
+def clock_watcher() -> object:
+    """Return a background node that keeps the latest /clock in ``seconds``."""
+    from rosgraph_msgs.msg import Clock
 
-    def __init__(self) -> None:
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-        from rosgraph_msgs.msg import Clock
-        self.seconds = 0.0
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node('experiment_progress', context=self.context)
-        self.node.create_subscription(Clock, '/clock', self._on_clock, 10)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self.thread = threading.Thread(target=self._spin, daemon=True)
-        self.thread.start()
+    from unicycle_tracking.ros.background import BackgroundNode
 
-    def _on_clock(self, msg: object) -> None:
-        self.seconds = msg.clock.sec + msg.clock.nanosec * 1e-9
+    watcher = BackgroundNode('experiment_progress')
+    watcher.seconds = 0.0
 
-    def _spin(self) -> None:
-        while self.context.ok():
-            try:
-                self.executor.spin_once(timeout_sec=0.1)
-            except Exception:
-                return
-
-    def close(self) -> None:
-        """Stop following the clock."""
-        import rclpy
-        rclpy.try_shutdown(context=self.context)
-        self.thread.join(timeout=2.0)
-        self.executor.shutdown(timeout_sec=1.0)
-        self.node.destroy_node()
+    def on_clock(msg: Clock) -> None:
+        watcher.seconds = msg.clock.sec + msg.clock.nanosec * 1e-9
+    watcher.node.create_subscription(Clock, '/clock', on_clock, 10)
+    return watcher
 
 
 def _wait_for_log(process: NodeProcess, texts: Sequence[str], others: Sequence[NodeProcess],
@@ -196,7 +174,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     specs = [RunSpec(o, c, args.duration) for o in args.origins for c in args.controllers]
     print(f'{len(specs)} runs, {args.duration:g} s each, ROS_DOMAIN_ID={domain} (localhost)',
           flush=True)
-    watcher = ClockWatcher()
+    watcher = clock_watcher()
     rows, failures, finished = [], [], {}
     try:
         for index, spec in enumerate(specs, 1):

@@ -25,7 +25,9 @@ Time modes:
   use TwistStamped where that matters). Runs are deterministic and as fast as
   the nodes answer.
 
-With ``duration`` > 0 the node exits 0 once that much time has been simulated.
+With ``duration`` > 0 the node exits 0 once that much time has been simulated,
+after reliable subscribers have acknowledged the last odometry (at most 2 s),
+so a recorder has the final step.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ import time
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from unicycle_tracking.core import validation
@@ -48,6 +51,7 @@ from unicycle_tracking.ros.parameters import declare, ParameterError, ParameterS
 from unicycle_tracking.ros.runner import ManagedNode, run
 
 RESEND_AFTER = 1.0  # s of wall time without an answer in lockstep
+ACK_TIMEOUT = 2.0  # s to wait at exit for subscribers to acknowledge the last messages
 
 SPECS = (
     ParameterSpec('initial_pose', [0.0, 0.0, 0.0], '[x (m), y (m), theta (rad)] at start',
@@ -164,6 +168,14 @@ class UnicycleSimulator(ManagedNode):
             self.last_sent = time.monotonic()
         else:
             self.model.set_command(command, self.now_ns() * 1e-9)
+
+    def on_shutdown(self) -> None:
+        """Let reliable subscribers (a recorder) acknowledge the last odometry and clock."""
+        publishers = [self.odom_publisher]
+        if self.params['publish_clock']:
+            publishers.append(self.clock_publisher)
+        for publisher in publishers:
+            publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))
 
     def resend_if_unanswered(self) -> None:
         """Lockstep: re-send the current instant when nobody answered it."""
