@@ -83,10 +83,11 @@ class Rig:
 
 
 @pytest.fixture
-def rig(request):
-    args = getattr(request, 'param', ())
+def rig():
+    # A generous odom_timeout, so that a loaded machine does not put watchdog zeros
+    # among the answers; the watchdog test shortens it live.
     with Probe() as probe, NodeProcess('tracking_controller', '-p', 'wait_for_reference:=true',
-                                       '-p', 'odom_timeout:=0.3', *args) as node:
+                                       '-p', 'odom_timeout:=5.0') as node:
         yield Rig(probe, node)
 
 
@@ -101,6 +102,7 @@ def test_command_equals_the_core_law(rig, name):
 
 
 def test_stale_odometry_gives_zero_then_resumes(rig):
+    assert rig.set_parameter('odom_timeout', 0.3).successful
     assert rig.step(50 * SECOND) != (0.0, 0.0)
     count = len(rig.commands)
     rig.probe.wait_for(lambda: len(rig.commands) > count + 3, 3, 'watchdog zeros')
