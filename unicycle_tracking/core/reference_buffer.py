@@ -85,6 +85,9 @@ class ReferenceBuffer:
         if not self._samples:
             return None
         samples = self._samples
+        newest = samples[-1]
+        if t >= newest.t:  # the common case: odometry at or after the newest sample
+            return newest if t == newest.t else propagate(newest, t)
         index = bisect_left([s.t for s in samples], t)
         if index < len(samples) and samples[index].t == t:
             return samples[index]
