@@ -42,6 +42,7 @@ from unicycle_tracking.ros.runner import ManagedNode, run
 
 PATH_SAMPLES = 400
 RESEND_AFTER = 0.1  # s of wall time without a publication
+MAX_CATCH_UP_NS = 1_000_000_000  # a longer gap restarts the grid instead of a burst
 
 SPECS = (
     ParameterSpec('trajectory', 'ellipse', 'shape of the reference curve',
@@ -87,6 +88,8 @@ class ReferencePublisher(ManagedNode):
         if self.waiting_for_robot:
             self.create_subscription(Odometry, 'odom', self.on_first_odometry, 10)
         self.lookahead_ns = round(p['lookahead'] * 1e9)
+        self.period_ns = round(1e9 / p['rate_hz'])
+        self.next_ns: int | None = None  # the next grid stamp to publish
         self.publisher = self.create_publisher(Odometry, 'reference', 10)
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                              reliability=ReliabilityPolicy.RELIABLE)
@@ -115,17 +118,40 @@ class ReferencePublisher(ManagedNode):
         self.waiting_for_robot = False
         self.get_logger().info(f'reference starts at the robot: {pose}')
 
-    def publish_sample(self) -> None:
-        """Publish X_d, u_d at now + lookahead."""
+    def publish_sample(self) -> bool:
+        """
+        Publish every sample of the grid start + k / rate_hz up to now + lookahead.
+
+        A late timer callback (the clock moved on meanwhile) thus leaves no gap:
+        a controller asks for the reference at every odometry stamp. The grid
+        restarts at now after the clock went backwards or jumped by over a
+        second. Return whether anything was published.
+        """
         if self.waiting_for_robot:
-            return
+            return False
         now_ns = self.get_clock().now().nanoseconds
         if self.start_ns is None:
             self.start_ns = now_ns
         if not self.path_published:
             self.publish_path(now_ns)
+        horizon = now_ns + self.lookahead_ns
+        if (self.next_ns is None or self.next_ns > horizon + self.period_ns
+                or horizon - self.next_ns > MAX_CATCH_UP_NS):
+            self.next_ns = self.grid_at_or_after(now_ns)
+        published = self.next_ns <= horizon
+        while self.next_ns <= horizon:
+            self.publish_at(self.next_ns)
+            self.next_ns += self.period_ns
+        return published
+
+    def grid_at_or_after(self, stamp_ns: int) -> int:
+        """Return the first grid stamp start + k / rate_hz at or after ``stamp_ns``."""
+        steps = -(-(stamp_ns - self.start_ns) // self.period_ns)
+        return self.start_ns + steps * self.period_ns
+
+    def publish_at(self, stamp_ns: int) -> None:
+        """Publish the reference sample stamped ``stamp_ns``."""
         self.last_publication = time.monotonic()
-        stamp_ns = now_ns + self.lookahead_ns
         t = self.reference_time(stamp_ns)
         pose = self.reference.pose(t)
         self.publisher.publish(odometry_msg(
@@ -134,9 +160,13 @@ class ReferencePublisher(ManagedNode):
             self.reference.control_input(t)))
 
     def resend_if_quiet(self) -> None:
-        """Publish the current sample when the clock has not moved for a while."""
-        if time.monotonic() - self.last_publication > RESEND_AFTER:
-            self.publish_sample()
+        """Re-send the samples from now to now + lookahead while the clock stands still."""
+        if time.monotonic() - self.last_publication > RESEND_AFTER and not self.publish_sample():
+            if self.next_ns is not None:
+                now_ns = self.get_clock().now().nanoseconds
+                for stamp_ns in range(self.grid_at_or_after(now_ns), self.next_ns,
+                                      self.period_ns):
+                    self.publish_at(stamp_ns)
 
     def publish_path(self, now_ns: int) -> None:
         """Publish one lap as a latched nav_msgs/Path."""
