@@ -9,6 +9,7 @@ with metadata.yaml. A bag cut short (a killed writer) is recovered up to its
 last complete chunk.
 """
 
+import csv
 from pathlib import Path
 
 from mcap.reader import make_reader
@@ -20,6 +21,10 @@ from unicycle_tracking.bag.metadata import default_qos, TopicRecord
 from unicycle_tracking.bag.reader import Bag
 from unicycle_tracking.bag.recover import recover
 from unicycle_tracking.bag.writer import BagExists, BagWriter, type_hash
+from unicycle_tracking.core.analysis import tracking_metrics
+from unicycle_tracking.core.controllers import make_controller
+from unicycle_tracking.core.paper import PAPER_CASES, PAPER_DURATION
+from unicycle_tracking.core.simulation import simulate
 import yaml
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
@@ -144,3 +149,16 @@ def test_shipped_bags_pass_both_readers(bag):
     _, via_mcap = assert_bag_readable(bag, decode_every=50)
     decoded = [entry[3] for entry in via_mcap if entry[3] is not None]
     assert len(decoded) >= len(via_mcap) // 50
+
+
+def test_shipped_summary_matches_the_offline_simulation():
+    """The recorded paper runs (bags/summary.csv, computed from the bags) equal the offline ones."""
+    rows = list(csv.DictReader((ROOT / 'bags' / 'summary.csv').open()))
+    assert len(rows) == 8
+    for row in rows:
+        case = next(c for c in PAPER_CASES if c.label == f'origin_{row["origin"]}')
+        run = simulate(make_controller(row['controller']), case.reference, case.initial_pose,
+                       PAPER_DURATION, 0.01)
+        expected = tracking_metrics(run.t, run.state, run.reference, run.command).as_dict()
+        for name, value in expected.items():
+            assert float(row[name]) == pytest.approx(value, rel=1e-5, abs=1e-5), (row, name)

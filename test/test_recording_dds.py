@@ -10,6 +10,8 @@ Recorder, experiment runner and replay with the installed executables over DDS.
 * SIGTERM finishes the bag; SIGKILL leaves one that recover_bag repairs.
 """
 
+import csv
+import io
 import re
 import signal
 import subprocess
@@ -19,6 +21,10 @@ import pytest
 from test_bag_format import assert_bag_readable
 
 from unicycle_tracking.bag.reader import Bag
+from unicycle_tracking.core.analysis import tracking_metrics
+from unicycle_tracking.core.controllers import make_controller
+from unicycle_tracking.core.paper import PAPER_CASES
+from unicycle_tracking.core.simulation import simulate
 from unicycle_tracking.experiment import run_one, RunFailed, RunSpec
 from unicycle_tracking.processes import executable, NodeProcess
 
@@ -38,9 +44,20 @@ def experiment_runs(tmp_path_factory):
     return outputs
 
 
-def test_experiment_is_deterministic_and_writes_its_outputs(experiment_runs):
+def test_experiment_is_deterministic_and_matches_the_offline_simulation(experiment_runs):
     first, second = ((o / 'summary.csv').read_text() for o in experiment_runs)
     assert first == second and 'ramsete' in first
+    row = next(csv.DictReader(io.StringIO(first)))
+    case = PAPER_CASES[1]
+    offline = simulate(make_controller('ramsete'), case.reference, case.initial_pose, 3.0, 0.01)
+    expected = tracking_metrics(offline.t, offline.state, offline.reference, offline.command)
+    # The lockstep run equals the offline one to 1e-6 at every step (test_closed_loop_dds),
+    # so integrals over 3 s agree to a few 1e-6.
+    for name, value in expected.as_dict().items():
+        assert float(row[name]) == pytest.approx(value, rel=1e-5, abs=1e-5), name
+
+
+def test_experiment_writes_its_outputs(experiment_runs):
     run = experiment_runs[0] / 'runs' / 'origin_3_3_ramsete'
     assert (run / 'figure.png').stat().st_size > 10_000
     assert (experiment_runs[0] / 'origin_3_3.png').stat().st_size > 10_000

@@ -41,7 +41,10 @@ def test_buffer_exact_sample_interpolation_and_propagation():
         got, want = buffer.at(t), sample(reference, t)
         assert got.pose == pytest.approx(want.pose, abs=1e-12)
         assert got.control_input == pytest.approx(want.control_input, abs=1e-12)
-    assert not buffer.add(sample(reference, 0.15))  # older than the newest: refused
+    assert buffer.add(sample(reference, 0.15))  # late, within the span: put in its place
+    assert [s.t for s in buffer._samples] == [0.0, 0.1, 0.15, 0.2]
+    assert buffer.add(sample(reference, 0.1)) and len(buffer) == 4  # a re-sent one replaces
+    assert not buffer.add(sample(reference, -0.5))  # older than all: time went backwards
     buffer.clear()
     assert buffer.at(0.0) is None
 

@@ -70,12 +70,24 @@ class ReferenceBuffer:
         return self._samples[-1] if self._samples else None
 
     def add(self, sample: ReferenceSample) -> bool:
-        """Append a sample; False (and nothing kept) if it is older than the newest."""
-        if self._samples and sample.t < self._samples[-1].t:
+        """
+        Store a sample in stamp order; False (nothing kept) if it is older than them all.
+
+        A sample within the stored span (a re-sent or late one) takes its place,
+        replacing one with the same stamp; only a sample older than the oldest
+        one means that time went backwards.
+        """
+        samples = self._samples
+        if samples and sample.t < samples[0].t:
             return False
-        if self._samples and sample.t == self._samples[-1].t:
-            self._samples.pop()
-        self._samples.append(sample)
+        if not samples or sample.t > samples[-1].t:
+            samples.append(sample)
+        else:
+            index = bisect_left([s.t for s in samples], sample.t)
+            if samples[index].t == sample.t:
+                samples[index] = sample
+            else:
+                samples.insert(index, sample)
         while self._samples[-1].t - self._samples[0].t > self.horizon:
             self._samples.popleft()
         return True

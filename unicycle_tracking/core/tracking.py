@@ -70,7 +70,7 @@ class TrackingLoop:
         self._last_step = math.nan
 
     def add_reference(self, sample: ReferenceSample) -> bool:
-        """Store a reference sample; False if it is older than the newest one."""
+        """Store a reference sample; False if it is older than every stored one."""
         return self.references.add(sample)
 
     def odometry_goes_back(self, t: float) -> bool:

@@ -5,7 +5,7 @@ rosbag2_bagfile_information:
     nanoseconds: 30000000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 18019
+  message_count: 18059
   topics_with_message_count:
   - topic_metadata:
       name: /reference_path
@@ -28,7 +28,7 @@ rosbag2_bagfile_information:
         \  liveliness_lease_duration:\n    sec: 9223372036\n    nsec: 854775807\n\
         \  avoid_ros_namespace_conventions: false\n"
       type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-    message_count: 3010
+    message_count: 3032
   - topic_metadata:
       name: /clock
       type: rosgraph_msgs/msg/Clock
@@ -61,7 +61,7 @@ rosbag2_bagfile_information:
         \  liveliness_lease_duration:\n    sec: 9223372036\n    nsec: 854775807\n\
         \  avoid_ros_namespace_conventions: false\n"
       type_description_hash: RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64
-    message_count: 3002
+    message_count: 3020
   - topic_metadata:
       name: /tracking_error
       type: geometry_msgs/msg/PoseStamped
@@ -94,6 +94,6 @@ rosbag2_bagfile_information:
       nanoseconds_since_epoch: 0
     duration:
       nanoseconds: 30000000000
-    message_count: 18019
+    message_count: 18059
   custom_data: {}
   ros_distro: jazzy

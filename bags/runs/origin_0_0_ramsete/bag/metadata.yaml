@@ -5,7 +5,7 @@ rosbag2_bagfile_information:
     nanoseconds: 30000000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 18022
+  message_count: 18120
   topics_with_message_count:
   - topic_metadata:
       name: /reference_path
@@ -28,18 +28,7 @@ rosbag2_bagfile_information:
         \  liveliness_lease_duration:\n    sec: 9223372036\n    nsec: 854775807\n\
         \  avoid_ros_namespace_conventions: false\n"
       type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-    message_count: 3013
-  - topic_metadata:
-      name: /odom
-      type: nav_msgs/msg/Odometry
-      serialization_format: cdr
-      offered_qos_profiles: "- history: unknown\n  depth: 0\n  reliability: reliable\n\
-        \  durability: volatile\n  deadline:\n    sec: 9223372036\n    nsec: 854775807\n\
-        \  lifespan:\n    sec: 9223372036\n    nsec: 854775807\n  liveliness: automatic\n\
-        \  liveliness_lease_duration:\n    sec: 9223372036\n    nsec: 854775807\n\
-        \  avoid_ros_namespace_conventions: false\n"
-      type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-    message_count: 3002
+    message_count: 3062
   - topic_metadata:
       name: /clock
       type: rosgraph_msgs/msg/Clock
@@ -50,7 +39,18 @@ rosbag2_bagfile_information:
         \  liveliness_lease_duration:\n    sec: 9223372036\n    nsec: 854775807\n\
         \  avoid_ros_namespace_conventions: false\n"
       type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-    message_count: 3002
+    message_count: 3004
+  - topic_metadata:
+      name: /odom
+      type: nav_msgs/msg/Odometry
+      serialization_format: cdr
+      offered_qos_profiles: "- history: unknown\n  depth: 0\n  reliability: reliable\n\
+        \  durability: volatile\n  deadline:\n    sec: 9223372036\n    nsec: 854775807\n\
+        \  lifespan:\n    sec: 9223372036\n    nsec: 854775807\n  liveliness: automatic\n\
+        \  liveliness_lease_duration:\n    sec: 9223372036\n    nsec: 854775807\n\
+        \  avoid_ros_namespace_conventions: false\n"
+      type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
+    message_count: 3004
   - topic_metadata:
       name: /cmd_vel
       type: geometry_msgs/msg/TwistStamped
@@ -61,7 +61,7 @@ rosbag2_bagfile_information:
         \  liveliness_lease_duration:\n    sec: 9223372036\n    nsec: 854775807\n\
         \  avoid_ros_namespace_conventions: false\n"
       type_description_hash: RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64
-    message_count: 3002
+    message_count: 3047
   - topic_metadata:
       name: /tracking_error
       type: geometry_msgs/msg/PoseStamped
@@ -94,6 +94,6 @@ rosbag2_bagfile_information:
       nanoseconds_since_epoch: 0
     duration:
       nanoseconds: 30000000000
-    message_count: 18022
+    message_count: 18120
   custom_data: {}
   ros_distro: jazzy
