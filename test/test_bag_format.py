@@ -152,7 +152,7 @@ def test_shipped_bags_pass_both_readers(bag):
 
 
 def test_shipped_summary_matches_the_offline_simulation():
-    """The recorded paper runs (bags/summary.csv, computed from the bags) equal the offline ones."""
+    """The recorded paper runs (bags/summary.csv, from the bags) equal the offline ones."""
     rows = list(csv.DictReader((ROOT / 'bags' / 'summary.csv').open()))
     assert len(rows) == 8
     for row in rows:
