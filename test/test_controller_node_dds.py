@@ -192,3 +192,19 @@ def test_zero_command_on_shutdown_and_exit_zero(rig, signum):
     assert rig.node.stop(signum) == 0
     rig.probe.wait_for(lambda: len(rig.commands) > count, 5, 'the final zero command')
     assert read_twist(rig.commands[-1]) == (0.0, 0.0)
+
+
+def test_fixed_rate_mode_commands_from_the_latest_odometry():
+    with Probe() as probe, NodeProcess('tracking_controller', '-p', 'rate_hz:=50.0',
+                                       '-p', 'odom_timeout:=5.0') as node:
+        rig = Rig(probe, node)
+        rig.send_reference(400 * SECOND)
+        time.sleep(0.2)
+        rig.send_odometry(400 * SECOND)
+        probe.wait_for(lambda: len(rig.commands) > 0, 5, 'the first command')
+        count = len(rig.commands)
+        time.sleep(1.0)
+        # one odometry, yet about 50 commands a second, all the law's
+        assert 30 <= len(rig.commands) - count <= 70
+        expected = make_controller('spatial').command(STATE, REFERENCE, REFERENCE_INPUT)
+        assert all(read_twist(c) == pytest.approx(expected, abs=1e-12) for c in rig.commands)
