@@ -131,3 +131,34 @@ def test_sigkill_leaves_a_bag_that_recover_bag_repairs(tmp_path):
     kept = int(re.search(r'recovered (\d+) messages', done.stdout).group(1))
     via_rosbags, _ = assert_bag_readable(tmp_path / 'bag')
     assert kept == len(via_rosbags) > 100  # ~3 s at 100 Hz, less the last chunk
+
+
+def test_replay_topic_selection_clock_and_loop(experiment_runs, tmp_path):
+    source = experiment_runs[0] / 'runs' / 'origin_3_3_ramsete' / 'bag'
+    with Bag(source) as bag:
+        recorded_odometry = bag.topics['/odom'].message_count
+    with NodeProcess('recorder', '-p', f'output:={tmp_path / "selected"}',
+                     '-p', 'topics:=[odom, /clock]') as recorder:
+        time.sleep(1.0)
+        done = subprocess.run([executable('replay'), str(source), '--rate', '5', '--topics',
+                               '/odom', '--clock', '--start-delay', '20'],
+                              capture_output=True, text=True, timeout=120)
+        assert done.returncode == 0, done.stderr
+        assert recorder.stop() == 0, recorder.log()
+    with Bag(tmp_path / 'selected') as bag:
+        assert set(bag.topics) == {'/odom', '/clock'}
+        assert bag.topics['/odom'].message_count == recorded_odometry
+        # one /clock per replayed message, from the recorded receive times
+        assert bag.topics['/clock'].message_count == recorded_odometry
+    looped = subprocess.Popen([executable('replay'), str(source), '--rate', '10', '--topics',
+                               '/odom', '--loop', '--start-delay', '20'],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    with NodeProcess('recorder', '-p', f'output:={tmp_path / "looped2"}',
+                     '-p', 'topics:=[odom]') as recorder:
+        time.sleep(3.0)  # a 3 s bag at 10x plays about ten times
+        looped.send_signal(signal.SIGINT)
+        assert looped.wait(timeout=30) == 0, looped.stderr.read()
+        time.sleep(0.5)
+        assert recorder.stop() == 0, recorder.log()
+    with Bag(tmp_path / 'looped2') as bag:
+        assert bag.topics['/odom'].message_count > 2 * recorded_odometry

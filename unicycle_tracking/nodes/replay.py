@@ -83,7 +83,7 @@ class Replay(ManagedNode):
         if self.origin_wall is None:
             now = time.monotonic()
             if now >= self.give_up_waiting or all(
-                    p.get_subscription_count() > 0 for p in self.topic_publishers.values()):
+                    p.get_subscription_count() > 0 for p in self.all_publishers()):
                 self.origin_wall = now
         return self.origin_wall is not None
 
@@ -111,9 +111,14 @@ class Replay(ManagedNode):
         else:
             self.finished = True
 
+    def all_publishers(self) -> list:
+        """Return the publishers of the replayed topics and of /clock."""
+        extra = [self.clock_publisher] if self.clock_publisher is not None else []
+        return [*self.topic_publishers.values(), *extra]
+
     def on_shutdown(self) -> None:
         """Wait until reliable subscribers have every message (a fast replay outruns them)."""
-        for publisher in self.topic_publishers.values():
+        for publisher in self.all_publishers():
             publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))
 
 
