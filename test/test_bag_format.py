@@ -10,6 +10,7 @@ last complete chunk.
 """
 
 import csv
+import math
 from pathlib import Path
 
 from mcap.reader import make_reader
@@ -31,20 +32,28 @@ STORE = get_typestore(Stores.ROS2_JAZZY)
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def odometry(i):
-    """Return a nav_msgs/Odometry (rosbags' class) stamped i * 10 ms, x = i."""
-    t = STORE.types
-    time = t['builtin_interfaces/msg/Time'](sec=i // 100, nanosec=(i % 100) * 10_000_000)
-    vec = t['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=0.0)
-    point = t['geometry_msgs/msg/Point'](x=float(i), y=0.0, z=0.0)
-    quat = t['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=0.0, w=1.0)
-    return t['nav_msgs/msg/Odometry'](
-        header=t['std_msgs/msg/Header'](stamp=time, frame_id='odom'), child_frame_id='base_link',
-        pose=t['geometry_msgs/msg/PoseWithCovariance'](
-            pose=t['geometry_msgs/msg/Pose'](position=point, orientation=quat),
+def odometry_message(t_ns, frame, child, x, y, theta, v, omega):
+    """Return a planar nav_msgs/Odometry (rosbags' class)."""
+    types = STORE.types
+    time = types['builtin_interfaces/msg/Time'](sec=t_ns // 10**9, nanosec=t_ns % 10**9)
+    return types['nav_msgs/msg/Odometry'](
+        header=types['std_msgs/msg/Header'](stamp=time, frame_id=frame), child_frame_id=child,
+        pose=types['geometry_msgs/msg/PoseWithCovariance'](
+            pose=types['geometry_msgs/msg/Pose'](
+                position=types['geometry_msgs/msg/Point'](x=x, y=y, z=0.0),
+                orientation=types['geometry_msgs/msg/Quaternion'](
+                    x=0.0, y=0.0, z=math.sin(theta / 2), w=math.cos(theta / 2))),
             covariance=np.zeros(36)),
-        twist=t['geometry_msgs/msg/TwistWithCovariance'](
-            twist=t['geometry_msgs/msg/Twist'](linear=vec, angular=vec), covariance=np.zeros(36)))
+        twist=types['geometry_msgs/msg/TwistWithCovariance'](
+            twist=types['geometry_msgs/msg/Twist'](
+                linear=types['geometry_msgs/msg/Vector3'](x=v, y=0.0, z=0.0),
+                angular=types['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=omega)),
+            covariance=np.zeros(36)))
+
+
+def odometry(i):
+    """Return an Odometry stamped i * 10 ms with x = i."""
+    return odometry_message(i * 10_000_000, 'odom', 'base_link', float(i), 0.0, 0.0, 0.0, 0.0)
 
 
 def odometry_bytes(i):

@@ -9,12 +9,12 @@ Damaged copies must give exactly one error line and exit 1, never a
 traceback or a hang (each run has a time limit).
 """
 
-import math
 import shutil
 import subprocess
 
 import pytest
 from rosbags.typesys import get_typestore, Stores
+from test_bag_format import odometry_message
 
 from unicycle_tracking.bag.metadata import default_qos, TopicRecord
 from unicycle_tracking.bag.trajectory import trajectory_from_bag
@@ -27,25 +27,6 @@ from unicycle_tracking.processes import executable
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
 TIME_LIMIT = 60  # s: a hang fails the test
-
-
-def odometry(t_ns, frame, child, x, y, theta, v, omega):
-    import numpy as np
-    types = STORE.types
-    time = types['builtin_interfaces/msg/Time'](sec=t_ns // 10**9, nanosec=t_ns % 10**9)
-    return types['nav_msgs/msg/Odometry'](
-        header=types['std_msgs/msg/Header'](stamp=time, frame_id=frame), child_frame_id=child,
-        pose=types['geometry_msgs/msg/PoseWithCovariance'](
-            pose=types['geometry_msgs/msg/Pose'](
-                position=types['geometry_msgs/msg/Point'](x=x, y=y, z=0.0),
-                orientation=types['geometry_msgs/msg/Quaternion'](
-                    x=0.0, y=0.0, z=math.sin(theta / 2), w=math.cos(theta / 2))),
-            covariance=np.zeros(36)),
-        twist=types['geometry_msgs/msg/TwistWithCovariance'](
-            twist=types['geometry_msgs/msg/Twist'](
-                linear=types['geometry_msgs/msg/Vector3'](x=v, y=0.0, z=0.0),
-                angular=types['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=omega)),
-            covariance=np.zeros(36)))
 
 
 @pytest.fixture(scope='module')
@@ -66,11 +47,11 @@ def good_bag(tmp_path_factory, simulated):
     for k, t in enumerate(run.t):
         t_ns = round(t * 1e9)
         applied = (run.command.v[k - 1], run.command.omega[k - 1]) if k else (0.0, 0.0)
-        writer.write(ref, bytes(STORE.serialize_cdr(odometry(
+        writer.write(ref, bytes(STORE.serialize_cdr(odometry_message(
             t_ns, 'odom', 'reference', float(run.reference.x[k]), float(run.reference.y[k]),
             float(run.reference.theta[k]), float(u_d.v[k]), float(u_d.omega[k])),
             'nav_msgs/msg/Odometry')), t_ns)
-        writer.write(odom, bytes(STORE.serialize_cdr(odometry(
+        writer.write(odom, bytes(STORE.serialize_cdr(odometry_message(
             t_ns, 'odom', 'base_link', float(run.state.x[k]), float(run.state.y[k]),
             float(run.state.theta[k]), *map(float, applied)), 'nav_msgs/msg/Odometry')), t_ns)
     writer.close()

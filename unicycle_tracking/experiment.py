@@ -145,7 +145,7 @@ def run_one(spec: RunSpec, directory: Path, report: Callable[[float], None]) -> 
                             f'{recorder.log()}')
     finally:
         for node in processes:
-            node.__exit__()
+            node.kill()
     return bag
 
 

@@ -78,7 +78,11 @@ class NodeProcess:
     def __enter__(self) -> 'NodeProcess':
         return self
 
-    def __exit__(self, *exc: Any) -> None:
+    def kill(self) -> None:
+        """Kill the process if it still runs (the cleanup after a failure)."""
         if self.process.poll() is None:
             self.process.kill()
             self.process.wait()
+
+    def __exit__(self, *exc: Any) -> None:
+        self.kill()
