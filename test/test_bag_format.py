@@ -18,10 +18,11 @@ from mcap_ros2.decoder import DecoderFactory
 import numpy as np
 import pytest
 from rosbags.typesys import get_typestore, Stores
+from unicycle_tracking.bag.errors import BagExists
 from unicycle_tracking.bag.metadata import default_qos, TopicRecord
 from unicycle_tracking.bag.reader import Bag
 from unicycle_tracking.bag.recover import recover
-from unicycle_tracking.bag.writer import BagExists, BagWriter, type_hash
+from unicycle_tracking.bag.writer import BagWriter, type_hash
 from unicycle_tracking.core.analysis import tracking_metrics
 from unicycle_tracking.core.controllers import make_controller
 from unicycle_tracking.core.paper import PAPER_CASES, PAPER_DURATION
@@ -127,9 +128,10 @@ def test_written_bag_reads_identically_with_both_readers(tmp_path):
 
 def test_existing_bag_is_not_overwritten(tmp_path):
     write_bag(tmp_path / 'bag', 3)
+    before = (tmp_path / 'bag' / 'metadata.yaml').read_text()
     with pytest.raises(BagExists):
         BagWriter(tmp_path / 'bag')
-    BagWriter(tmp_path / 'bag', overwrite=True).close()
+    assert (tmp_path / 'bag' / 'metadata.yaml').read_text() == before
 
 
 @pytest.mark.parametrize('cut', [0.3, 0.6, 0.999])

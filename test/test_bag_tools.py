@@ -12,6 +12,7 @@ traceback or a hang (each run has a time limit).
 import shutil
 import subprocess
 
+from mcap.reader import make_reader
 import pytest
 from rosbags.typesys import get_typestore, Stores
 from test_bag_format import odometry_message
@@ -73,14 +74,25 @@ def test_analyze_reproduces_the_simulation_metrics(good_bag, simulated, tmp_path
     assert (tmp_path / 'metrics.csv').read_text().count('\n') == 2
 
 
+def chunk_middle(mcap, fraction):
+    """Return the middle of the chunk that starts nearest ``fraction`` of the file (offset)."""
+    with open(mcap, 'rb') as stream:
+        chunks = make_reader(stream).get_summary().chunk_indexes
+    target = mcap.stat().st_size * fraction
+    chunk = min(chunks, key=lambda c: abs(c.chunk_start_offset - target))
+    return chunk.chunk_start_offset + chunk.chunk_length // 2
+
+
 def damaged_copies(good_bag, root):
     (mcap,) = good_bag.glob('*.mcap')
     size = mcap.stat().st_size
     cases = {}
     for fraction in (0.0, 0.1, 0.5, 0.9, 0.999):
         cases[f'truncated-{fraction}'] = ('truncate', int(size * fraction))
-    for fraction in (0.0005, 0.3, 0.6, 0.95):
+    for fraction in (0.0005, 0.95):  # the header; the summary
         cases[f'flipped-{fraction}'] = ('flip', int(size * fraction))
+    for fraction in (0.3, 0.6):  # inside a compressed chunk
+        cases[f'flipped-chunk-{fraction}'] = ('flip', chunk_middle(mcap, fraction))
     cases['metadata-garbage'] = ('metadata', 0)
     for name, (kind, offset) in cases.items():
         copy = root / name
@@ -115,4 +127,4 @@ def test_damaged_bags_give_one_error_line(good_bag, tmp_path, tool):
     # Every truncation and every flip inside the compressed chunks must be caught.
     caught = {name for name, rc in outcomes.items() if rc != 0}
     assert {n for n in outcomes if n.startswith('truncated')} <= caught, outcomes
-    assert {'flipped-0.3', 'flipped-0.6', 'metadata-garbage'} <= caught, outcomes
+    assert {'flipped-chunk-0.3', 'flipped-chunk-0.6', 'metadata-garbage'} <= caught, outcomes

@@ -13,6 +13,7 @@ Recorder, experiment runner and replay with the installed executables over DDS.
 import csv
 import io
 import re
+import resource
 import signal
 import subprocess
 import time
@@ -112,8 +113,8 @@ def test_sigterm_finishes_the_bag_and_existing_output_is_refused(tmp_path):
     with NodeProcess('recorder', '-p', f'output:={tmp_path / "bag"}') as again:
         assert again.wait(timeout=30) == 2
         assert again.log().strip().splitlines() == [
-            f"recorder: parameter 'output': {tmp_path / 'bag'} exists; pass overwrite to "
-            'replace it']
+            f"recorder: parameter 'output': {tmp_path / 'bag'} exists already; set "
+            'overwrite:=true to replace it']
 
 
 def test_sigkill_leaves_a_bag_that_recover_bag_repairs(tmp_path):
@@ -162,3 +163,46 @@ def test_replay_topic_selection_clock_and_loop(experiment_runs, tmp_path):
         assert recorder.stop() == 0, recorder.log()
     with Bag(tmp_path / 'looped2') as bag:
         assert bag.topics['/odom'].message_count > 2 * recorded_odometry
+
+
+def limit_file_size(limit):
+    """preexec_fn: files larger than ``limit`` bytes fail with EFBIG (like a full disk)."""
+    def apply():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+    return apply
+
+
+def test_a_write_failure_stops_the_recorder_with_one_line_and_keeps_the_bag(tmp_path):
+    bag = tmp_path / 'bag'
+    with NodeProcess('reference_publisher', '-p', 'rate_hz:=500.0') as publisher:
+        recorder = subprocess.Popen(
+            [executable('recorder'), '--ros-args', '-p', f'output:={bag}', '-p',
+             'chunk_size:=4096', '-p', 'flush_period:=0.1'],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            preexec_fn=limit_file_size(64 * 1024))
+        try:
+            _, stderr = recorder.communicate(timeout=120)  # it stops by itself
+        finally:
+            recorder.kill()
+        publisher.stop()
+    assert recorder.returncode == 1, stderr
+    assert 'Traceback' not in stderr
+    errors = [line for line in stderr.splitlines() if line.startswith('recorder: ')]
+    assert errors == [f'recorder: cannot write {bag / "bag_0.mcap"}: File too large; the '
+                      f'complete chunks written before it are in {bag / "bag_0.mcap"}: free '
+                      f'space, then run recover_bag {bag}'], stderr
+    done = subprocess.run([executable('recover_bag'), str(bag)], capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    via_rosbags, _ = assert_bag_readable(bag)
+    assert len(via_rosbags) > 100  # about 60 KiB of 4 KiB chunks were complete
+
+
+def test_an_output_that_cannot_be_created_is_one_line_at_start(tmp_path):
+    blocker = tmp_path / 'file'
+    blocker.write_text('not a directory')
+    with NodeProcess('recorder', '-p', f'output:={blocker / "bag"}') as recorder:
+        assert recorder.wait(timeout=30) == 1
+        assert recorder.log().strip().splitlines() == [
+            f'recorder: cannot create {blocker / "bag"}: Not a directory']

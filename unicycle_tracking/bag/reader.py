@@ -16,11 +16,11 @@ from typing import Any, Iterable, Iterator
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import get_typestore, Stores
 
+from unicycle_tracking.bag.errors import BagError
+
+__all__ = ['Bag', 'BagError', 'BagTopic', 'RawMessage', 'read_topics']
+
 _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
-
-
-class BagError(Exception):
-    """A bag that cannot be read; the message is one line."""
 
 
 @dataclass(frozen=True)

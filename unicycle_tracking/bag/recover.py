@@ -6,18 +6,21 @@ Recover a bag whose writer was killed: keep every complete chunk.
 ``recover_bag BAG`` reads the ``.mcap`` file from the start, record by
 record, until the first incomplete or damaged record, rewrites the messages
 read so far into a complete MCAP file, and writes ``metadata.yaml``. The
-original file is kept next to it as ``*.mcap.orig``.
+original file is kept next to it as ``*.mcap.orig``; run again, it rewrites
+the bag from its current file and keeps that first original.
 """
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
+import shutil
 import sys
 from typing import Sequence
 
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
+from unicycle_tracking.bag.errors import BagError
 from unicycle_tracking.bag.metadata import TopicRecord
 from unicycle_tracking.bag.writer import BagWriter
 import yaml
@@ -48,22 +51,25 @@ def recover(directory: Path) -> tuple[Path, int]:
     if len(files) != 1:
         raise ValueError(f'{directory}: expected one .mcap file, found {len(files)}')
     original = files[0].with_suffix('.mcap.orig')
-    files[0].replace(original)
-    schemas, channels, messages = _salvage(original)
+    if original.exists():  # recovered before: keep the first original
+        schemas, channels, messages = _salvage(files[0])
+    else:
+        files[0].replace(original)
+        schemas, channels, messages = _salvage(original)
     staging = directory.with_name(directory.name + '.recovering')
-    writer = BagWriter(staging, overwrite=True, file_name=files[0].name)
-    ids = {}
-    for channel_id, channel in sorted(channels.items()):
-        qos = yaml.safe_load(channel.metadata.get('offered_qos_profiles', '') or '[]') or []
-        schema = schemas.get(channel.schema_id)
-        ids[channel_id] = writer.add_topic(TopicRecord(
-            channel.topic, schema.name if schema else '', qos,
-            channel.metadata.get('topic_type_hash', '')))
-    for message in messages:
-        if message.channel_id in ids:
-            writer.write(ids[message.channel_id], message.data, message.log_time,
-                         message.publish_time)
-    writer.close()
+    shutil.rmtree(staging, ignore_errors=True)  # left by an interrupted recovery
+    with BagWriter(staging, file_name=files[0].name) as writer:
+        ids = {}
+        for channel_id, channel in sorted(channels.items()):
+            qos = yaml.safe_load(channel.metadata.get('offered_qos_profiles', '') or '[]') or []
+            schema = schemas.get(channel.schema_id)
+            ids[channel_id] = writer.add_topic(TopicRecord(
+                channel.topic, schema.name if schema else '', qos,
+                channel.metadata.get('topic_type_hash', '')))
+        for message in messages:
+            if message.channel_id in ids:
+                writer.write(ids[message.channel_id], message.data, message.log_time,
+                             message.publish_time)
     (staging / writer.file_name).replace(files[0])
     (directory / 'metadata.yaml').unlink(missing_ok=True)
     (staging / 'metadata.yaml').replace(directory / 'metadata.yaml')
@@ -78,7 +84,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         directory, count = recover(args.bag)
-    except (OSError, ValueError) as error:
+    except (OSError, ValueError, BagError) as error:
         print(f'recover_bag: {error}', file=sys.stderr)
         return 1
     print(f'recovered {count} messages into {directory}')

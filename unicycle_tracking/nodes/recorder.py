@@ -16,23 +16,32 @@ it (until none has come for 0.2 s, at most 2 s), then finishes the bag:
 summary, ``metadata.yaml`` with the message counts received. A bag left by
 SIGKILL keeps every complete chunk: ``recover_bag BAG`` rewrites it. An
 existing output directory is refused unless ``overwrite`` is true.
+
+A write that fails (a full disk, a file-size limit, a vanished target) stops
+the recording: one line names the path and the error, every complete chunk
+written before it stays in the bag (``recover_bag`` makes it whole once there
+is room) and the recorder exits 1. An output it cannot create (a read-only
+directory) is one line and exit 1 at start-up.
 """
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
+import shutil
 import sys
 import time
 
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from unicycle_tracking.bag.errors import BagError, BagExists
 from unicycle_tracking.bag.metadata import TopicRecord
-from unicycle_tracking.bag.writer import BagExists, BagWriter, DEFAULT_CHUNK_SIZE
+from unicycle_tracking.bag.writer import BagWriter, DEFAULT_CHUNK_SIZE
 from unicycle_tracking.core import validation
 from unicycle_tracking.ros.messages import message_class, qos_to_dict
 from unicycle_tracking.ros.parameters import declare, ParameterError, ParameterSpec
-from unicycle_tracking.ros.runner import ManagedNode, run
+from unicycle_tracking.ros.runner import ManagedNode, run, StartupError
 
 DEFAULT_TOPICS = ['reference', 'reference_path', 'odom', 'cmd_vel', 'tracking_error',
                   'tracking_error_metrics', '/clock']
@@ -59,10 +68,7 @@ class Recorder(ManagedNode):
     def __init__(self) -> None:
         super().__init__('recorder')
         p = self.params = declare(self, SPECS)
-        try:
-            self.writer = BagWriter(p['output'], p['overwrite'], p['chunk_size'])
-        except BagExists as error:
-            raise ParameterError(f"parameter 'output': {error}") from None
+        self.writer = open_bag(Path(p['output']), p['overwrite'], p['chunk_size'])
         self.wanted = [self.resolve_topic_name(t) for t in p['topics']]
         self.records: dict[str, TopicRecord] = {}
         self.last_message = -math.inf
@@ -77,7 +83,7 @@ class Recorder(ManagedNode):
                 raise ParameterError(f"parameter 'topic_types': {error}") from None
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(DISCOVERY_PERIOD, self.discover, clock=steady)
-        self.create_timer(p['flush_period'], self.writer.flush, clock=steady)
+        self.create_timer(p['flush_period'], self.flush, clock=steady)
         self.get_logger().info(f'recording {", ".join(self.wanted)} into {p["output"]}')
 
     def discover(self) -> None:
@@ -119,27 +125,66 @@ class Recorder(ManagedNode):
 
         def on_message(data: bytes) -> None:
             now = self.get_clock().now().nanoseconds
-            if not topic_ids:
-                topic_ids.append(self.writer.add_topic(self.describe(name, type_name)))
-                self.get_logger().info(f'first message on {name}')
-            self.writer.write(topic_ids[0], data, now)
+            if self.failure is not None:
+                return
+            try:
+                if not topic_ids:
+                    topic_ids.append(self.writer.add_topic(self.describe(name, type_name)))
+                    self.get_logger().info(f'first message on {name}')
+                self.writer.write(topic_ids[0], data, now)
+            except BagError as error:
+                self.stop_on(error)
             self.last_message = time.monotonic()
 
         self.records[name] = TopicRecord(name, type_name)  # subscribed, nothing written yet
         self.get_logger().debug(f'subscribed to {name} ({type_name})')
         self.create_subscription(msg_type, name, on_message, qos, raw=True)
 
+    def flush(self) -> None:
+        """Push complete chunks to disk (a killed recorder keeps them)."""
+        if self.failure is None:
+            try:
+                self.writer.flush()
+            except BagError as error:
+                self.stop_on(error)
+
+    def stop_on(self, error: BagError) -> None:
+        """Stop recording after a write failure; the runner reports it and exits 1."""
+        self.failure = str(error)
+        self.finished = True
+
     def busy(self) -> bool:
         """Return True while messages still arrive (drain the queues before closing)."""
-        return time.monotonic() - self.last_message < QUIET_BEFORE_CLOSE
+        return (self.failure is None
+                and time.monotonic() - self.last_message < QUIET_BEFORE_CLOSE)
 
     def on_shutdown(self) -> None:
         """Finish the bag: summary and metadata.yaml."""
         started = time.monotonic()
-        directory = self.writer.close()
+        try:
+            directory = self.writer.close()
+        except BagError as error:
+            self.failure = str(error)
+            return
         counts = ', '.join(f'{r.name} {r.message_count}' for r in self.writer.topics)
         self.get_logger().info(f'wrote {directory} ({self.writer.message_count} messages: '
                                f'{counts}) in {time.monotonic() - started:.2f} s')
+
+
+def open_bag(output: Path, overwrite: bool, chunk_size: int) -> BagWriter:
+    """Start the bag: refuse an existing one unless ``overwrite``, one line on any failure."""
+    if overwrite and output.exists():
+        try:
+            shutil.rmtree(output)
+        except OSError as error:
+            raise StartupError(f'cannot replace {output}: {error.strerror}') from None
+    try:
+        return BagWriter(output, chunk_size)
+    except BagExists as error:
+        raise ParameterError(f"parameter 'output': {error}; set overwrite:=true to replace "
+                             'it') from None
+    except BagError as error:
+        raise StartupError(str(error)) from None
 
 
 def main(argv: list[str] | None = None) -> int:

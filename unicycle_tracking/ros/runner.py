@@ -12,7 +12,9 @@ Run a node as an executable: ``--help``, bad parameters, signals, exit codes.
   with messages still queued) is spun on until it is done, for at most
   ``DRAIN_TIMEOUT``; then its ``on_shutdown`` runs while
   the context is still valid (the tracking controller publishes a zero
-  command there), then the node is destroyed and the process exits 0.
+  command there), then the node is destroyed and the process exits 0 -- or
+  1 with one line when the node ended on a ``failure`` (the recorder on a
+  full disk).
   rclpy's own handlers would shut the context down first, so they are not
   installed (``SignalHandlerOptions.NO``).
 """
@@ -43,9 +45,15 @@ class StartupError(Exception):
 
 
 class ManagedNode(Node):
-    """A node the runner can stop: ``finished`` ends the loop, ``on_shutdown`` cleans up."""
+    """
+    A node the runner can stop: ``finished`` ends the loop, ``on_shutdown`` cleans up.
+
+    ``failure`` (one line), set by the node or by ``on_shutdown``, makes the
+    process print it and exit 1.
+    """
 
     finished = False
+    failure: str | None = None
 
     def busy(self) -> bool:
         """Return True while the node still has work that must not be cut (drained at stop)."""
@@ -119,4 +127,7 @@ def run(name: str, factory: Callable[[], ManagedNode], description: str,
         spinner.remove_node(node)
         node.destroy_node()
         rclpy.try_shutdown()
+    if node.failure is not None:
+        print(f'{name}: {node.failure}', file=sys.stderr, flush=True)
+        return 1
     return 0
