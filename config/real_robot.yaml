@@ -31,4 +31,3 @@ tracking_controller:
     max_angular_speed: 1.5  # rad/s
     odom_timeout: 0.25  # s
     reference_timeout: 0.25  # s
-    best_effort_odometry: true

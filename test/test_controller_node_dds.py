@@ -33,7 +33,7 @@ SECOND = 1_000_000_000
 class Rig:
     """A running tracking_controller, a probe, and helpers to drive one step."""
 
-    def __init__(self, probe, node):
+    def __init__(self, probe, node, warm_up=True):
         self.probe, self.node = probe, node
         self.commands = probe.record(Twist, 'cmd_vel')
         self.reference_pub = probe.publisher(Odometry, 'reference')
@@ -41,6 +41,28 @@ class Rig:
         probe.wait_for(lambda: self.odom_pub.get_subscription_count() > 0
                        and self.reference_pub.get_subscription_count() > 0
                        and probe.node.count_publishers('cmd_vel') > 0, 20, 'discovery')
+        if warm_up:
+            self.warm_up()
+
+    def warm_up(self):
+        """
+        Get one answer at stamp 1 s, re-sending the odometry until then.
+
+        The node subscribes odom best effort: a sample sent before its reader
+        has matched the probe's writer is lost (the writer's side of the match,
+        which the probe can see, comes first). Extra answers to the re-sent
+        odometry are waited out before the test starts.
+        """
+        deadline = time.monotonic() + 20.0
+        self.send_reference(SECOND)
+        while not self.commands and time.monotonic() < deadline:
+            self.send_odometry(SECOND)
+            time.sleep(0.1)  # the pace of re-sending, not a wait for a result
+        assert self.commands, 'no answer to the warm-up odometry'
+        count = 0
+        while count != len(self.commands):  # until no answer came for 0.3 s
+            count = len(self.commands)
+            time.sleep(0.3)
 
     def send_reference(self, stamp_ns, pose=REFERENCE, control_input=REFERENCE_INPUT,
                        frame='odom'):
@@ -157,8 +179,13 @@ def test_bad_reference_is_dropped(rig):
 def test_live_parameters_rejected_with_reason_and_old_value_kept(rig):
     result = rig.set_parameter('kanayama.k_x', -1.0)
     assert not result.successful
-    assert "parameter 'kanayama.k_x': got -1.0, allowed: a finite number > 0" in result.reason
+    assert "parameter 'kanayama.k_x': got -1.0, allowed: a number in (0, 100]" in result.reason
     assert rig.get_parameter('kanayama.k_x') == 1.0
+    # implausible values are refused live as at start-up (issue 13: 1e300, a watchdog of 1e9 s)
+    assert not rig.set_parameter('kanayama.k_x', 1e300).successful
+    result = rig.set_parameter('odom_timeout', 1e9)
+    assert not result.successful and 'allowed: a number in (0, 5]' in result.reason
+    assert rig.get_parameter('odom_timeout') == 5.0
     result = rig.set_parameter('controller', 'pid')
     assert not result.successful
     assert 'allowed: kanayama, panteley, ramsete, spatial' in result.reason
@@ -197,14 +224,20 @@ def test_zero_command_on_shutdown_and_exit_zero(rig, signum):
 def test_fixed_rate_mode_commands_from_the_latest_odometry():
     with Probe() as probe, NodeProcess('tracking_controller', '-p', 'rate_hz:=50.0',
                                        '-p', 'odom_timeout:=5.0') as node:
-        rig = Rig(probe, node)
+        rig = Rig(probe, node, warm_up=False)  # commands never stop coming here
+        expected = make_controller('spatial').command(STATE, REFERENCE, REFERENCE_INPUT)
+
+        def law_commanded():
+            return any(read_twist(c) == pytest.approx(expected, abs=1e-12) for c in rig.commands)
         rig.send_reference(400 * SECOND)
-        time.sleep(0.2)
-        rig.send_odometry(400 * SECOND)
-        probe.wait_for(lambda: len(rig.commands) > 0, 5, 'the first command')
+        deadline = time.monotonic() + 10.0
+        while not law_commanded() and time.monotonic() < deadline:
+            rig.send_odometry(400 * SECOND)  # best effort: re-send until matched
+            time.sleep(0.1)
+        assert law_commanded(), 'no command of the law'
         count = len(rig.commands)
         time.sleep(1.0)
-        # one odometry, yet about 50 commands a second, all the law's
+        # the same odometry, yet about 50 commands a second, all the law's
         assert 30 <= len(rig.commands) - count <= 70
-        expected = make_controller('spatial').command(STATE, REFERENCE, REFERENCE_INPUT)
-        assert all(read_twist(c) == pytest.approx(expected, abs=1e-12) for c in rig.commands)
+        assert all(read_twist(c) == pytest.approx(expected, abs=1e-12)
+                   for c in rig.commands[count:])

@@ -12,6 +12,16 @@ time t is:
 * outside the samples, the nearest one propagated exactly with its own twist,
   X_s exp((t - t_s) (B u_s)^wedge) (the reference's own dynamics, eq.
   (desired_trajectory_dynamics), with u_d held).
+
+How far from the samples the reference may be taken is the caller's decision:
+:meth:`ReferenceBuffer.offset` says how far t lies from the nearest sample.
+
+A sample that does not continue its predecessor (it lies further from the
+predecessor propagated to its stamp than :class:`Continuity` allows: two
+publishers, a reference that jumps) is a *discontinuity*: the samples before
+it are dropped, so nothing is ever interpolated across it, and
+:attr:`ReferenceBuffer.discontinuity` reports it until a sample continues the
+new one.
 """
 
 from __future__ import annotations
@@ -19,6 +29,7 @@ from __future__ import annotations
 from bisect import bisect_left
 from collections import deque
 from dataclasses import dataclass
+import math
 
 from unicycle_tracking.core import se2
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
@@ -50,12 +61,42 @@ def interpolate(a: ReferenceSample, b: ReferenceSample, t: float) -> ReferenceSa
         a.control_input.v + s * (b.control_input.v - a.control_input.v)))
 
 
+@dataclass(frozen=True)
+class Continuity:
+    """
+    How far a sample may lie from its predecessor propagated to its stamp.
+
+    Samples more than ``window`` seconds apart are not compared (a pause, a
+    restart). The defaults accept everything.
+    """
+
+    position: float = math.inf  # m
+    heading: float = math.inf  # rad
+    window: float = 0.5  # s
+
+
+def departure(previous: ReferenceSample, sample: ReferenceSample,
+              continuity: Continuity) -> tuple[float, float] | None:
+    """
+    Return (position m, heading rad) of ``sample`` from ``previous`` propagated to its stamp.
+
+    None when the two are not compared (further apart than the window).
+    """
+    if not 0.0 < sample.t - previous.t <= continuity.window:
+        return None
+    expected = propagate(previous, sample.t).pose
+    return (math.hypot(sample.pose.x - expected.x, sample.pose.y - expected.y),
+            abs(se2.wrap_angle(sample.pose.theta - expected.theta)))
+
+
 class ReferenceBuffer:
     """The latest reference samples, in stamp order, covering ``horizon`` seconds."""
 
-    def __init__(self, horizon: float = 2.0) -> None:
+    def __init__(self, horizon: float = 2.0, continuity: Continuity = Continuity()) -> None:
         self.horizon = horizon
+        self.continuity = continuity
         self._samples: deque[ReferenceSample] = deque()
+        self.discontinuity: tuple[float, float] | None = None  # until a sample continues it
 
     def __len__(self) -> int:
         return len(self._samples)
@@ -63,11 +104,17 @@ class ReferenceBuffer:
     def clear(self) -> None:
         """Forget every sample (after time went backwards)."""
         self._samples.clear()
+        self.discontinuity = None
 
     @property
     def latest(self) -> ReferenceSample | None:
         """Return the newest sample, if any."""
         return self._samples[-1] if self._samples else None
+
+    @property
+    def oldest(self) -> ReferenceSample | None:
+        """Return the oldest sample kept, if any."""
+        return self._samples[0] if self._samples else None
 
     def add(self, sample: ReferenceSample) -> bool:
         """
@@ -81,6 +128,7 @@ class ReferenceBuffer:
         if samples and sample.t < samples[0].t:
             return False
         if not samples or sample.t > samples[-1].t:
+            index = len(samples)
             samples.append(sample)
         else:
             index = bisect_left([s.t for s in samples], sample.t)
@@ -88,9 +136,28 @@ class ReferenceBuffer:
                 samples[index] = sample
             else:
                 samples.insert(index, sample)
+        size = departure(samples[index - 1], sample, self.continuity) if index > 0 else None
+        if size is not None and (size[0] > self.continuity.position
+                                 or size[1] > self.continuity.heading):
+            for _ in range(index):
+                samples.popleft()
+            self.discontinuity = size
+        elif size is not None and index == len(samples) - 1:
+            self.discontinuity = None  # the newest sample continues the one before
         while self._samples[-1].t - self._samples[0].t > self.horizon:
             self._samples.popleft()
         return True
+
+    def offset(self, t: float) -> float:
+        """Return t minus the stamp of the nearest sample (> 0: the samples are older)."""
+        samples = self._samples
+        if t >= samples[-1].t:
+            return t - samples[-1].t
+        if t <= samples[0].t:
+            return t - samples[0].t
+        index = bisect_left([s.t for s in samples], t)
+        before, after = t - samples[index - 1].t, t - samples[index].t
+        return before if before <= -after else after
 
     def at(self, t: float) -> ReferenceSample | None:
         """Return the reference at time t (None without samples)."""

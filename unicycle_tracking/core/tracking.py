@@ -7,7 +7,19 @@ Given odometry (stamp t, pose X) and the reference samples received so far,
 :class:`TrackingLoop` takes the reference at t (:mod:`reference_buffer`),
 the feed-forward, the control law and the speed limits, and returns the
 command with the diagnostics, or a zero command with the reason when it
-cannot act safely (no reference, a stale one, a non-finite result).
+cannot act safely:
+
+* no reference yet;
+* no sample within ``reference_timeout`` of t, in either direction: the
+  newest is older (stale), or the oldest is newer (the reference's clock runs
+  ahead of the odometry's: a sample is never propagated back over more than
+  ``reference_timeout``), or t falls in a gap of the stream;
+* the reference jumped (:class:`~reference_buffer.Continuity`) and no sample
+  has continued it yet;
+* a non-finite law output.
+
+``TrackingOutput.reference_offset`` is t minus the nearest sample's stamp,
+the clock skew when the reference is ahead.
 """
 
 from __future__ import annotations
@@ -21,7 +33,7 @@ from unicycle_tracking.core.errors import (
     heading_error, lyapunov_pose, position_error, spatial_error_pose)
 from unicycle_tracking.core.feedforward import discrete_input_from_poses, FEEDFORWARD_MODES
 from unicycle_tracking.core.limits import CommandLimits, is_finite, saturate, ZERO
-from unicycle_tracking.core.reference_buffer import ReferenceBuffer, ReferenceSample
+from unicycle_tracking.core.reference_buffer import Continuity, ReferenceBuffer, ReferenceSample
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
 
 
@@ -31,6 +43,10 @@ class Status(enum.Enum):
     OK = 'ok'
     NO_REFERENCE = 'no reference received yet'
     STALE_REFERENCE = 'reference older than reference_timeout'
+    REFERENCE_AHEAD = 'reference ahead of the odometry by more than reference_timeout'
+    REFERENCE_GAP = 'no reference sample within reference_timeout of the odometry'
+    REFERENCE_JUMP = 'the reference jumped and has not continued since'
+    REFERENCE_PUBLISHERS = 'more than one publisher on reference'
     NON_FINITE = 'the law gave a non-finite command'
 
 
@@ -45,13 +61,16 @@ class TrackingOutput:
     lyapunov: float = math.nan
     position_error: float = math.nan
     heading_error: float = math.nan
+    reference_offset: float = math.nan  # s: odometry stamp minus the nearest sample's
+    saturated: bool = False  # the law asked for more than the speed limits
 
 
 class TrackingLoop:
     """Controller, feed-forward, limits and reference buffer of one robot."""
 
     def __init__(self, controller: Controller, feedforward: str = 'continuous',
-                 limits: CommandLimits = CommandLimits(), reference_timeout: float = 0.5) -> None:
+                 limits: CommandLimits = CommandLimits(), reference_timeout: float = 0.5,
+                 continuity: Continuity = Continuity()) -> None:
         if feedforward not in FEEDFORWARD_MODES:
             raise ValueError(f'feedforward: got {feedforward!r}, allowed: '
                              f'{", ".join(FEEDFORWARD_MODES)}')
@@ -59,7 +78,7 @@ class TrackingLoop:
         self.feedforward = feedforward
         self.limits = limits
         self.reference_timeout = reference_timeout
-        self.references = ReferenceBuffer()
+        self.references = ReferenceBuffer(continuity=continuity)
         self._last_odometry_time: float | None = None
         self._last_step = math.nan
 
@@ -93,20 +112,27 @@ class TrackingLoop:
         dt = self._step_at(t)
         if self._last_odometry_time is None or t > self._last_odometry_time:
             self._last_step, self._last_odometry_time = dt, t
-        latest = self.references.latest
-        if latest is None:
+        references = self.references
+        if references.latest is None:
             return TrackingOutput(Status.NO_REFERENCE, ZERO)
-        if t - latest.t > self.reference_timeout:
-            return TrackingOutput(Status.STALE_REFERENCE, ZERO)
-        reference = self.references.at(t)
+        offset = references.offset(t)
+        if abs(offset) > self.reference_timeout:
+            status = (Status.STALE_REFERENCE if t > references.latest.t else
+                      Status.REFERENCE_AHEAD if t < references.oldest.t else
+                      Status.REFERENCE_GAP)
+            return TrackingOutput(status, ZERO, reference_offset=offset)
+        if references.discontinuity is not None:
+            return TrackingOutput(Status.REFERENCE_JUMP, ZERO, reference_offset=offset)
+        reference = references.at(t)
         u_d = reference.control_input
         if self.feedforward == 'discrete' and dt > 0.0:
-            u_d = discrete_input_from_poses(reference.pose, self.references.at(t + dt).pose, dt)
+            u_d = discrete_input_from_poses(reference.pose, references.at(t + dt).pose, dt)
             u_d = UnicycleInput(float(u_d.omega), float(u_d.v))
-        command = saturate(self.controller.command(state, reference.pose, u_d), self.limits)
+        wanted = self.controller.command(state, reference.pose, u_d)
+        command = saturate(wanted, self.limits)
         if not is_finite(command):
-            return TrackingOutput(Status.NON_FINITE, ZERO, reference)
+            return TrackingOutput(Status.NON_FINITE, ZERO, reference, reference_offset=offset)
         error = spatial_error_pose(state, reference.pose)
         return TrackingOutput(Status.OK, command, reference, error, lyapunov_pose(error),
                               position_error(state, reference.pose),
-                              heading_error(state, reference.pose))
+                              heading_error(state, reference.pose), offset, command != wanted)

@@ -45,6 +45,37 @@ def non_negative(value: Any) -> float:
     return number
 
 
+def bounded(low: float, high: float, *, low_open: bool = False) -> Check:
+    """Accept a number in [low, high], or (low, high] with ``low_open``."""
+    interval = f'{"(" if low_open else "["}{low:g}, {high:g}]'
+    message = f'allowed: a number in {interval}'
+
+    def check(value: Any) -> float:
+        try:
+            number = _number(value)
+        except ValueError:
+            raise ValueError(message) from None
+        if not (low < number <= high if low_open else low <= number <= high):
+            raise ValueError(message)
+        return number
+    check.interval = interval
+    return check
+
+
+def bounded_array(length: int, low: float, high: float, *, low_open: bool = False) -> Check:
+    """Accept an array of ``length`` numbers, each in [low, high] (or (low, high])."""
+    item = bounded(low, high, low_open=low_open)
+    return _array(length, lambda value: _passes(item, value), f'numbers in {item.interval}')
+
+
+def _passes(check: Check, value: Any) -> bool:
+    try:
+        check(value)
+    except ValueError:
+        return False
+    return True
+
+
 def _array(length: int, condition: Callable[[float], bool], what: str) -> Check:
     message = f'allowed: an array of {length} {what}'
 
@@ -122,6 +153,17 @@ def integer(value: Any) -> int:
     if isinstance(value, bool) or not isinstance(value, int):
         raise ValueError('allowed: an integer')
     return value
+
+
+def bounded_integer(low: int, high: int) -> Check:
+    """Accept an integer in [low, high]."""
+    message = f'allowed: an integer in [{low}, {high}]'
+
+    def check(value: Any) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+            raise ValueError(message)
+        return value
+    return check
 
 
 def direction(value: Any) -> int:

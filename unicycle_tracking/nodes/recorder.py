@@ -158,7 +158,7 @@ class Recorder(ManagedNode):
         return (self.failure is None
                 and time.monotonic() - self.last_message < QUIET_BEFORE_CLOSE)
 
-    def on_shutdown(self) -> None:
+    def on_exit(self) -> None:
         """Finish the bag: summary and metadata.yaml."""
         started = time.monotonic()
         try:

@@ -37,6 +37,7 @@ from unicycle_tracking.core.references import (
 from unicycle_tracking.core.se2 import Pose
 from unicycle_tracking.ros.conversions import (
     BadMessage, odometry_msg, pose_stamped_msg, read_odometry, to_nanoseconds, to_stamp)
+from unicycle_tracking.ros.messages import ODOMETRY_QOS
 from unicycle_tracking.ros.parameters import declare, ParameterError, ParameterSpec
 from unicycle_tracking.ros.runner import ManagedNode, run
 
@@ -86,7 +87,7 @@ class ReferencePublisher(ManagedNode):
         self.start_ns = None if p['start_time'] < 0.0 else round(p['start_time'] * 1e9)
         self.waiting_for_robot = p['start_at_robot']
         if self.waiting_for_robot:
-            self.create_subscription(Odometry, 'odom', self.on_first_odometry, 10)
+            self.create_subscription(Odometry, 'odom', self.on_first_odometry, ODOMETRY_QOS)
         self.lookahead_ns = round(p['lookahead'] * 1e9)
         self.period_ns = round(1e9 / p['rate_hz'])
         self.next_ns: int | None = None  # the next grid stamp to publish

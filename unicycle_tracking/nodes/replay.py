@@ -116,7 +116,7 @@ class Replay(ManagedNode):
         extra = [self.clock_publisher] if self.clock_publisher is not None else []
         return [*self.topic_publishers.values(), *extra]
 
-    def on_shutdown(self) -> None:
+    def on_exit(self) -> None:
         """Wait until reliable subscribers have every message (a fast replay outruns them)."""
         for publisher in self.all_publishers():
             publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))

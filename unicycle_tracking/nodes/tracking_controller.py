@@ -3,27 +3,46 @@
 """
 tracking_controller: the trajectory-tracking controller, safe to put on cmd_vel.
 
-Subscribes ``odom`` and ``reference`` (nav_msgs/Odometry); publishes
+Subscribes ``odom`` (sensor-data QoS: receives from reliable and best-effort
+publishers, REP 2003) and ``reference`` (nav_msgs/Odometry); publishes
 ``cmd_vel`` (geometry_msgs/Twist, or TwistStamped stamped with the odometry's
 stamp when ``stamped_cmd_vel``), one command per odometry message (or at
 ``rate_hz`` from the latest odometry), with the reference taken at the
 odometry's stamp (exact sample, SE(2) interpolation, or propagation).
+
+A managed (lifecycle) node, as Nav2 and ros2_control expect: configure reads
+and checks the parameters and creates the topics; activate starts commanding;
+deactivate sends one zero command, then nothing; cleanup forgets everything;
+shutdown ends the process. With ``autostart`` (default) it configures and
+activates itself, so ``ros2 run`` needs no lifecycle manager.
+
+``/diagnostics`` (diagnostic_msgs/DiagnosticArray, 1 Hz): OK / WARN / ERROR
+with the reason (odometry stale, reference missing / stale / ahead / jumping /
+from two publishers, commands saturated, non-finite law output, inactive) and
+the controller, L, position and heading error and command rate.
 
 Diagnostics (stamped like the odometry): ``tracking_error``
 (geometry_msgs/PoseStamped, the spatial error E = X X_d^-1 as a pose) and
 ``tracking_error_metrics`` (geometry_msgs/Vector3Stamped: x = Lyapunov value
 L(E), y = position error |p - p_d| in m, z = heading error theta - theta_d in rad).
 
-Safety: never a non-finite command. Odometry that stops for ``odom_timeout``
-(wall time): zero velocity at 20 Hz and a throttled warning until it
-returns; before the first odometry nothing is published (a base that was never
-commanded is standing still). Reference missing or older than
-``reference_timeout`` at an odometry stamp: a zero command for that odometry.
-Messages with NaN/Inf, a zero quaternion or an unexpected frame_id: dropped
-with a throttled error. Time going backwards: state reset. SIGINT/SIGTERM:
-a zero command, then exit 0. Gains, limits and the controller itself can be
-changed live with ``ros2 param set``; an invalid value is refused with its
-reason and the old one stays.
+Safety (the timing rules are :mod:`unicycle_tracking.core.gate`'s): never a
+non-finite command. Odometry that stops for ``odom_timeout`` (wall time):
+zero velocity at 20 Hz and a throttled warning until it returns; before the
+first odometry nothing is published (a base that was never commanded is
+standing still). No reference sample within ``reference_timeout`` of an
+odometry stamp, in either direction (missing, stale, or stamped ahead: clock
+skew), a reference that jumps by more than ``reference_jump_tolerance``
+between samples (until it continues), or more than one publisher on
+``reference``: a zero command for that odometry and a throttled warning
+naming the reason. Messages with NaN/Inf, a pose or twist beyond what a
+wheeled robot can be (:mod:`unicycle_tracking.core.plausibility`), a
+quaternion far from unit norm or an unexpected frame_id: dropped with a
+throttled error. Time going backwards: state reset. A second publisher on
+``cmd_vel``: a warning. SIGINT/SIGTERM: a zero command (when active), then
+exit 0. Gains, limits and the controller itself can be changed live with
+``ros2 param set``; an invalid value is refused with its reason and the old
+one stays.
 
 With ``wait_for_reference`` an odometry message newer than the newest
 reference waits for the reference to catch up, so lockstep runs use the exact
@@ -34,47 +53,49 @@ been seen, and until the first one arrives (a lockstep start).
 from __future__ import annotations
 
 import dataclasses
-import math
 import sys
 import time
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
-from rclpy.qos import qos_profile_sensor_data
+from rclpy.lifecycle import TransitionCallbackReturn
 
 from unicycle_tracking.core import validation
 from unicycle_tracking.core.controllers import CONTROLLERS, make_controller
+from unicycle_tracking.core.controllers.base import gain_fields
 from unicycle_tracking.core.feedforward import FEEDFORWARD_MODES
-from unicycle_tracking.core.limits import CommandLimits, from_parameter, ZERO
-from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.gate import CommandGate, Event, GateConfig, Notice
+from unicycle_tracking.core.health import GraphFacts, TrackingHealth
+from unicycle_tracking.core.limits import CommandLimits, from_parameter
+from unicycle_tracking.core.plausibility import MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION
+from unicycle_tracking.core.reference_buffer import Continuity
 from unicycle_tracking.core.tracking import Status, TrackingLoop, TrackingOutput
 from unicycle_tracking.ros.conversions import (
     BadMessage, pose_stamped_msg, read_odometry, read_reference, to_nanoseconds, to_stamp,
     twist_msg, twist_stamped_msg)
+from unicycle_tracking.ros.messages import ODOMETRY_QOS
 from unicycle_tracking.ros.parameters import (
-    declare, live_update_callback, ParameterError, ParameterSpec)
-from unicycle_tracking.ros.runner import ManagedNode, run
+    declare_only, live_update_callback, ParameterError, ParameterSpec, read_declared)
+from unicycle_tracking.ros.runner import AUTOSTART, ManagedLifecycleNode, run
 
-THROTTLE = 2.0  # s between repeats of the same complaint
+THROTTLE = 2.0  # s between repeats of the same complaint about a dropped message
 WATCHDOG_PERIOD = 0.05  # s of wall time
+DIAGNOSTICS_PERIOD = 1.0  # s of wall time
+MAX_TIMEOUT = 5.0  # s: longer would let a robot run blind for longer than it can stop
 
 
 def _gain_specs() -> list[ParameterSpec]:
     """One live parameter per gain of every registered controller, ``<name>.<gain>``."""
-    specs = []
-    for name, cls in sorted(CONTROLLERS.items()):
-        for field in dataclasses.fields(cls):
-            if 'above' in field.metadata:
-                above = field.metadata['above']
-                specs.append(ParameterSpec(
-                    f'{name}.{field.name}', field.default, field.metadata['description'],
-                    validation.positive if above == 0.0 else validation.finite, live=True))
-    return specs
+    return [ParameterSpec(f'{name}.{field.name}', field.default, field.metadata['description'],
+                          field.metadata['check'], live=True)
+            for name, cls in sorted(CONTROLLERS.items()) for field in gain_fields(cls)]
 
 
 SPECS = (
+    AUTOSTART,
     ParameterSpec('controller', 'spatial', 'the tracking law',
                   validation.one_of(tuple(sorted(CONTROLLERS))), live=True),
     *_gain_specs(),
@@ -82,15 +103,21 @@ SPECS = (
                   '(needs reference samples ahead: reference_publisher lookahead)',
                   validation.one_of(FEEDFORWARD_MODES), live=True),
     ParameterSpec('error_origin', [0.0, 0.0], 'origin [x, y] (m) of the frame of the spatial '
-                  'error (spatial controller)', validation.finite_array(2), live=True),
+                  'error (spatial controller)',
+                  validation.bounded_array(2, -MAX_POSITION, MAX_POSITION), live=True),
     ParameterSpec('max_linear_speed', 0.0, '|v| saturation (m/s), 0 = none',
-                  validation.non_negative, live=True),
+                  validation.bounded(0.0, MAX_LINEAR_SPEED), live=True),
     ParameterSpec('max_angular_speed', 0.0, '|Omega| saturation (rad/s), 0 = none',
-                  validation.non_negative, live=True),
+                  validation.bounded(0.0, MAX_ANGULAR_SPEED), live=True),
     ParameterSpec('odom_timeout', 0.5, 'odometry older than this (s, wall) stops the robot',
-                  validation.positive, live=True),
-    ParameterSpec('reference_timeout', 0.5, 'reference older than the odometry by this (s) '
-                  'stops the robot', validation.positive, live=True),
+                  validation.bounded(0.0, MAX_TIMEOUT, low_open=True), live=True),
+    ParameterSpec('reference_timeout', 0.5, 'a reference sample further than this (s) from the '
+                  'odometry stamp, older or newer, stops the robot',
+                  validation.bounded(0.0, MAX_TIMEOUT, low_open=True), live=True),
+    ParameterSpec('reference_jump_tolerance', [0.5, 0.5], '[m, rad]: a reference sample further '
+                  'than this from its predecessor propagated to its stamp is a jump (zero '
+                  'command until the reference continues)',
+                  validation.bounded_array(2, 0.0, 100.0, low_open=True), live=True),
     ParameterSpec('stamped_cmd_vel', False, 'publish TwistStamped (Jazzy diff_drive_controller)',
                   validation.boolean),
     ParameterSpec('odom_frame_id', 'odom', 'expected frame_id of odometry and reference',
@@ -98,22 +125,20 @@ SPECS = (
     ParameterSpec('base_frame_id', 'base_link', 'expected child_frame_id of odometry',
                   validation.text),
     ParameterSpec('rate_hz', 0.0, 'command rate (Hz); 0 = one command per odometry message',
-                  validation.non_negative),
+                  validation.bounded(0.0, 1000.0)),
     ParameterSpec('wait_for_reference', False, 'hold odometry until the reference reaches its '
                   'stamp (lockstep)', validation.boolean),
     ParameterSpec('reference_wait', 0.2, 'longest wait for the reference (s, wall)',
-                  validation.positive),
-    ParameterSpec('best_effort_odometry', False, 'subscribe odom with sensor-data QoS '
-                  '(best effort), as many drivers publish it', validation.boolean),
+                  validation.bounded(0.0, MAX_TIMEOUT, low_open=True)),
 )
+CONFIGURED = tuple(spec for spec in SPECS if spec is not AUTOSTART)
 
 
 def build_loop(values: dict[str, Any]) -> TrackingLoop:
     """Return the tracking loop a configuration describes; ValueError naming a bad value."""
     name = values['controller']
-    for other in CONTROLLERS:  # every declared gain must be valid, not only the active ones
-        gains = {field.name: values[f'{other}.{field.name}']
-                 for field in dataclasses.fields(CONTROLLERS[other]) if 'above' in field.metadata}
+    for other, cls in CONTROLLERS.items():  # every declared gain must be valid
+        gains = {field.name: values[f'{other}.{field.name}'] for field in gain_fields(cls)}
         if other == 'spatial':
             gains['error_origin'] = tuple(values['error_origin'])
         controller = make_controller(other, **gains)
@@ -121,124 +146,162 @@ def build_loop(values: dict[str, Any]) -> TrackingLoop:
             chosen = controller
     limits = CommandLimits(max_angular_speed=from_parameter(values['max_angular_speed']),
                            max_linear_speed=from_parameter(values['max_linear_speed']))
-    return TrackingLoop(chosen, values['feedforward'], limits, values['reference_timeout'])
+    position, heading = values['reference_jump_tolerance']
+    continuity = Continuity(position, heading, values['reference_timeout'])
+    return TrackingLoop(chosen, values['feedforward'], limits, values['reference_timeout'],
+                        continuity)
 
 
-class TrackingController(ManagedNode):
-    """Wire the tracking loop to odom, reference, cmd_vel and the diagnostics."""
+def gate_config(values: dict[str, Any]) -> GateConfig:
+    """Return the gate's timing parameters."""
+    return GateConfig(values['odom_timeout'], values['wait_for_reference'],
+                      values['reference_wait'], values['rate_hz'] > 0.0)
+
+
+class TrackingController(ManagedLifecycleNode):
+    """Wire the command gate to odom, reference, cmd_vel and the diagnostics."""
 
     def __init__(self) -> None:
         super().__init__('tracking_controller')
-        self.values = declare(self, SPECS)
+        declare_only(self, CONFIGURED)
+        self.values: dict[str, Any] = {}
+        self.gate: CommandGate | None = None
+        self.entities: list[Any] = []
+        self.add_on_set_parameters_callback(
+            live_update_callback(CONFIGURED, self.values, self.apply_parameters))
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.health = TrackingHealth('', time.monotonic())
+        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_timer(DIAGNOSTICS_PERIOD, self.publish_health, clock=steady)
+
+    # --- lifecycle --------------------------------------------------------
+    def configure(self) -> None:
+        """Read and check every parameter; create the topics and timers (inactive)."""
+        values = read_declared(self, CONFIGURED)
         try:
-            self.loop = build_loop(self.values)
+            loop = build_loop(values)
         except ValueError as error:
             raise ParameterError(f'parameter {error}') from None
-        self.add_on_set_parameters_callback(
-            live_update_callback(SPECS, self.values, self.apply_parameters))
-        p = self.values
-        if p['stamped_cmd_vel']:
-            self.cmd_publisher = self.create_publisher(TwistStamped, 'cmd_vel', 10)
-        else:
-            self.cmd_publisher = self.create_publisher(Twist, 'cmd_vel', 10)
+        self.values.clear()
+        self.values.update(values)
+        self.gate = CommandGate(loop, gate_config(values), active=False)
+        self.health = TrackingHealth(values['controller'], time.monotonic())
+        command_type = TwistStamped if values['stamped_cmd_vel'] else Twist
+        self.cmd_publisher = self.create_publisher(command_type, 'cmd_vel', 10)
         self.error_publisher = self.create_publisher(PoseStamped, 'tracking_error', 10)
         self.metrics_publisher = self.create_publisher(Vector3Stamped,
                                                        'tracking_error_metrics', 10)
-        odom_qos = qos_profile_sensor_data if p['best_effort_odometry'] else 10
-        self.create_subscription(Odometry, 'odom', self.on_odometry, odom_qos)
-        self.create_subscription(Odometry, 'reference', self.on_reference, 10)
-        self.last_odometry_wall = -math.inf  # time.monotonic() of the last good odometry
-        self.latest_odometry: tuple[float, int, Pose] | None = None
-        self.pending_since: float | None = None
-        self.moving = False  # the last command published was not zero
+        self.odom_subscription = self.create_subscription(Odometry, 'odom', self.on_odometry,
+                                                          ODOMETRY_QOS)
+        self.reference_subscription = self.create_subscription(Odometry, 'reference',
+                                                               self.on_reference, 10)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(WATCHDOG_PERIOD, self.watchdog, clock=steady)
-        if p['rate_hz'] > 0.0:
-            self.create_timer(1.0 / p['rate_hz'], self.on_rate_timer)
-        self.get_logger().info(f"controller {p['controller']} ({self.loop.controller}), "
-                               f"feedforward {p['feedforward']}")
+        self.entities = [self.cmd_publisher, self.error_publisher, self.metrics_publisher,
+                         self.odom_subscription, self.reference_subscription,
+                         self.create_timer(WATCHDOG_PERIOD, self.watchdog, clock=steady)]
+        if values['rate_hz'] > 0.0:
+            self.entities.append(self.create_timer(1.0 / values['rate_hz'], self.on_rate_timer))
+        self.get_logger().info(f"controller {values['controller']} ({loop.controller}), "
+                               f"feedforward {values['feedforward']}")
+
+    def on_activate(self, state: object) -> TransitionCallbackReturn:
+        """Start commanding from the next odometry."""
+        self.gate.activate()
+        return super().on_activate(state)
+
+    def on_deactivate(self, state: object) -> TransitionCallbackReturn:
+        """One zero command, then silence."""
+        self.perform(self.gate.deactivate(self.get_clock().now().nanoseconds))
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state: object) -> TransitionCallbackReturn:
+        """Destroy the topics and timers; forget the configuration."""
+        self.destroy_entities()
+        return super().on_cleanup(state)
+
+    def on_shutdown(self, state: object) -> TransitionCallbackReturn:
+        """Leave the robot stopped and end the process."""
+        self.on_exit()
+        self.destroy_entities()
+        return super().on_shutdown(state)
+
+    def destroy_entities(self) -> None:
+        """Destroy what configure created."""
+        for entity in self.entities:
+            for destroy in (self.destroy_publisher, self.destroy_subscription,
+                            self.destroy_timer):
+                if destroy(entity):
+                    break
+        self.entities = []
+        self.gate = None
 
     def apply_parameters(self, values: dict[str, Any]) -> None:
         """Take a live parameter change (raises ValueError to refuse it)."""
+        if self.gate is None:
+            return  # checked one by one; configure reads them all
         try:
             loop = build_loop(values)
         except ValueError as error:
             raise ValueError(f'parameter {error}') from None
-        self.loop.controller, self.loop.limits = loop.controller, loop.limits
-        self.loop.feedforward, self.loop.reference_timeout = (loop.feedforward,
-                                                              loop.reference_timeout)
+        current = self.gate.loop
+        current.controller, current.limits = loop.controller, loop.limits
+        current.feedforward, current.reference_timeout = loop.feedforward, loop.reference_timeout
+        current.references.continuity = loop.references.continuity
+        self.gate.config = gate_config(values)
+        self.health.controller = values['controller']
 
     # --- input ------------------------------------------------------------
     def on_reference(self, msg: Odometry) -> None:
-        """Store a reference sample; reset if time went backwards."""
+        """Hand a reference sample to the gate."""
         try:
             sample = read_reference(msg, self.values['odom_frame_id'])
         except BadMessage as error:
             self.get_logger().error(f'dropped reference: {error}', throttle_duration_sec=THROTTLE)
             return
-        if not self.loop.add_reference(sample):
-            self.get_logger().warn('reference time went backwards: state reset')
-            self.reset()
-            self.loop.add_reference(sample)
-        if self.pending_since is not None and self.reference_caught_up():
-            self.act_on_latest()
+        self.perform(self.gate.on_reference(sample, time.monotonic()))
 
     def on_odometry(self, msg: Odometry) -> None:
-        """Command for this odometry (or hold it for the reference)."""
+        """Hand an odometry message to the gate."""
         try:
             t, pose, _ = read_odometry(msg, self.values['odom_frame_id'],
                                        self.values['base_frame_id'])
         except BadMessage as error:
             self.get_logger().error(f'dropped odometry: {error}', throttle_duration_sec=THROTTLE)
             return
-        if self.loop.odometry_goes_back(t):
-            self.get_logger().warn('odometry time went backwards: state reset')
-            self.reset()
-        self.last_odometry_wall = time.monotonic()
-        stamp_ns = to_nanoseconds(msg.header.stamp)
-        self.latest_odometry = (t, stamp_ns, pose)
-        if self.values['rate_hz'] > 0.0:
-            return
-        if self.values['wait_for_reference'] and not self.reference_caught_up():
-            if self.pending_since is None:
-                self.pending_since = time.monotonic()
-            return
-        self.act_on_latest()
+        self.perform(self.gate.on_odometry(t, to_nanoseconds(msg.header.stamp), pose,
+                                           time.monotonic()))
 
-    def reference_caught_up(self) -> bool:
-        """Return True when the reference reaches what the latest odometry needs."""
-        latest = self.loop.references.latest
-        return latest is not None and self.latest_odometry is not None and (
-            latest.t >= self.loop.reference_needed_until(self.latest_odometry[0]))
+    def on_rate_timer(self) -> None:
+        """Fixed-rate mode: command from the latest odometry."""
+        self.perform(self.gate.on_rate_tick(time.monotonic()))
 
-    def reset(self) -> None:
-        """Forget everything time-dependent."""
-        self.loop.reset()
-        self.pending_since = None
+    def watchdog(self) -> None:
+        """Read the graph (publishers on reference), then the gate's watchdog."""
+        self.gate.reference_publishers = self.count_publishers(
+            self.reference_subscription.topic_name)
+        self.perform(self.gate.on_watchdog(time.monotonic(), self.get_clock().now().nanoseconds))
 
     # --- output -----------------------------------------------------------
-    def act_on_latest(self) -> None:
-        """Compute and publish the command for the latest odometry."""
-        self.pending_since = None
-        t, stamp_ns, pose = self.latest_odometry
-        output = self.loop.step(t, pose)
-        if output.status is not Status.OK:
-            self.get_logger().warn(f'zero command: {output.status.value}',
-                                   throttle_duration_sec=THROTTLE)
-        self.publish_command(output.command, stamp_ns)
-        if output.status is Status.OK:
-            self.publish_diagnostics(output, stamp_ns)
+    def perform(self, events: list[Event]) -> None:
+        """Carry out the gate's events: log notices, publish commands and diagnostics."""
+        for event in events:
+            if isinstance(event, Notice):
+                self.get_logger().warn(event.text)
+                continue
+            self.publish_command(event)
+            self.health.record(event.output)
+            if event.output is not None and event.output.status is Status.OK:
+                self.publish_errors(event.output, event.stamp_ns)
 
-    def publish_command(self, command: UnicycleInput, stamp_ns: int) -> None:
+    def publish_command(self, event: Any) -> None:
         """Publish a (finite) command on cmd_vel."""
-        self.moving = command != ZERO
         if self.values['stamped_cmd_vel']:
-            self.cmd_publisher.publish(twist_stamped_msg(command, stamp_ns,
+            self.cmd_publisher.publish(twist_stamped_msg(event.command, event.stamp_ns,
                                                          self.values['base_frame_id']))
         else:
-            self.cmd_publisher.publish(twist_msg(command))
+            self.cmd_publisher.publish(twist_msg(event.command))
 
-    def publish_diagnostics(self, output: TrackingOutput, stamp_ns: int) -> None:
+    def publish_errors(self, output: TrackingOutput, stamp_ns: int) -> None:
         """Publish the spatial error and L, |p - p_d|, theta - theta_d."""
         frame = self.values['odom_frame_id']
         self.error_publisher.publish(pose_stamped_msg(output.spatial_error, stamp_ns, frame))
@@ -250,37 +313,30 @@ class TrackingController(ManagedNode):
         metrics.vector.z = float(output.heading_error)
         self.metrics_publisher.publish(metrics)
 
-    def on_rate_timer(self) -> None:
-        """Fixed-rate mode: command from the latest odometry."""
-        if self.latest_odometry is not None and not self.odometry_stale():
-            self.act_on_latest()
+    def publish_health(self) -> None:
+        """Publish /diagnostics: the health of the last period."""
+        wall, gate = time.monotonic(), self.gate
+        graph = GraphFacts()
+        if gate is not None:
+            graph = GraphFacts(gate.reference_publishers,
+                               self.count_publishers(self.cmd_publisher.topic_name))
+        report = self.health.report(
+            wall, active=gate is not None and gate.active,
+            odometry_seen=gate is not None and gate.latest is not None,
+            odometry_stale=gate is not None and gate.active and gate.odometry_stale(wall),
+            graph=graph)
+        status = DiagnosticStatus(
+            level=bytes([int(report.level)]), name=f'{self.get_name()}: tracking',
+            message=report.message, hardware_id=self.get_fully_qualified_name(),
+            values=[KeyValue(key=k, value=v) for k, v in report.values.items()])
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self.diagnostics_publisher.publish(array)
 
-    def odometry_stale(self) -> bool:
-        """Return True when odometry came once but not within odom_timeout (wall time)."""
-        return (self.latest_odometry is not None
-                and time.monotonic() - self.last_odometry_wall > self.values['odom_timeout'])
-
-    def watchdog(self) -> None:
-        """
-        Stop the robot on stale odometry; end an over-long wait for the reference.
-
-        A robot standing still (last command zero) that waits for its first
-        reference is left alone: in lockstep a zero here would be taken for
-        the answer to the pending odometry.
-        """
-        idle_wait = self.pending_since is not None and not self.moving
-        if self.odometry_stale() and not idle_wait:
-            self.get_logger().warn('zero command: no odometry within odom_timeout',
-                                   throttle_duration_sec=THROTTLE)
-            self.publish_command(ZERO, self.get_clock().now().nanoseconds)
-        elif (self.pending_since is not None
-              and (self.moving or self.loop.references.latest is not None)
-              and time.monotonic() - self.pending_since > self.values['reference_wait']):
-            self.act_on_latest()
-
-    def on_shutdown(self) -> None:
-        """Leave the robot stopped."""
-        self.publish_command(ZERO, self.get_clock().now().nanoseconds)
+    def on_exit(self) -> None:
+        """Leave the robot stopped (when this controller was commanding it)."""
+        if self.gate is not None and self.gate.active:
+            self.perform(self.gate.stop(self.get_clock().now().nanoseconds))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -169,7 +169,7 @@ class UnicycleSimulator(ManagedNode):
         else:
             self.model.set_command(command, self.now_ns() * 1e-9)
 
-    def on_shutdown(self) -> None:
+    def on_exit(self) -> None:
         """Let reliable subscribers (a recorder) acknowledge the last odometry and clock."""
         publishers = [self.odom_publisher]
         if self.params['publish_clock']:

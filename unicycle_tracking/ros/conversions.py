@@ -16,7 +16,7 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Pose as PoseMsg, PoseStamped, Twist, TwistStamped
 from nav_msgs.msg import Odometry
 
-from unicycle_tracking.core import se2
+from unicycle_tracking.core import plausibility, se2
 from unicycle_tracking.core.reference_buffer import ReferenceSample
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
 
@@ -51,12 +51,11 @@ def pose_to_msg(pose: Pose) -> PoseMsg:
 
 
 def pose_from_msg(msg: PoseMsg) -> Pose:
-    """Read a planar pose; BadMessage on NaN/Inf or a zero quaternion."""
+    """Read a planar pose; BadMessage unless it is plausible (:mod:`core.plausibility`)."""
     q = msg.orientation
-    values = (msg.position.x, msg.position.y, q.x, q.y, q.z, q.w)
-    if not all(math.isfinite(v) for v in values):
-        raise BadMessage(f'non-finite pose {values}')
     try:
+        plausibility.check_position(msg.position.x, msg.position.y)
+        plausibility.check_quaternion(q.x, q.y, q.z, q.w)
         theta = se2.from_quaternion(q.x, q.y, q.z, q.w)
     except ValueError as error:
         raise BadMessage(str(error)) from None
@@ -81,16 +80,19 @@ def read_odometry(msg: Odometry, frame_id: str, child_frame_id: str | None
     """
     Return (stamp in s, pose, body input) or raise BadMessage.
 
-    Rejects an unexpected frame_id (and child_frame_id, unless None), NaN or
-    Inf anywhere in the pose or twist, and a zero quaternion.
+    Rejects an unexpected frame_id (and child_frame_id, unless None), and a
+    pose or twist that is not physically plausible (NaN/Inf, beyond the
+    bounds of :mod:`core.plausibility`, a quaternion far from unit norm).
     """
     if msg.header.frame_id != frame_id or child_frame_id not in (None, msg.child_frame_id):
         raise BadMessage(f"frames '{msg.header.frame_id}'/'{msg.child_frame_id}', expected "
                          f"'{frame_id}'/'{child_frame_id}'")
     pose = pose_from_msg(msg.pose.pose)
     twist = msg.twist.twist
-    if not (math.isfinite(twist.linear.x) and math.isfinite(twist.angular.z)):
-        raise BadMessage('non-finite twist')
+    try:
+        plausibility.check_twist(twist.linear.x, twist.angular.z)
+    except ValueError as error:
+        raise BadMessage(str(error)) from None
     return to_seconds(msg.header.stamp), pose, UnicycleInput(twist.angular.z, twist.linear.x)
 
 

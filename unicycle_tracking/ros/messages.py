@@ -1,6 +1,12 @@
 # Copyright 2026 The unicycle_tracking authors
 # Licensed under the Apache License, Version 2.0 (see LICENSE)
-"""Message classes from type names, and QoS profiles as plain dictionaries."""
+"""
+Message classes from type names, QoS profiles as plain dictionaries, and the odometry QoS.
+
+Every odometry subscription uses :data:`ODOMETRY_QOS`, the sensor-data
+profile (best effort, keep last 5) REP 2003 advises for consumers of sensor
+data: it matches best-effort publishers (many drivers) and reliable ones alike.
+"""
 
 from __future__ import annotations
 
@@ -9,10 +15,12 @@ from typing import Any
 
 from rclpy.duration import Duration
 from rclpy.qos import (
-    DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy)
+    DurabilityPolicy, HistoryPolicy, LivelinessPolicy, qos_profile_sensor_data, QoSProfile,
+    ReliabilityPolicy)
 
 from unicycle_tracking.bag.metadata import INFINITE
 
+ODOMETRY_QOS = qos_profile_sensor_data
 _INFINITE_NS = INFINITE['sec'] * 1_000_000_000 + INFINITE['nsec']
 
 

@@ -75,14 +75,23 @@ def problem(name: str, value: Any, error: Exception) -> str:
 
 def declare(node: Node, specs: Iterable[ParameterSpec]) -> dict[str, Any]:
     """Declare the specs on ``node``; return their checked values by name."""
-    values = {}
+    specs = list(specs)
+    declare_only(node, specs)
+    return read_declared(node, specs)
+
+
+def declare_only(node: Node, specs: Iterable[ParameterSpec]) -> None:
+    """Declare the specs on ``node`` (a lifecycle node reads them at configure)."""
     for spec in specs:
         try:
             node.declare_parameter(spec.name, spec.default, spec.descriptor)
         except ParameterException as error:
             raise ParameterError(f"parameter '{spec.name}': {error}") from None
-        values[spec.name] = read(spec, node.get_parameter(spec.name).value)
-    return values
+
+
+def read_declared(node: Node, specs: Iterable[ParameterSpec]) -> dict[str, Any]:
+    """Return the checked values of declared specs by name; ParameterError on the first bad one."""
+    return {spec.name: read(spec, node.get_parameter(spec.name).value) for spec in specs}
 
 
 def read(spec: ParameterSpec, value: Any) -> Any:

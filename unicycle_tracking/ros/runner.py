@@ -8,9 +8,15 @@ Run a node as an executable: ``--help``, bad parameters, signals, exit codes.
 * A bad parameter prints one line, ``<node>: parameter 'x': got ..., allowed:
   ...``, and exits 2; any other reason not to start (:class:`StartupError`,
   e.g. an unreadable bag) prints one line and exits 1.
+* A lifecycle node (:class:`ManagedLifecycleNode`) with ``autostart`` true is
+  configured and activated at once, so ``ros2 run`` works without a
+  lifecycle manager; a failed configuration (a bad parameter) is one line and
+  exit 2. With ``autostart`` false it waits, unconfigured, for
+  ``ros2 lifecycle set`` or a lifecycle manager; the shutdown transition ends
+  the process (exit 0).
 * SIGINT and SIGTERM end the spin loop; a node that is ``busy`` (the recorder
   with messages still queued) is spun on until it is done, for at most
-  ``DRAIN_TIMEOUT``; then its ``on_shutdown`` runs while
+  ``DRAIN_TIMEOUT``; then its ``on_exit`` runs while
   the context is still valid (the tracking controller publishes a zero
   command there), then the node is destroyed and the process exits 0 -- or
   1 with one line when the node ended on a ``failure`` (the recorder on a
@@ -31,10 +37,12 @@ from typing import Callable, Sequence
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from unicycle_tracking.ros.parameters import ParameterError, ParameterSpec
+from unicycle_tracking.core import validation
+from unicycle_tracking.ros.parameters import declare, ParameterError, ParameterSpec
 
 
 DRAIN_TIMEOUT = 2.0  # s a node may keep working after a stop signal (recorder backlog)
@@ -44,11 +52,15 @@ class StartupError(Exception):
     """A node that cannot start for a reason other than a parameter (exit 1)."""
 
 
-class ManagedNode(Node):
-    """
-    A node the runner can stop: ``finished`` ends the loop, ``on_shutdown`` cleans up.
+AUTOSTART = ParameterSpec('autostart', True, 'configure and activate at start-up (false: wait '
+                          'for a lifecycle manager or ros2 lifecycle set)', validation.boolean)
 
-    ``failure`` (one line), set by the node or by ``on_shutdown``, makes the
+
+class Managed:
+    """
+    What the runner asks of a node: ``finished`` ends the loop, ``on_exit`` cleans up.
+
+    ``failure`` (one line), set by the node or by ``on_exit``, makes the
     process print it and exit 1.
     """
 
@@ -59,8 +71,58 @@ class ManagedNode(Node):
         """Return True while the node still has work that must not be cut (drained at stop)."""
         return False
 
-    def on_shutdown(self) -> None:
+    def on_exit(self) -> None:
         """Last words while the context is valid; nothing by default."""
+
+
+class ManagedNode(Managed, Node):
+    """A plain node run by :func:`run`."""
+
+
+class ManagedLifecycleNode(Managed, LifecycleNode):
+    """
+    A lifecycle node run by :func:`run`: configure checks the parameters.
+
+    Subclasses implement ``configure`` (raising ParameterError or
+    StartupError), and extend ``on_activate`` / ``on_deactivate`` /
+    ``on_cleanup``; the shutdown transition ends the process.
+    """
+
+    def __init__(self, name: str) -> None:
+        super().__init__(name)
+        self.autostart = declare(self, [AUTOSTART])['autostart']
+        self.configure_error: ParameterError | StartupError | None = None
+        self._autostarting = False  # the runner prints the error line itself
+
+    def configure(self) -> None:
+        """Read and check the parameters, create what the node needs."""
+        raise NotImplementedError
+
+    def on_configure(self, state: object) -> TransitionCallbackReturn:
+        """Configure; a bad parameter fails the transition with one logged line."""
+        try:
+            self.configure()
+        except (ParameterError, StartupError) as error:
+            self.configure_error = error
+            if not self._autostarting:  # for ros2 lifecycle and lifecycle managers
+                self.get_logger().error(str(error))
+            return TransitionCallbackReturn.FAILURE
+        self.configure_error = None
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: object) -> TransitionCallbackReturn:
+        """End the process after the shutdown transition (a finalized node does nothing)."""
+        self.finished = True
+        return TransitionCallbackReturn.SUCCESS
+
+    def start(self) -> ParameterError | StartupError | None:
+        """Configure and activate (autostart); return the configuration error, if any."""
+        self._autostarting = True
+        self.trigger_configure()
+        self._autostarting = False
+        if self.configure_error is None:
+            self.trigger_activate()
+        return self.configure_error
 
 
 def _make_executor(default: str) -> object:
@@ -91,7 +153,7 @@ def help_text(name: str, description: str, specs: Sequence[ParameterSpec]) -> st
     return '\n'.join(lines) + '\n'
 
 
-def run(name: str, factory: Callable[[], ManagedNode], description: str,
+def run(name: str, factory: Callable[[], Managed], description: str,
         specs: Sequence[ParameterSpec], argv: Sequence[str] | None = None,
         executor: str = 'single_threaded') -> int:
     """Run the node built by ``factory`` until a signal or ``finished``; return the exit code."""
@@ -110,7 +172,11 @@ def run(name: str, factory: Callable[[], ManagedNode], description: str,
         return 2
     try:
         node = factory()
-    except (ParameterError, StartupError) as error:
+        error = node.start() if isinstance(node, ManagedLifecycleNode) and node.autostart \
+            else None
+    except (ParameterError, StartupError) as raised:
+        error = raised
+    if error is not None:
         print(f'{name}: {error}', file=sys.stderr, flush=True)
         rclpy.try_shutdown()
         return 2 if isinstance(error, ParameterError) else 1
@@ -122,7 +188,7 @@ def run(name: str, factory: Callable[[], ManagedNode], description: str,
         drain_until = time.monotonic() + DRAIN_TIMEOUT
         while node.busy() and time.monotonic() < drain_until:
             spinner.spin_once(timeout_sec=0.05)
-        node.on_shutdown()
+        node.on_exit()
     finally:
         spinner.remove_node(node)
         node.destroy_node()

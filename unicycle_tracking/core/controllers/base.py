@@ -11,8 +11,9 @@ feed-forward, is computed from the reference by
 :mod:`unicycle_tracking.core.feedforward` and passed in as u_d.
 
 Gains are dataclass fields declared with :func:`gain`; their metadata (a
-description and the allowed range) is what the ROS node turns into parameter
-descriptors, so the node and the core cannot disagree on what is allowed.
+description and the check of the allowed range, ``above < gain <= at_most``)
+is what the ROS node turns into parameter specs, so the node and the core
+apply the same check and cannot disagree on what is allowed.
 """
 
 from __future__ import annotations
@@ -22,13 +23,22 @@ import dataclasses
 import math
 from typing import Any, ClassVar, TypeVar
 
+from unicycle_tracking.core import validation
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
 
+MAX_GAIN = 100.0  # beyond it a law commands hundreds of m/s for centimetres of error
 
-def gain(default: float, description: str, *, above: float = 0.0) -> Any:
-    """Declare a gain field: finite and strictly greater than ``above``."""
-    return dataclasses.field(default=default,
-                             metadata={'description': description, 'above': above})
+
+def gain(default: float, description: str, *, above: float = 0.0,
+         at_most: float = MAX_GAIN) -> Any:
+    """Declare a gain field: a number in (``above``, ``at_most``]."""
+    return dataclasses.field(default=default, metadata={
+        'description': description, 'check': validation.bounded(above, at_most, low_open=True)})
+
+
+def gain_fields(cls: type[Controller]) -> list[dataclasses.Field]:
+    """Return the gain fields of a controller class, in declaration order."""
+    return [f for f in dataclasses.fields(cls) if 'check' in f.metadata]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -38,14 +48,12 @@ class Controller(ABC):
     name: ClassVar[str]
 
     def __post_init__(self) -> None:
-        for field in dataclasses.fields(self):
+        for field in gain_fields(type(self)):
             value = getattr(self, field.name)
-            if 'above' not in field.metadata:
-                continue
-            above = field.metadata['above']
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > above):
-                raise ValueError(
-                    f'{self.name}.{field.name}: got {value!r}, allowed: a finite number > {above}')
+            try:
+                field.metadata['check'](value)
+            except ValueError as error:
+                raise ValueError(f'{self.name}.{field.name}: got {value!r}, {error}') from None
 
     @abstractmethod
     def command(self, state: Pose, reference: Pose, reference_input: UnicycleInput,

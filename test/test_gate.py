@@ -1,0 +1,245 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+The controller's timing and safety decisions, without ROS (core.gate, core.tracking).
+
+Every case the DDS tests of the node cover, and the edges they cannot reach:
+a reference exactly at, before and after the odometry stamp, a clock that
+jumps, a watchdog tick before any odometry, a reference whose clock runs an
+hour ahead, two reference publishers, a reference that jumps.
+"""
+
+import math
+
+import pytest
+
+from unicycle_tracking.core.controllers import make_controller
+from unicycle_tracking.core.gate import CommandGate, GateConfig, Notice, Publish
+from unicycle_tracking.core.health import GraphFacts, Level, TrackingHealth
+from unicycle_tracking.core.limits import CommandLimits, ZERO
+from unicycle_tracking.core.reference_buffer import Continuity, ReferenceBuffer, ReferenceSample
+from unicycle_tracking.core.references import circle
+from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.tracking import Status, TrackingLoop
+
+REFERENCE = Pose(1.0, 2.0, 0.4)
+REFERENCE_INPUT = UnicycleInput(0.3, 1.5)
+STATE = Pose(1.6, 1.7, 1.0)
+LAW = make_controller('spatial').command(STATE, REFERENCE, REFERENCE_INPUT)
+NS = 1_000_000_000
+
+
+def reference_at(t, pose=REFERENCE):
+    return ReferenceSample(t, pose, REFERENCE_INPUT)
+
+
+def commands(events):
+    return [e for e in events if isinstance(e, Publish)]
+
+
+def notices(events):
+    return [e for e in events if isinstance(e, Notice)]
+
+
+def make_gate(**config):
+    loop = TrackingLoop(make_controller('spatial'), continuity=Continuity(0.5, 0.5, 0.5))
+    return CommandGate(loop, GateConfig(**config))
+
+
+def test_one_command_per_odometry_for_the_reference_at_its_stamp():
+    gate = make_gate()
+    assert gate.on_reference(reference_at(10.0), 0.0) == []
+    (publish,) = commands(gate.on_odometry(10.0, 10 * NS, STATE, 0.0))
+    assert publish.command == pytest.approx(LAW, abs=1e-15) and publish.stamp_ns == 10 * NS
+    assert publish.output.status is Status.OK
+
+
+@pytest.mark.parametrize('offset', [-0.05, 0.0, 0.05])
+def test_reference_before_at_and_after_the_stamp(offset):
+    """A sample within reference_timeout is propagated (exactly, with its held twist)."""
+    reference = circle(2.0, angular_frequency=0.5)
+    pose = reference.pose(10.0 + offset)
+    gate = make_gate()
+    gate.on_reference(ReferenceSample(10.0 + offset, Pose(*map(float, pose)),
+                                      UnicycleInput(*map(float, reference.control_input(10.0)))),
+                      0.0)
+    (publish,) = commands(gate.on_odometry(10.0, 10 * NS, STATE, 0.0))
+    want = Pose(*map(float, reference.pose(10.0)))
+    assert publish.output.reference.pose == pytest.approx(want, abs=1e-12)
+
+
+def test_a_reference_clock_an_hour_ahead_gives_zero_and_names_the_skew():
+    # Before: propagated back by an hour, v = -1799 m/s with default parameters.
+    gate = make_gate()
+    gate.on_reference(reference_at(3610.0), 0.0)
+    events = gate.on_odometry(10.0, 10 * NS, STATE, 0.0)
+    (publish,) = commands(events)
+    assert publish.command == ZERO and publish.output.status is Status.REFERENCE_AHEAD
+    assert publish.output.reference_offset == pytest.approx(-3600.0)
+    (notice,) = notices(events)
+    assert 'ahead of the odometry' in notice.text and '-3600.000 s' in notice.text
+
+
+def test_stale_reference_and_a_gap_give_zero():
+    gate = make_gate()
+    gate.on_reference(reference_at(10.0), 0.0)
+    (publish,) = commands(gate.on_odometry(11.0, 11 * NS, STATE, 0.0))
+    assert publish.command == ZERO and publish.output.status is Status.STALE_REFERENCE
+    gate = make_gate()
+    gate.on_reference(reference_at(10.0), 0.0)
+    gate.on_reference(reference_at(11.5), 0.0)  # a 1.5 s hole in the stream
+    (publish,) = commands(gate.on_odometry(10.75, 10 * NS + 3 * NS // 4, STATE, 0.0))
+    assert publish.output.status is Status.REFERENCE_GAP
+
+
+def test_a_jumping_reference_stops_until_it_continues():
+    gate = make_gate()
+    gate.on_reference(reference_at(10.0), 0.0)
+    events = gate.on_reference(reference_at(10.01, Pose(5.0, 2.0, 0.4)), 0.0)  # 4 m away
+    assert 'jumps by 3.99 m' in notices(events)[0].text
+    (publish,) = commands(gate.on_odometry(10.01, 10 * NS + 10**7, STATE, 0.0))
+    assert publish.command == ZERO and publish.output.status is Status.REFERENCE_JUMP
+    # the next sample continues the new one: tracking resumes, never across the jump
+    follows = ReferenceSample(10.02, Pose(5.0 + 0.01 * 1.5 * math.cos(0.4),
+                                          2.0 + 0.01 * 1.5 * math.sin(0.4), 0.403),
+                              REFERENCE_INPUT)
+    gate.on_reference(follows, 0.0)
+    (publish,) = commands(gate.on_odometry(10.02, 10 * NS + 2 * 10**7, STATE, 0.0))
+    assert publish.output.status is Status.OK and publish.output.reference.pose.x > 4.9
+
+
+def test_alternating_publishers_are_a_jump_every_sample():
+    gate = make_gate()
+    for k in range(10):
+        pose = REFERENCE if k % 2 else Pose(-3.0, 0.0, 2.0)
+        gate.on_reference(reference_at(10.0 + 0.01 * k, pose), 0.0)
+        (publish,) = commands(gate.on_odometry(10.0 + 0.01 * k, 10 * NS + k * 10**7, STATE,
+                                               0.0))
+        if k:
+            assert publish.command == ZERO, k
+
+
+def test_two_reference_publishers_stop_the_robot():
+    gate = make_gate()
+    gate.reference_publishers = 2
+    gate.on_reference(reference_at(10.0), 0.0)
+    events = gate.on_odometry(10.0, 10 * NS, STATE, 0.0)
+    assert commands(events)[0].command == ZERO
+    assert 'more than one publisher on reference' in notices(events)[0].text
+    gate.reference_publishers = 1
+    assert commands(gate.on_odometry(10.01, 10 * NS + 10**7, STATE, 0.0))[0].command != ZERO
+
+
+def test_wait_for_reference_holds_the_odometry_until_the_sample_arrives():
+    gate = make_gate(wait_for_reference=True)
+    assert gate.on_odometry(10.0, 10 * NS, STATE, 0.0) == []  # nothing yet: a lockstep start
+    assert gate.on_watchdog(100.0, 0) == []  # it waits on for the first reference
+    (publish,) = commands(gate.on_reference(reference_at(10.0), 100.0))
+    assert publish.command == pytest.approx(LAW, abs=1e-15)
+    # once a reference was seen, the wait ends after reference_wait with what there is
+    assert gate.on_odometry(10.01, 10 * NS + 10**7, STATE, 100.0) == []
+    assert gate.on_watchdog(100.1, 0) == []
+    (publish,) = commands(gate.on_watchdog(100.25, 0))
+    assert publish.stamp_ns == 10 * NS + 10**7 and publish.output.status is Status.OK
+
+
+def test_watchdog_zero_on_stale_odometry_never_before_the_first():
+    gate = make_gate(odom_timeout=0.5)
+    assert gate.on_watchdog(5.0, 0) == []  # no odometry yet: publish nothing
+    gate.on_reference(reference_at(10.0), 0.0)
+    gate.on_odometry(10.0, 10 * NS, STATE, 0.0)
+    assert gate.on_watchdog(0.4, 0) == []
+    events = gate.on_watchdog(0.6, 7)
+    assert commands(events) == [Publish(ZERO, 7, None)]
+    assert notices(events)[0].key == 'watchdog'
+    assert commands(gate.on_watchdog(0.65, 8)) == [Publish(ZERO, 8, None)]  # every tick
+    assert notices(gate.on_watchdog(0.7, 9)) == []  # the warning is throttled
+
+
+def test_fixed_rate_commands_from_the_latest_odometry_while_fresh():
+    gate = make_gate(fixed_rate=True, odom_timeout=0.5)
+    gate.on_reference(reference_at(10.0), 0.0)
+    assert gate.on_odometry(10.0, 10 * NS, STATE, 0.0) == []  # the rate tick commands
+    for wall in (0.02, 0.04, 0.06):
+        assert commands(gate.on_rate_tick(wall))[0].command == pytest.approx(LAW, abs=1e-15)
+    assert gate.on_rate_tick(0.6) == []  # stale: the watchdog's business
+
+
+def test_time_going_backwards_resets_once_and_the_warning_is_throttled():
+    gate = make_gate()
+    gate.on_reference(reference_at(200.0), 0.0)
+    gate.on_odometry(200.0, 200 * NS, STATE, 0.0)
+    warnings = []
+    for k in range(150):  # 100 Hz for 1.5 s of a clock that keeps going back
+        wall = 0.01 * k
+        stamp = 100.0 - k
+        warnings += notices(gate.on_reference(reference_at(stamp), wall))
+        warnings += notices(gate.on_odometry(stamp, round(stamp * NS), STATE, wall))
+    assert len(warnings) == 1 and 'went backwards' in warnings[0].text
+
+
+def test_deactivate_sends_one_zero_then_nothing_and_activate_resumes():
+    gate = make_gate(odom_timeout=0.5)
+    gate.on_reference(reference_at(10.0), 0.0)
+    gate.on_odometry(10.0, 10 * NS, STATE, 0.0)
+    assert gate.deactivate(5) == [Publish(ZERO, 5, None)]
+    assert gate.deactivate(6) == []  # already inactive
+    assert gate.on_odometry(10.01, 10 * NS + 10**7, STATE, 0.1) == []
+    assert gate.on_watchdog(5.0, 0) == [] and gate.on_rate_tick(5.0) == []
+    gate.activate()
+    assert commands(gate.on_odometry(10.02, 10 * NS + 2 * 10**7, STATE, 5.0))
+
+
+def test_speed_limits_saturate_and_say_so():
+    loop = TrackingLoop(make_controller('spatial'), limits=CommandLimits(0.05, 0.1))
+    loop.add_reference(reference_at(10.0))
+    output = loop.step(10.0, STATE)
+    assert abs(output.command.omega) <= 0.05 and abs(output.command.v) <= 0.1
+    assert output.saturated
+    loop = TrackingLoop(make_controller('spatial'))
+    loop.add_reference(reference_at(10.0))
+    assert not loop.step(10.0, STATE).saturated
+
+
+def test_buffer_offset_and_continuity():
+    buffer = ReferenceBuffer(continuity=Continuity(0.1, 0.1, 0.5))
+    for t in (1.0, 1.1, 1.2):
+        step = (t - 1.0) * 1.5
+        buffer.add(ReferenceSample(t, Pose(step, 0.0, 0.0), UnicycleInput(0.0, 1.5)))
+    assert buffer.discontinuity is None
+    assert buffer.offset(1.26) == pytest.approx(0.06)
+    assert buffer.offset(0.9) == pytest.approx(-0.1)
+    assert buffer.offset(1.14) == pytest.approx(0.04)
+    assert buffer.offset(1.16) == pytest.approx(-0.04)
+    buffer.add(ReferenceSample(1.3, Pose(9.0, 0.0, 0.0), UnicycleInput(0.0, 1.5)))
+    assert buffer.discontinuity == pytest.approx((9.0 - 0.45, 0.0))
+    assert len(buffer) == 1  # nothing older is kept: never interpolated across
+    # samples further apart than the window (a pause) are not compared
+    buffer.add(ReferenceSample(2.0, Pose(-5.0, 0.0, 0.0), UnicycleInput(0.0, 1.5)))
+    assert len(buffer) == 2 and buffer.discontinuity == pytest.approx((8.55, 0.0))
+
+
+def test_health_levels_and_values():
+    health = TrackingHealth('spatial', 0.0)
+    report = health.report(1.0, active=False, odometry_seen=False, odometry_stale=False)
+    assert report.level is Level.WARN and report.message.startswith('inactive')
+    loop = TrackingLoop(make_controller('spatial'), limits=CommandLimits(0.05, 0.1))
+    loop.add_reference(reference_at(10.0))
+    for _ in range(50):
+        health.record(loop.step(10.0, STATE))
+    report = health.report(2.0, active=True, odometry_seen=True, odometry_stale=False)
+    assert report.level is Level.WARN and 'commands saturated (50 of 50)' in report.message
+    assert report.values['command rate (Hz)'] == '50.0'
+    assert report.values['controller'] == 'spatial'
+    assert float(report.values['lyapunov L']) > 0.0
+    health.record(None)
+    report = health.report(3.0, active=True, odometry_seen=True, odometry_stale=True,
+                           graph=GraphFacts(reference_publishers=2))
+    assert report.level is Level.ERROR
+    assert 'odometry stale' in report.message and '2 publishers on reference' in report.message
+    assert report.values['lyapunov L'] == 'nan'  # nothing tracked in this period
+    loop = TrackingLoop(make_controller('spatial'))
+    loop.add_reference(reference_at(10.0))
+    health.record(loop.step(10.0, STATE))
+    report = health.report(4.0, active=True, odometry_seen=True, odometry_stale=False)
+    assert (report.level, report.message) == (Level.OK, 'tracking')
