@@ -30,6 +30,8 @@ unicycle_simulator:
 
 tracking_controller:
   ros__parameters:
+    error_origin_mode: fixed  # the paper's Section 6: E in the odometry frame, origin (0, 0)
+    error_origin: [0.0, 0.0]
     feedforward: continuous
     stamped_cmd_vel: true
     wait_for_reference: true

@@ -30,6 +30,18 @@ STATE = Pose(1.6, 1.7, 1.0)
 SECOND = 1_000_000_000
 
 
+def node_law(name, reference=REFERENCE):
+    """
+    Return the law the node applies with default parameters.
+
+    The spatial law's error origin follows the reference (``error_origin_mode:
+    follow``): it is placed at the first reference sample used after a reset,
+    here always ``reference``'s position.
+    """
+    gains = {'error_origin': (reference.x, reference.y)} if name == 'spatial' else {}
+    return make_controller(name, **gains)
+
+
 class Rig:
     """A running tracking_controller, a probe, and helpers to drive one step."""
 
@@ -118,18 +130,22 @@ def test_command_equals_the_core_law(rig, name):
     assert rig.set_parameter('controller', name).successful
     stamp = 100 * SECOND + len(rig.commands) * 10_000_000
     command = rig.step(stamp)
-    expected = make_controller(name).command(STATE, REFERENCE, REFERENCE_INPUT)
+    expected = node_law(name).command(STATE, REFERENCE, REFERENCE_INPUT)
     # The poses cross the wire as quaternions: ~1e-16 rad, times gains and |p| < 10.
     assert command == pytest.approx(expected, abs=1e-12)
 
 
 def test_stale_odometry_gives_zero_then_resumes(rig):
-    assert rig.set_parameter('odom_timeout', 0.3).successful
     assert rig.step(50 * SECOND) != (0.0, 0.0)
+    assert rig.set_parameter('odom_timeout', 0.3).successful
     count = len(rig.commands)
     rig.probe.wait_for(lambda: len(rig.commands) > count + 3, 3, 'watchdog zeros')
     assert all(read_twist(c) == (0.0, 0.0) for c in rig.commands[count:])
-    assert rig.step(50 * SECOND + SECOND) != (0.0, 0.0)
+    count = len(rig.commands)  # zeros go on until odometry returns; then the law again
+    rig.send_reference(51 * SECOND)
+    rig.send_odometry(51 * SECOND)
+    rig.probe.wait_for(lambda: any(read_twist(c) != (0.0, 0.0) for c in rig.commands[count:]),
+                       5, 'the law once odometry returned')
     assert 'no odometry within odom_timeout' in rig.node.log()
 
 
@@ -172,7 +188,7 @@ def test_bad_reference_is_dropped(rig):
     assert rig.node.log().count('dropped reference') >= 1
     # the bad samples were not used: the law still sees the good reference
     command = rig.step(81 * SECOND)
-    assert command == pytest.approx(make_controller('spatial').command(
+    assert command == pytest.approx(node_law('spatial').command(
         STATE, REFERENCE, REFERENCE_INPUT), abs=1e-12)
 
 
@@ -207,7 +223,8 @@ def test_speed_limits_live(rig):
 def test_time_going_backwards_resets(rig):
     rig.step(200 * SECOND)
     command = rig.step(10 * SECOND, reference=Pose(0.5, 2.5, 0.1))
-    assert command == pytest.approx(make_controller('spatial').command(
+    # the reset forgot the followed error origin: it is placed at the new reference
+    assert command == pytest.approx(node_law('spatial', Pose(0.5, 2.5, 0.1)).command(
         STATE, Pose(0.5, 2.5, 0.1), REFERENCE_INPUT), abs=1e-12), rig.node.log()
     assert 'went backwards: state reset' in rig.node.log()
 
@@ -225,7 +242,7 @@ def test_fixed_rate_mode_commands_from_the_latest_odometry():
     with Probe() as probe, NodeProcess('tracking_controller', '-p', 'rate_hz:=50.0',
                                        '-p', 'odom_timeout:=5.0') as node:
         rig = Rig(probe, node, warm_up=False)  # commands never stop coming here
-        expected = make_controller('spatial').command(STATE, REFERENCE, REFERENCE_INPUT)
+        expected = node_law('spatial').command(STATE, REFERENCE, REFERENCE_INPUT)
 
         def law_commanded():
             return any(read_twist(c) == pytest.approx(expected, abs=1e-12) for c in rig.commands)

@@ -5,8 +5,8 @@
 import pytest
 
 from unicycle_tracking.core import plausibility, validation
-from unicycle_tracking.ros.conversions import BadMessage, odometry_msg, read_odometry
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.ros.conversions import BadMessage, odometry_msg, read_odometry
 
 
 def odometry(pose=Pose(1.0, 2.0, 0.3), twist=UnicycleInput(0.2, 1.0)):

@@ -161,12 +161,15 @@ def test_anchored_reference_starts_at_the_pose_and_keeps_its_input():
 
 
 @pytest.mark.parametrize('check, value, ok', [
-    (validation.positive, 1, 1.0), (validation.positive, 0.0, None),
-    (validation.finite, math.inf, None), (validation.finite_array(2), [1, 2], [1.0, 2.0]),
-    (validation.finite_array(2), [1.0], None), (validation.finite_array(2), 'ab', None),
+    (validation.bounded(0, 9, low_open=True), 1, 1.0),
+    (validation.bounded(0, 9, low_open=True), 0.0, None),
+    (validation.bounded(0, 9), math.inf, None),
+    (validation.bounded_array(2, -9, 9), [1, 2], [1.0, 2.0]),
+    (validation.bounded_array(2, -9, 9), [1.0], None),
+    (validation.bounded_array(2, -9, 9), 'ab', None),
     (validation.boolean, 1, None), (validation.one_of(('a', 'b')), 'c', None),
     (validation.direction, -1, -1), (validation.direction, 2, None),
-    (validation.non_negative_array(3), [0, 1, 2], [0.0, 1.0, 2.0]),
+    (validation.bounded_array(3, 0, 9), [0, 1, 2], [0.0, 1.0, 2.0]),
 ])
 def test_validation(check, value, ok):
     if ok is None:

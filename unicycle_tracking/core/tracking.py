@@ -20,15 +20,22 @@ cannot act safely:
 
 ``TrackingOutput.reference_offset`` is t minus the nearest sample's stamp,
 the clock skew when the reference is ahead.
+
+With an ``origin`` rule (:class:`~error_origin.FollowingOrigin`) the
+controller's error origin (a law that has one: the spatial law) is the
+rule's, placed and moved at the reference; without one it is the
+controller's own, fixed.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 import enum
 import math
 
 from unicycle_tracking.core.controllers.base import Controller
+from unicycle_tracking.core.error_origin import FollowingOrigin
 from unicycle_tracking.core.errors import (
     heading_error, lyapunov_pose, position_error, spatial_error_pose)
 from unicycle_tracking.core.feedforward import discrete_input_from_poses, FEEDFORWARD_MODES
@@ -57,7 +64,7 @@ class TrackingOutput:
     status: Status
     command: UnicycleInput
     reference: ReferenceSample | None = None
-    spatial_error: Pose = Pose(math.nan, math.nan, math.nan)
+    spatial_error: Pose = Pose(math.nan, math.nan, math.nan)  # E, in the law's error frame
     lyapunov: float = math.nan
     position_error: float = math.nan
     heading_error: float = math.nan
@@ -70,7 +77,8 @@ class TrackingLoop:
 
     def __init__(self, controller: Controller, feedforward: str = 'continuous',
                  limits: CommandLimits = CommandLimits(), reference_timeout: float = 0.5,
-                 continuity: Continuity = Continuity()) -> None:
+                 continuity: Continuity = Continuity(),
+                 origin: FollowingOrigin | None = None) -> None:
         if feedforward not in FEEDFORWARD_MODES:
             raise ValueError(f'feedforward: got {feedforward!r}, allowed: '
                              f'{", ".join(FEEDFORWARD_MODES)}')
@@ -79,12 +87,15 @@ class TrackingLoop:
         self.limits = limits
         self.reference_timeout = reference_timeout
         self.references = ReferenceBuffer(continuity=continuity)
+        self.origin = origin
         self._last_odometry_time: float | None = None
         self._last_step = math.nan
 
     def reset(self) -> None:
         """Forget references and timing (time went backwards)."""
         self.references.clear()
+        if self.origin is not None:
+            self.origin.reset()
         self._last_odometry_time = None
         self._last_step = math.nan
 
@@ -124,6 +135,10 @@ class TrackingLoop:
         if references.discontinuity is not None:
             return TrackingOutput(Status.REFERENCE_JUMP, ZERO, reference_offset=offset)
         reference = references.at(t)
+        if self.origin is not None and hasattr(self.controller, 'error_origin'):
+            origin = self.origin.update(reference.pose)
+            if self.controller.error_origin != origin:
+                self.controller = dataclasses.replace(self.controller, error_origin=origin)
         u_d = reference.control_input
         if self.feedforward == 'discrete' and dt > 0.0:
             u_d = discrete_input_from_poses(reference.pose, references.at(t + dt).pose, dt)
@@ -132,7 +147,13 @@ class TrackingLoop:
         command = saturate(wanted, self.limits)
         if not is_finite(command):
             return TrackingOutput(Status.NON_FINITE, ZERO, reference, reference_offset=offset)
-        error = spatial_error_pose(state, reference.pose)
+        error = spatial_error_pose(*_in_error_frame(self.controller, state, reference.pose))
         return TrackingOutput(Status.OK, command, reference, error, lyapunov_pose(error),
                               position_error(state, reference.pose),
                               heading_error(state, reference.pose), offset, command != wanted)
+
+
+def _in_error_frame(controller: Controller, *poses: Pose) -> list[Pose]:
+    """Return poses relative to the controller's error origin ((0, 0) for a law without one)."""
+    ox, oy = getattr(controller, 'error_origin', (0.0, 0.0))
+    return [Pose(p.x - ox, p.y - oy, p.theta) for p in poses]

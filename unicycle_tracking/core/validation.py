@@ -9,7 +9,6 @@ asked for), so a parameter file may write ``1`` for ``1.0``.
 
 from __future__ import annotations
 
-import math
 from typing import Any, Callable, Sequence
 
 Check = Callable[[Any], Any]
@@ -21,34 +20,13 @@ def _number(value: Any) -> float:
     return float(value)
 
 
-def finite(value: Any) -> float:
-    """Any finite number."""
-    number = _number(value)
-    if not math.isfinite(number):
-        raise ValueError('allowed: a finite number')
-    return number
-
-
-def positive(value: Any) -> float:
-    """Accept a finite number > 0."""
-    number = _number(value)
-    if not (math.isfinite(number) and number > 0.0):
-        raise ValueError('allowed: a finite number > 0')
-    return number
-
-
-def non_negative(value: Any) -> float:
-    """Accept a finite number >= 0 (0 usually meaning off)."""
-    number = _number(value)
-    if not (math.isfinite(number) and number >= 0.0):
-        raise ValueError('allowed: a finite number >= 0')
-    return number
+def _interval(low: float, high: float, low_open: bool) -> str:
+    return f'{"(" if low_open else "["}{low:g}, {high:g}]'
 
 
 def bounded(low: float, high: float, *, low_open: bool = False) -> Check:
     """Accept a number in [low, high], or (low, high] with ``low_open``."""
-    interval = f'{"(" if low_open else "["}{low:g}, {high:g}]'
-    message = f'allowed: a number in {interval}'
+    message = f'allowed: a number in {_interval(low, high, low_open)}'
 
     def check(value: Any) -> float:
         try:
@@ -58,26 +36,14 @@ def bounded(low: float, high: float, *, low_open: bool = False) -> Check:
         if not (low < number <= high if low_open else low <= number <= high):
             raise ValueError(message)
         return number
-    check.interval = interval
     return check
 
 
 def bounded_array(length: int, low: float, high: float, *, low_open: bool = False) -> Check:
     """Accept an array of ``length`` numbers, each in [low, high] (or (low, high])."""
     item = bounded(low, high, low_open=low_open)
-    return _array(length, lambda value: _passes(item, value), f'numbers in {item.interval}')
-
-
-def _passes(check: Check, value: Any) -> bool:
-    try:
-        check(value)
-    except ValueError:
-        return False
-    return True
-
-
-def _array(length: int, condition: Callable[[float], bool], what: str) -> Check:
-    message = f'allowed: an array of {length} {what}'
+    message = (f'allowed: an array of {length} numbers in '
+               f'{_interval(low, high, low_open)}')
 
     def check(value: Any) -> list[float]:
         if hasattr(value, 'tolist'):
@@ -85,28 +51,13 @@ def _array(length: int, condition: Callable[[float], bool], what: str) -> Check:
         if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
             raise ValueError(message)
         try:
-            items = [finite(item) for item in value]
+            items = [item(entry) for entry in value]
         except ValueError:
             raise ValueError(message) from None
-        if len(items) != length or not all(condition(item) for item in items):
+        if len(items) != length:
             raise ValueError(message)
         return items
     return check
-
-
-def finite_array(length: int) -> Check:
-    """Accept an array of ``length`` finite numbers."""
-    return _array(length, lambda item: True, 'finite numbers')
-
-
-def non_negative_array(length: int) -> Check:
-    """Accept an array of ``length`` finite numbers >= 0."""
-    return _array(length, lambda item: item >= 0.0, 'finite numbers >= 0')
-
-
-def positive_array(length: int) -> Check:
-    """Accept an array of ``length`` finite numbers > 0."""
-    return _array(length, lambda item: item > 0.0, 'finite numbers > 0')
 
 
 def one_of(choices: Sequence[str]) -> Check:
@@ -146,13 +97,6 @@ def optional_text_array(value: Any) -> list[str]:
             isinstance(item, str) for item in value):
         raise ValueError('allowed: an array of strings')
     return [item for item in value if item]
-
-
-def integer(value: Any) -> int:
-    """Any integer."""
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ValueError('allowed: an integer')
-    return value
 
 
 def bounded_integer(low: int, high: int) -> Check:

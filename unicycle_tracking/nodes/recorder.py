@@ -56,9 +56,9 @@ SPECS = (
     ParameterSpec('overwrite', False, 'replace an existing output directory',
                   validation.boolean),
     ParameterSpec('chunk_size', DEFAULT_CHUNK_SIZE, 'MCAP chunk size (bytes)',
-                  validation.integer),
+                  validation.bounded_integer(1024, 2**30)),
     ParameterSpec('flush_period', 1.0, 'push complete chunks to disk every this many s',
-                  validation.positive),
+                  validation.bounded(0.0, 60.0, low_open=True)),
 )
 
 

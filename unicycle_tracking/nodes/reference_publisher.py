@@ -10,14 +10,23 @@ Topics (relative names; remap or push into a namespace with ``-r __ns:=/robot1``
 * ``reference_path`` (nav_msgs/Path, transient local): one whole lap, for
   RViz and Foxglove.
 
-With ``start_at_robot`` the node first waits for one ``odom`` message and
-moves the whole curve rigidly so that it starts at the robot's pose (for a
-real robot, wherever it stands); t = 0 is then that odometry's stamp.
-Otherwise t = 0 is the first publication unless ``start_time`` (node-clock seconds)
+A managed (lifecycle) node: configure reads and checks the parameters and
+builds the curve; activate starts the reference's clock (t = 0 at the first
+publication after activation); deactivate pauses it (nothing is published;
+activated again, the reference continues from where it stopped); cleanup
+forgets it; shutdown ends the process. With ``autostart`` (default) it
+configures and activates itself.
+
+With ``start_at_robot`` the node, once active, first waits for one ``odom``
+message (sensor-data QoS: best-effort and reliable drivers alike) and moves
+the whole curve rigidly so that it starts at the robot's pose (for a real
+robot, wherever it stands); t = 0 is then that odometry's stamp. Otherwise
+t = 0 is the first publication unless ``start_time`` (node-clock seconds)
 says otherwise; with ``use_sim_time`` the node follows ``/clock``. While the
 clock stands still (a lockstep simulator waiting for its first command) the
-current sample is re-sent every 0.1 s of wall time, so a controller that
-starts late still gets the sample it waits for.
+current samples are re-sent every 0.1 s of wall time, so a controller that
+starts late still gets the sample it waits for. Which samples go out when is
+:class:`unicycle_tracking.core.reference_grid.SampleGrid`'s decision.
 """
 
 from __future__ import annotations
@@ -29,54 +38,70 @@ import time
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 from rclpy.clock import Clock, ClockType
+from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from unicycle_tracking.core import validation
+from unicycle_tracking.core.plausibility import MAX_POSITION
+from unicycle_tracking.core.reference_grid import SampleGrid
 from unicycle_tracking.core.references import (
     anchored_at, make_reference, PAPER_ANGULAR_FREQUENCY, PAPER_SEMI_AXES, REFERENCES)
 from unicycle_tracking.core.se2 import Pose
 from unicycle_tracking.ros.conversions import (
     BadMessage, odometry_msg, pose_stamped_msg, read_odometry, to_nanoseconds, to_stamp)
 from unicycle_tracking.ros.messages import ODOMETRY_QOS
-from unicycle_tracking.ros.parameters import declare, ParameterError, ParameterSpec
-from unicycle_tracking.ros.runner import ManagedNode, run
+from unicycle_tracking.ros.parameters import (
+    declare_only, ParameterError, ParameterSpec, read_declared)
+from unicycle_tracking.ros.runner import AUTOSTART, ManagedLifecycleNode, run
 
 PATH_SAMPLES = 400
 RESEND_AFTER = 0.1  # s of wall time without a publication
 MAX_CATCH_UP_NS = 1_000_000_000  # a longer gap restarts the grid instead of a burst
 
 SPECS = (
+    AUTOSTART,
     ParameterSpec('trajectory', 'ellipse', 'shape of the reference curve',
                   validation.one_of(tuple(REFERENCES))),
     ParameterSpec('semi_axes', list(PAPER_SEMI_AXES),
-                  '[a, b] in m (a circle uses a as its radius)', validation.positive_array(2)),
+                  '[a, b] in m (a circle uses a as its radius)',
+                  validation.bounded_array(2, 0.0, 1e4, low_open=True)),
     ParameterSpec('angular_frequency', PAPER_ANGULAR_FREQUENCY,
                   'h in rad/s: the curve parameter is direction * h * t + phase',
-                  validation.positive),
+                  validation.bounded(0.0, 100.0, low_open=True)),
     ParameterSpec('origin', [0.0, 0.0], 'centre [x, y] of the curve in frame_id (m)',
-                  validation.finite_array(2)),
-    ParameterSpec('phase', 0.0, 'curve parameter at t = 0 (rad)', validation.finite),
+                  validation.bounded_array(2, -MAX_POSITION, MAX_POSITION)),
+    ParameterSpec('phase', 0.0, 'curve parameter at t = 0 (rad)',
+                  validation.bounded(-2 * math.pi, 2 * math.pi)),
     ParameterSpec('direction', 1, 'sense of travel', validation.direction),
-    ParameterSpec('rate_hz', 100.0, 'publication rate (Hz)', validation.positive),
+    ParameterSpec('rate_hz', 100.0, 'publication rate (Hz)',
+                  validation.bounded(0.0, 1000.0, low_open=True)),
     ParameterSpec('frame_id', 'odom', 'frame of the reference pose', validation.text),
     ParameterSpec('child_frame_id', 'reference', 'frame of the reference twist',
                   validation.text),
     ParameterSpec('start_time', -1.0, 'node-clock time (s) at which t = 0; negative: at the '
-                  'first publication', validation.finite),
+                  'first publication', validation.bounded(-1.0, 1e10)),
     ParameterSpec('start_at_robot', False, 'wait for odom and start the curve at the robot',
                   validation.boolean),
     ParameterSpec('lookahead', 0.0, 'publish each sample this far ahead of the clock (s); '
-                  'lets a controller use the discrete feed-forward', validation.non_negative),
+                  'lets a controller use the discrete feed-forward',
+                  validation.bounded(0.0, 10.0)),
 )
+CONFIGURED = tuple(spec for spec in SPECS if spec is not AUTOSTART)
 
 
-class ReferencePublisher(ManagedNode):
+class ReferencePublisher(ManagedLifecycleNode):
     """Publish the reference and its path."""
 
     def __init__(self) -> None:
         super().__init__('reference_publisher')
-        self.params = declare(self, SPECS)
-        p = self.params
+        declare_only(self, CONFIGURED)
+        self.grid: SampleGrid | None = None
+        self.active = False
+
+    # --- lifecycle --------------------------------------------------------
+    def configure(self) -> None:
+        """Read the parameters, build the curve, create the topics (nothing sent yet)."""
+        p = self.params = read_declared(self, CONFIGURED)
         try:
             self.reference = make_reference(
                 p['trajectory'], semi_axes=tuple(p['semi_axes']),
@@ -84,30 +109,51 @@ class ReferencePublisher(ManagedNode):
                 phase=p['phase'], direction=p['direction'])
         except ValueError as error:
             raise ParameterError(f'reference: {error}') from None
-        self.start_ns = None if p['start_time'] < 0.0 else round(p['start_time'] * 1e9)
+        self.grid = SampleGrid(round(1e9 / p['rate_hz']), round(p['lookahead'] * 1e9),
+                               MAX_CATCH_UP_NS,
+                               None if p['start_time'] < 0.0 else round(p['start_time'] * 1e9))
         self.waiting_for_robot = p['start_at_robot']
-        if self.waiting_for_robot:
-            self.create_subscription(Odometry, 'odom', self.on_first_odometry, ODOMETRY_QOS)
-        self.lookahead_ns = round(p['lookahead'] * 1e9)
-        self.period_ns = round(1e9 / p['rate_hz'])
-        self.next_ns: int | None = None  # the next grid stamp to publish
         self.publisher = self.create_publisher(Odometry, 'reference', 10)
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                              reliability=ReliabilityPolicy.RELIABLE)
         self.path_publisher = self.create_publisher(Path, 'reference_path', latched)
-        self.timer = self.create_timer(1.0 / p['rate_hz'], self.publish_sample)
-        self.create_timer(RESEND_AFTER, self.resend_if_quiet,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.entities = [self.publisher, self.path_publisher,
+                         self.create_timer(1.0 / p['rate_hz'], self.publish_due),
+                         self.create_timer(RESEND_AFTER, self.resend_if_quiet,
+                                           clock=Clock(clock_type=ClockType.STEADY_TIME))]
+        if self.waiting_for_robot:
+            self.entities.append(self.create_subscription(
+                Odometry, 'odom', self.on_first_odometry, ODOMETRY_QOS))
         self.last_publication = -math.inf
         self.path_published = False
 
-    def reference_time(self, stamp_ns: int) -> float:
-        """Return the reference's own time t for a node-clock stamp."""
-        return (stamp_ns - self.start_ns) * 1e-9
+    def on_activate(self, state: object) -> TransitionCallbackReturn:
+        """Start (or continue) the reference's clock."""
+        self.grid.resume(self.get_clock().now().nanoseconds)
+        self.active = True
+        return super().on_activate(state)
 
+    def on_deactivate(self, state: object) -> TransitionCallbackReturn:
+        """Pause the reference: nothing is published until activated again."""
+        self.active = False
+        self.grid.pause(self.get_clock().now().nanoseconds)
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state: object) -> TransitionCallbackReturn:
+        """Destroy the topics and timers; forget the curve and its clock."""
+        self.grid = None
+        return super().on_cleanup(state)
+
+    def on_shutdown(self, state: object) -> TransitionCallbackReturn:
+        """Stop publishing and end the process."""
+        self.active = False
+        self.grid = None
+        return super().on_shutdown(state)
+
+    # --- input ------------------------------------------------------------
     def on_first_odometry(self, msg: Odometry) -> None:
-        """Anchor the curve at the robot's first pose (start_at_robot)."""
-        if not self.waiting_for_robot:
+        """Anchor the curve at the robot's first pose after activation (start_at_robot)."""
+        if not (self.waiting_for_robot and self.active):
             return
         try:
             _, pose, _ = read_odometry(msg, self.params['frame_id'], None)
@@ -115,45 +161,27 @@ class ReferencePublisher(ManagedNode):
             self.get_logger().error(f'dropped odometry: {error}', throttle_duration_sec=2.0)
             return
         self.reference = anchored_at(self.reference, pose)
-        self.start_ns = to_nanoseconds(msg.header.stamp)
+        self.grid.start_ns = to_nanoseconds(msg.header.stamp)
         self.waiting_for_robot = False
         self.get_logger().info(f'reference starts at the robot: {pose}')
 
-    def publish_sample(self) -> bool:
-        """
-        Publish every sample of the grid start + k / rate_hz up to now + lookahead.
-
-        A late timer callback (the clock moved on meanwhile) thus leaves no gap:
-        a controller asks for the reference at every odometry stamp. The grid
-        restarts at now after the clock went backwards or jumped by over a
-        second. Return whether anything was published.
-        """
-        if self.waiting_for_robot:
+    # --- output -----------------------------------------------------------
+    def publish_due(self) -> bool:
+        """Publish every sample the grid says is due; return whether anything was sent."""
+        if not self.active or self.waiting_for_robot:
             return False
         now_ns = self.get_clock().now().nanoseconds
-        if self.start_ns is None:
-            self.start_ns = now_ns
+        stamps = self.grid.due(now_ns)
         if not self.path_published:
             self.publish_path(now_ns)
-        horizon = now_ns + self.lookahead_ns
-        if (self.next_ns is None or self.next_ns > horizon + self.period_ns
-                or horizon - self.next_ns > MAX_CATCH_UP_NS):
-            self.next_ns = self.grid_at_or_after(now_ns)
-        published = self.next_ns <= horizon
-        while self.next_ns <= horizon:
-            self.publish_at(self.next_ns)
-            self.next_ns += self.period_ns
-        return published
-
-    def grid_at_or_after(self, stamp_ns: int) -> int:
-        """Return the first grid stamp start + k / rate_hz at or after ``stamp_ns``."""
-        steps = -(-(stamp_ns - self.start_ns) // self.period_ns)
-        return self.start_ns + steps * self.period_ns
+        for stamp_ns in stamps:
+            self.publish_at(stamp_ns)
+        return bool(stamps)
 
     def publish_at(self, stamp_ns: int) -> None:
         """Publish the reference sample stamped ``stamp_ns``."""
         self.last_publication = time.monotonic()
-        t = self.reference_time(stamp_ns)
+        t = self.grid.time_of(stamp_ns)
         pose = self.reference.pose(t)
         self.publisher.publish(odometry_msg(
             stamp_ns, self.params['frame_id'], self.params['child_frame_id'],
@@ -162,12 +190,10 @@ class ReferencePublisher(ManagedNode):
 
     def resend_if_quiet(self) -> None:
         """Re-send the samples from now to now + lookahead while the clock stands still."""
-        if time.monotonic() - self.last_publication > RESEND_AFTER and not self.publish_sample():
-            if self.next_ns is not None:
-                now_ns = self.get_clock().now().nanoseconds
-                for stamp_ns in range(self.grid_at_or_after(now_ns), self.next_ns,
-                                      self.period_ns):
-                    self.publish_at(stamp_ns)
+        if (self.active and time.monotonic() - self.last_publication > RESEND_AFTER
+                and not self.publish_due()):
+            for stamp_ns in self.grid.repeat(self.get_clock().now().nanoseconds):
+                self.publish_at(stamp_ns)
 
     def publish_path(self, now_ns: int) -> None:
         """Publish one lap as a latched nav_msgs/Path."""

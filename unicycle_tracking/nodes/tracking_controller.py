@@ -52,7 +52,6 @@ been seen, and until the first one arrives (a lockstep start).
 
 from __future__ import annotations
 
-import dataclasses
 import sys
 import time
 from typing import Any
@@ -66,6 +65,7 @@ from rclpy.lifecycle import TransitionCallbackReturn
 from unicycle_tracking.core import validation
 from unicycle_tracking.core.controllers import CONTROLLERS, make_controller
 from unicycle_tracking.core.controllers.base import gain_fields
+from unicycle_tracking.core.error_origin import DEFAULT_RADIUS, ERROR_ORIGIN_MODES, FollowingOrigin
 from unicycle_tracking.core.feedforward import FEEDFORWARD_MODES
 from unicycle_tracking.core.gate import CommandGate, Event, GateConfig, Notice
 from unicycle_tracking.core.health import GraphFacts, TrackingHealth
@@ -102,9 +102,16 @@ SPECS = (
     ParameterSpec('feedforward', 'continuous', 'u_d(t), or the held twist between samples '
                   '(needs reference samples ahead: reference_publisher lookahead)',
                   validation.one_of(FEEDFORWARD_MODES), live=True),
+    ParameterSpec('error_origin_mode', 'follow', 'where the spatial error is computed: follow = '
+                  'at the reference (its first sample, moved when it is error_origin_radius '
+                  'away); fixed = at error_origin (the paper: the odometry origin)',
+                  validation.one_of(ERROR_ORIGIN_MODES), live=True),
     ParameterSpec('error_origin', [0.0, 0.0], 'origin [x, y] (m) of the frame of the spatial '
-                  'error (spatial controller)',
+                  'error with error_origin_mode fixed',
                   validation.bounded_array(2, -MAX_POSITION, MAX_POSITION), live=True),
+    ParameterSpec('error_origin_radius', DEFAULT_RADIUS, 'with error_origin_mode follow, the '
+                  'origin moves to the reference once it is this far (m)',
+                  validation.bounded(0.0, 1e4, low_open=True), live=True),
     ParameterSpec('max_linear_speed', 0.0, '|v| saturation (m/s), 0 = none',
                   validation.bounded(0.0, MAX_LINEAR_SPEED), live=True),
     ParameterSpec('max_angular_speed', 0.0, '|Omega| saturation (rad/s), 0 = none',
@@ -148,8 +155,10 @@ def build_loop(values: dict[str, Any]) -> TrackingLoop:
                            max_linear_speed=from_parameter(values['max_linear_speed']))
     position, heading = values['reference_jump_tolerance']
     continuity = Continuity(position, heading, values['reference_timeout'])
+    origin = (FollowingOrigin(values['error_origin_radius'])
+              if values['error_origin_mode'] == 'follow' else None)
     return TrackingLoop(chosen, values['feedforward'], limits, values['reference_timeout'],
-                        continuity)
+                        continuity, origin)
 
 
 def gate_config(values: dict[str, Any]) -> GateConfig:
@@ -166,7 +175,6 @@ class TrackingController(ManagedLifecycleNode):
         declare_only(self, CONFIGURED)
         self.values: dict[str, Any] = {}
         self.gate: CommandGate | None = None
-        self.entities: list[Any] = []
         self.add_on_set_parameters_callback(
             live_update_callback(CONFIGURED, self.values, self.apply_parameters))
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -216,24 +224,14 @@ class TrackingController(ManagedLifecycleNode):
 
     def on_cleanup(self, state: object) -> TransitionCallbackReturn:
         """Destroy the topics and timers; forget the configuration."""
-        self.destroy_entities()
+        self.gate = None
         return super().on_cleanup(state)
 
     def on_shutdown(self, state: object) -> TransitionCallbackReturn:
         """Leave the robot stopped and end the process."""
         self.on_exit()
-        self.destroy_entities()
-        return super().on_shutdown(state)
-
-    def destroy_entities(self) -> None:
-        """Destroy what configure created."""
-        for entity in self.entities:
-            for destroy in (self.destroy_publisher, self.destroy_subscription,
-                            self.destroy_timer):
-                if destroy(entity):
-                    break
-        self.entities = []
         self.gate = None
+        return super().on_shutdown(state)
 
     def apply_parameters(self, values: dict[str, Any]) -> None:
         """Take a live parameter change (raises ValueError to refuse it)."""
@@ -247,6 +245,10 @@ class TrackingController(ManagedLifecycleNode):
         current.controller, current.limits = loop.controller, loop.limits
         current.feedforward, current.reference_timeout = loop.feedforward, loop.reference_timeout
         current.references.continuity = loop.references.continuity
+        if current.origin is not None and loop.origin is not None:
+            current.origin.radius = loop.origin.radius  # keep the origin it follows
+        else:
+            current.origin = loop.origin
         self.gate.config = gate_config(values)
         self.health.controller = values['controller']
 

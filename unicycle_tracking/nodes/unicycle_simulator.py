@@ -43,6 +43,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 
 from unicycle_tracking.core import validation
 from unicycle_tracking.core.limits import CommandLimits, from_parameter
+from unicycle_tracking.core.plausibility import MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION
 from unicycle_tracking.core.se2 import Pose
 from unicycle_tracking.core.unicycle_model import UnicycleModel
 from unicycle_tracking.ros.conversions import (
@@ -55,30 +56,33 @@ ACK_TIMEOUT = 2.0  # s to wait at exit for subscribers to acknowledge the last m
 
 SPECS = (
     ParameterSpec('initial_pose', [0.0, 0.0, 0.0], '[x (m), y (m), theta (rad)] at start',
-                  validation.finite_array(3)),
-    ParameterSpec('rate_hz', 100.0, 'integration and odometry rate (Hz)', validation.positive),
+                  validation.bounded_array(3, -MAX_POSITION, MAX_POSITION)),
+    ParameterSpec('rate_hz', 100.0, 'integration and odometry rate (Hz)',
+                  validation.bounded(0.0, 2000.0, low_open=True)),
     ParameterSpec('cmd_timeout', 0.5, 'hold a command this long (s), then stop',
-                  validation.positive),
-    ParameterSpec('max_linear_speed', 0.0, '|v| limit (m/s), 0 = none', validation.non_negative),
+                  validation.bounded(0.0, 10.0, low_open=True)),
+    ParameterSpec('max_linear_speed', 0.0, '|v| limit (m/s), 0 = none',
+                  validation.bounded(0.0, MAX_LINEAR_SPEED)),
     ParameterSpec('max_angular_speed', 0.0, '|Omega| limit (rad/s), 0 = none',
-                  validation.non_negative),
+                  validation.bounded(0.0, MAX_ANGULAR_SPEED)),
     ParameterSpec('max_linear_acceleration', 0.0, '|dv/dt| limit (m/s^2), 0 = none',
-                  validation.non_negative),
+                  validation.bounded(0.0, 1000.0)),
     ParameterSpec('max_angular_acceleration', 0.0, '|dOmega/dt| limit (rad/s^2), 0 = none',
-                  validation.non_negative),
+                  validation.bounded(0.0, 1000.0)),
     ParameterSpec('odom_noise_std', [0.0, 0.0, 0.0], 'std of the noise on the reported pose '
-                  '[x (m), y (m), theta (rad)]', validation.non_negative_array(3)),
-    ParameterSpec('noise_seed', 0, 'seed of the odometry noise', validation.integer),
+                  '[x (m), y (m), theta (rad)]', validation.bounded_array(3, 0.0, 10.0)),
+    ParameterSpec('noise_seed', 0, 'seed of the odometry noise',
+                  validation.bounded_integer(0, 2**31 - 1)),
     ParameterSpec('publish_clock', False, 'own /clock (simulated time)', validation.boolean),
     ParameterSpec('lockstep', False, 'advance /clock only once the controller answered',
                   validation.boolean),
     ParameterSpec('real_time_factor', 1.0, 'simulated seconds per wall second (not lockstep)',
-                  validation.positive),
+                  validation.bounded(0.0, 1000.0, low_open=True)),
     ParameterSpec('stamped_cmd_vel', False, 'cmd_vel is TwistStamped', validation.boolean),
     ParameterSpec('frame_id', 'odom', 'odometry frame', validation.text),
     ParameterSpec('child_frame_id', 'base_link', 'robot body frame', validation.text),
     ParameterSpec('duration', 0.0, 'exit after this much simulated time (s), 0 = run on',
-                  validation.non_negative),
+                  validation.bounded(0.0, 1e7)),
 )
 
 

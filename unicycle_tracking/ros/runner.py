@@ -32,7 +32,7 @@ import signal
 import sys
 import threading
 import time
-from typing import Callable, Sequence
+from typing import Any, Callable, Sequence
 
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
@@ -84,12 +84,14 @@ class ManagedLifecycleNode(Managed, LifecycleNode):
     A lifecycle node run by :func:`run`: configure checks the parameters.
 
     Subclasses implement ``configure`` (raising ParameterError or
-    StartupError), and extend ``on_activate`` / ``on_deactivate`` /
-    ``on_cleanup``; the shutdown transition ends the process.
+    StartupError), putting what it creates in ``entities``, and extend
+    ``on_activate`` / ``on_deactivate`` / ``on_cleanup``; cleanup and
+    shutdown destroy the entities; the shutdown transition ends the process.
     """
 
     def __init__(self, name: str) -> None:
         super().__init__(name)
+        self.entities: list[Any] = []  # publishers, subscriptions, timers made by configure
         self.autostart = declare(self, [AUTOSTART])['autostart']
         self.configure_error: ParameterError | StartupError | None = None
         self._autostarting = False  # the runner prints the error line itself
@@ -110,10 +112,25 @@ class ManagedLifecycleNode(Managed, LifecycleNode):
         self.configure_error = None
         return TransitionCallbackReturn.SUCCESS
 
+    def on_cleanup(self, state: object) -> TransitionCallbackReturn:
+        """Destroy what configure created."""
+        self.destroy_entities()
+        return TransitionCallbackReturn.SUCCESS
+
     def on_shutdown(self, state: object) -> TransitionCallbackReturn:
         """End the process after the shutdown transition (a finalized node does nothing)."""
+        self.destroy_entities()
         self.finished = True
         return TransitionCallbackReturn.SUCCESS
+
+    def destroy_entities(self) -> None:
+        """Destroy the publishers, subscriptions and timers in ``entities``."""
+        for entity in self.entities:
+            for destroy in (self.destroy_publisher, self.destroy_subscription,
+                            self.destroy_timer):
+                if destroy(entity):
+                    break
+        self.entities = []
 
     def start(self) -> ParameterError | StartupError | None:
         """Configure and activate (autostart); return the configuration error, if any."""

@@ -1,0 +1,134 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+The spatial law far from the odometry origin (issue 12, part 0), through the tracking loop.
+
+The closed loop here is what the controller node runs: the tracking loop with
+exact reference samples at every odometry stamp, the unicycle integrated
+exactly under zero-order hold. The reference is ``config/real_robot.yaml``'s
+ellipse (1 x 1.5 m, h = 0.3 rad/s, 50 Hz), the robot starts off it by
+(0.3, -0.2, 0.3).
+"""
+
+import math
+
+import pytest
+
+from unicycle_tracking.core import se2
+from unicycle_tracking.core.controllers import make_controller
+from unicycle_tracking.core.error_origin import FollowingOrigin
+from unicycle_tracking.core.limits import CommandLimits
+from unicycle_tracking.core.reference_buffer import ReferenceSample
+from unicycle_tracking.core.references import circle, Ellipse
+from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.tracking import Status, TrackingLoop
+
+DT = 0.02
+REAL_ROBOT_LIMITS = CommandLimits(max_angular_speed=1.5, max_linear_speed=0.6)
+
+
+def sample(reference, t):
+    p, u = reference.pose(t), reference.control_input(t)
+    return ReferenceSample(t, Pose(float(p.x), float(p.y), float(p.theta)),
+                           UnicycleInput(float(u.omega), float(u.v)))
+
+
+def closed_loop(reference, loop, duration=30.0, offset=(0.3, -0.2, 0.3)):
+    """Return [(t, position error, |Omega|, error origin)] of a run of the tracking loop."""
+    start = sample(reference, 0.0).pose
+    pose = Pose(start.x + offset[0], start.y + offset[1], start.theta + offset[2])
+    rows = []
+    for k in range(int(round(duration / DT)) + 1):
+        t = k * DT
+        loop.add_reference(sample(reference, t))
+        output = loop.step(t, pose)
+        assert output.status is Status.OK
+        rows.append((t, output.position_error, abs(output.command.omega),
+                     getattr(loop.controller, 'error_origin', None)))
+        pose = se2.plus(pose, (DT * output.command.omega, DT * output.command.v, 0.0))
+    return rows
+
+
+def real_robot_ellipse(centre):
+    return Ellipse(semi_axes=(1.0, 1.5), angular_frequency=0.3, origin=centre)
+
+
+def late_error(rows, after=25.0):
+    return max(e for t, e, *_ in rows if t >= after)
+
+
+@pytest.mark.parametrize('limits', [CommandLimits(), REAL_ROBOT_LIMITS], ids=['free', 'limited'])
+@pytest.mark.parametrize('centre', [(100.0, 100.0), (1e4, -1e4)], ids=['100m', '10km'])
+def test_following_origin_tracks_far_away_as_at_the_origin(centre, limits):
+    near = closed_loop(real_robot_ellipse((0.0, 0.0)),
+                       TrackingLoop(make_controller('spatial'), limits=limits,
+                                    origin=FollowingOrigin()))
+    far = closed_loop(real_robot_ellipse(centre),
+                      TrackingLoop(make_controller('spatial'), limits=limits,
+                                   origin=FollowingOrigin()))
+    assert late_error(far) < 0.01  # 7.5 mm: the (0, 0)-centred run's
+    assert max(w for _, _, w, _ in far) < 1.0  # rad/s, no saturation needed
+    # The rule is translation invariant: the same run, up to float64 rounding of
+    # coordinates 1e4 m large (1e-12 m an operation, over 1500 steps).
+    for a, b in zip(near, far):
+        assert b[1] == pytest.approx(a[1], abs=1e-6) and b[2] == pytest.approx(a[2], abs=1e-6)
+    assert far[0][3] == pytest.approx(tuple(sample(real_robot_ellipse(centre), 0.0).pose[:2]))
+
+
+@pytest.mark.parametrize('limits', [CommandLimits(), REAL_ROBOT_LIMITS], ids=['free', 'limited'])
+def test_the_fixed_origin_fails_far_away_which_is_why_follow_is_the_default(limits):
+    far = closed_loop(real_robot_ellipse((100.0, 100.0)),
+                      TrackingLoop(make_controller('spatial'), limits=limits))
+    assert late_error(far) > 1.0  # metres off after 25 s (4 to 6 m here)
+    near = closed_loop(real_robot_ellipse((0.0, 0.0)),
+                       TrackingLoop(make_controller('spatial'), limits=limits))
+    assert late_error(near) < 0.01
+
+
+def test_on_a_long_reference_the_moving_origin_bounds_the_command_but_not_the_error():
+    """
+    A 30 m circle at 1.5 m/s: beyond what the spatial law (unit gains) tracks.
+
+    With the origin fixed at the start the reference goes 60 m from it and the
+    law commands over 1000 rad/s; moved every 10 m, the command stays a few
+    rad/s -- but the robot does not converge either way (measured: 20 m off
+    after 100 s; Kanayama tracks it to 1e-6 m). The README's "error origin"
+    section says so: the spatial law is for references a few metres across.
+    """
+    reference = circle(30.0, angular_frequency=0.05)
+    moving = closed_loop(reference, TrackingLoop(make_controller('spatial'),
+                                                 origin=FollowingOrigin(radius=10.0)),
+                         duration=60.0)
+    origins = [o for *_, o in moving]
+    moves = [k for k in range(1, len(moving)) if origins[k] != origins[k - 1]]
+    assert len(moves) >= 3
+    for k in moves:  # each move goes to the reference, more than 10 m from the last origin
+        assert math.dist(origins[k], origins[k - 1]) > 10.0
+    assert max(w for _, _, w, _ in moving) < 5.0
+    fixed = closed_loop(reference, TrackingLoop(make_controller('spatial'),
+                                                origin=FollowingOrigin(radius=1e4)),
+                        duration=60.0)
+    assert max(w for _, _, w, _ in fixed) > 100.0
+    assert late_error(moving, after=50.0) > 1.0  # not tracked: the limit stated above
+    body_fixed = closed_loop(reference, TrackingLoop(make_controller('kanayama')), duration=60.0)
+    assert late_error(body_fixed, after=50.0) < 1e-3
+
+
+def test_reset_forgets_the_followed_origin():
+    loop = TrackingLoop(make_controller('spatial'), origin=FollowingOrigin())
+    loop.add_reference(ReferenceSample(1.0, Pose(50.0, 60.0, 0.0), UnicycleInput(0.0, 1.0)))
+    loop.step(1.0, Pose(50.0, 60.0, 0.0))
+    assert loop.controller.error_origin == (50.0, 60.0)
+    loop.reset()
+    loop.add_reference(ReferenceSample(0.5, Pose(-3.0, 2.0, 0.0), UnicycleInput(0.0, 1.0)))
+    loop.step(0.5, Pose(-3.0, 2.0, 0.0))
+    assert loop.controller.error_origin == (-3.0, 2.0)
+
+
+def test_body_fixed_laws_are_untouched_by_the_rule():
+    loop = TrackingLoop(make_controller('kanayama'), origin=FollowingOrigin())
+    loop.add_reference(ReferenceSample(1.0, Pose(50.0, 60.0, 0.0), UnicycleInput(0.0, 1.0)))
+    state = Pose(50.5, 59.0, 0.2)
+    output = loop.step(1.0, state)
+    assert output.command == make_controller('kanayama').command(
+        state, Pose(50.0, 60.0, 0.0), UnicycleInput(0.0, 1.0))

@@ -1,0 +1,240 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+The nodes in a ROS user's world, over DDS.
+
+* managed nodes driven through the standard lifecycle services
+  (``change_state`` / ``get_state``, what ``ros2 lifecycle set`` and Nav2's
+  lifecycle_manager call): no command while inactive, one zero on deactivate;
+  the reference pauses and continues;
+* /diagnostics levels and values;
+* best-effort odometry publishers for every node that reads ``odom``;
+* a reference clock an hour ahead, and two reference publishers.
+"""
+
+import math
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import Twist
+from lifecycle_msgs.msg import State, Transition
+from lifecycle_msgs.srv import ChangeState, GetState
+from nav_msgs.msg import Odometry
+import pytest
+from rclpy.qos import qos_profile_sensor_data
+from ros_harness import NodeProcess, Probe
+
+from unicycle_tracking.core.controllers import make_controller
+from unicycle_tracking.core.references import anchored_at, Ellipse
+from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.ros.conversions import (
+    odometry_msg, read_odometry, read_twist, to_nanoseconds)
+
+pytestmark = pytest.mark.dds
+
+REFERENCE = Pose(1.0, 2.0, 0.4)
+REFERENCE_INPUT = UnicycleInput(0.3, 1.5)
+STATE = Pose(1.6, 1.7, 1.0)
+SECOND = 1_000_000_000
+
+
+def call(probe, service_type, name, request, timeout=10.0):
+    client = probe.node.create_client(service_type, name)
+    assert client.wait_for_service(timeout_sec=timeout), name
+    future = client.call_async(request)
+    probe.wait_for(future.done, timeout, name)
+    return future.result()
+
+
+def transition(probe, node, transition_id):
+    response = call(probe, ChangeState, f'/{node}/change_state',
+                    ChangeState.Request(transition=Transition(id=transition_id)))
+    return response.success
+
+
+def state(probe, node):
+    return call(probe, GetState, f'/{node}/get_state', GetState.Request()).current_state.id
+
+
+class Driver:
+    """
+    Plays reference and odometry to a tracking_controller; odometry best effort.
+
+    The controllers run with ``wait_for_reference``: the two topics arrive in
+    no set order, and odometry that came first waits for its reference
+    instead of being answered with "no reference yet".
+    """
+
+    def __init__(self, probe, odom_qos=qos_profile_sensor_data):
+        self.probe = probe
+        self.commands = probe.record(Twist, 'cmd_vel')
+        self.reference_pub = probe.publisher(Odometry, 'reference')
+        self.odom_pub = probe.publisher(Odometry, 'odom', odom_qos)
+
+    def send(self, stamp_ns, reference_stamp_ns=None):
+        self.reference_pub.publish(odometry_msg(
+            stamp_ns if reference_stamp_ns is None else reference_stamp_ns, 'odom', 'reference',
+            REFERENCE, REFERENCE_INPUT))
+        self.odom_pub.publish(odometry_msg(stamp_ns, 'odom', 'base_link', STATE,
+                                           UnicycleInput(0.0, 0.0)))
+
+    def answer(self, stamp_ns, timeout=10.0, **kwargs):
+        """Send at ``stamp_ns`` until a command arrives (best effort may lose the first)."""
+        count = len(self.commands)
+        deadline = time.monotonic() + timeout
+        while len(self.commands) == count and time.monotonic() < deadline:
+            self.send(stamp_ns, **kwargs)
+            time.sleep(0.1)  # the pace of re-sending, not a wait for a result
+        assert len(self.commands) > count, 'no command'
+        return read_twist(self.commands[count])
+
+
+def law():
+    """Return the node's command: the spatial law with its error origin at the reference."""
+    return make_controller('spatial', error_origin=(REFERENCE.x, REFERENCE.y)).command(
+        STATE, REFERENCE, REFERENCE_INPUT)
+
+
+def test_the_controller_is_driven_through_the_lifecycle_services():
+    with Probe() as probe, NodeProcess('tracking_controller', '-p', 'autostart:=false',
+                                       '-p', 'odom_timeout:=5.0',
+                                       '-p', 'wait_for_reference:=true') as node:
+        driver = Driver(probe)
+        assert state(probe, 'tracking_controller') == State.PRIMARY_STATE_UNCONFIGURED
+        assert transition(probe, 'tracking_controller', Transition.TRANSITION_CONFIGURE)
+        assert state(probe, 'tracking_controller') == State.PRIMARY_STATE_INACTIVE
+        probe.wait_for(lambda: driver.odom_pub.get_subscription_count() > 0, 10, 'odom')
+        for k in range(10):  # inactive: the law is never published
+            driver.send(10 * SECOND + k * 10**7)
+            time.sleep(0.05)
+        assert driver.commands == []
+        assert transition(probe, 'tracking_controller', Transition.TRANSITION_ACTIVATE)
+        assert driver.answer(20 * SECOND) == pytest.approx(law(), abs=1e-12)
+        count = len(driver.commands)
+        assert transition(probe, 'tracking_controller', Transition.TRANSITION_DEACTIVATE)
+        probe.wait_for(lambda: len(driver.commands) > count, 5, 'the zero on deactivate')
+        for k in range(10):
+            driver.send(30 * SECOND + k * 10**7)
+            time.sleep(0.05)
+        assert [read_twist(c) for c in driver.commands[count:]] == [(0.0, 0.0)]  # one, then none
+        assert transition(probe, 'tracking_controller', Transition.TRANSITION_CLEANUP)
+        assert state(probe, 'tracking_controller') == State.PRIMARY_STATE_UNCONFIGURED
+        assert transition(probe, 'tracking_controller',
+                          Transition.TRANSITION_UNCONFIGURED_SHUTDOWN)
+        assert node.wait(timeout=10) == 0, node.log()
+
+
+def test_a_bad_parameter_fails_configure_and_the_node_stays_unconfigured():
+    with Probe() as probe, NodeProcess('tracking_controller', '-p', 'autostart:=false',
+                                       '-p', 'controller:=pid') as node:
+        assert not transition(probe, 'tracking_controller', Transition.TRANSITION_CONFIGURE)
+        assert state(probe, 'tracking_controller') == State.PRIMARY_STATE_UNCONFIGURED
+        assert "parameter 'controller': got 'pid'" in node.log()
+        assert node.running()
+
+
+def test_the_reference_pauses_on_deactivate_and_continues():
+    with Probe() as probe, NodeProcess('reference_publisher', '-p', 'autostart:=false',
+                                       '-p', 'rate_hz:=50.0') as node:
+        samples = probe.record(Odometry, 'reference')
+        assert transition(probe, 'reference_publisher', Transition.TRANSITION_CONFIGURE)
+        time.sleep(0.3)
+        assert samples == []  # configured, not active: nothing
+        assert transition(probe, 'reference_publisher', Transition.TRANSITION_ACTIVATE)
+        probe.wait_for(lambda: len(samples) > 20, 10, 'samples')
+        first = read_odometry(samples[0], 'odom', None)
+        assert first[1] == pytest.approx(Pose(*map(float, Ellipse().pose(0.0))), abs=1e-9)
+        assert transition(probe, 'reference_publisher', Transition.TRANSITION_DEACTIVATE)
+        time.sleep(0.1)  # what was in flight arrives
+        paused = len(samples)
+        last = read_odometry(samples[-1], 'odom', None)
+        time.sleep(1.0)
+        assert len(samples) == paused  # nothing while inactive
+        assert transition(probe, 'reference_publisher', Transition.TRANSITION_ACTIVATE)
+        probe.wait_for(lambda: len(samples) > paused, 10, 'samples after the pause')
+        resumed = read_odometry(samples[paused], 'odom', None)
+        # The stamp moved on by the pause, the curve did not: it continues from where it
+        # stood -- within 0.1 s of the reference (0.5 m at its 5 m/s: the samples between the
+        # last one received and the deactivation), not 1 s (over 3 m) further on.
+        assert resumed[0] - last[0] > 0.9
+        assert math.hypot(resumed[1].x - last[1].x, resumed[1].y - last[1].y) < 0.5
+        assert node.stop() == 0
+
+
+def test_best_effort_odometry_reaches_the_controller_and_the_reference_publisher():
+    start = Pose(12.0, -7.0, 1.1)
+    with Probe() as probe, NodeProcess('tracking_controller', '-p', 'odom_timeout:=5.0',
+                                       '-p', 'wait_for_reference:=true'), \
+            NodeProcess('reference_publisher', '-p', 'start_at_robot:=true', '-r',
+                        'reference:=published_reference', '-r', 'odom:=robot_odom'):
+        driver = Driver(probe)  # best-effort odometry publisher
+        assert driver.answer(10 * SECOND) == pytest.approx(law(), abs=1e-12)
+        samples = probe.record(Odometry, 'published_reference')
+        odom = probe.publisher(Odometry, 'robot_odom', qos_profile_sensor_data)
+        deadline = time.monotonic() + 10.0
+        stamps = []
+        while not samples and time.monotonic() < deadline:
+            stamps.append(probe.node.get_clock().now().nanoseconds)  # a driver stamps now
+            odom.publish(odometry_msg(stamps[-1], 'odom', 'base_link', start,
+                                      UnicycleInput(0.0, 0.0)))
+            time.sleep(0.1)
+        assert samples, 'the reference did not start at the best-effort odometry'
+        # t = 0 is the stamp of the odometry it anchored at, one of those sent
+        pose = read_odometry(samples[0], 'odom', None)[1]
+        stamp = to_nanoseconds(samples[0].header.stamp)
+        curve = anchored_at(Ellipse(), start)
+        assert any(pose == pytest.approx(Pose(*map(float, curve.pose((stamp - s) * 1e-9))),
+                                         abs=1e-9) for s in stamps)
+
+
+def diagnostics(probe):
+    return probe.record(DiagnosticArray, '/diagnostics')
+
+
+def latest_status(received):
+    (status,) = received[-1].status
+    return status, {kv.key: kv.value for kv in status.values}
+
+
+def test_diagnostics_levels_and_values():
+    with Probe() as probe, NodeProcess('tracking_controller', '-p', 'odom_timeout:=1.0',
+                                       '-p', 'autostart:=false',
+                                       '-p', 'wait_for_reference:=true'):
+        received = diagnostics(probe)
+        probe.wait_for(lambda: received, 10, '/diagnostics')
+        status, values = latest_status(received)
+        assert status.level == DiagnosticStatus.WARN and 'inactive' in status.message
+        assert status.name == 'tracking_controller: tracking'
+        assert transition(probe, 'tracking_controller', Transition.TRANSITION_CONFIGURE)
+        assert transition(probe, 'tracking_controller', Transition.TRANSITION_ACTIVATE)
+        driver = Driver(probe)
+        driver.answer(10 * SECOND)
+        count = len(received)
+        for k in range(1, 200):  # 2 s of 100 Hz tracking
+            driver.send(10 * SECOND + k * 10**7)
+            time.sleep(0.01)
+        ok = [latest_status(received[:i + 1]) for i in range(count, len(received))]
+        status, values = ok[-1]
+        assert status.level == DiagnosticStatus.OK and status.message == 'tracking', ok
+        assert values['controller'] == 'spatial'
+        assert float(values['command rate (Hz)']) > 10.0
+        assert float(values['lyapunov L']) > 0.0 and float(values['position error (m)']) > 0.0
+        probe.wait_for(lambda: latest_status(received)[0].level == DiagnosticStatus.ERROR, 10,
+                       'an ERROR once odometry stopped')
+        assert 'odometry stale' in latest_status(received)[0].message
+
+
+def test_a_reference_an_hour_ahead_and_two_reference_publishers_stop_the_robot():
+    with Probe() as probe, NodeProcess('tracking_controller', '-p', 'odom_timeout:=5.0',
+                                       '-p', 'wait_for_reference:=true') as node:
+        driver = Driver(probe)
+        assert driver.answer(10 * SECOND) == pytest.approx(law(), abs=1e-12)
+        command = driver.answer(20 * SECOND, reference_stamp_ns=3620 * SECOND)
+        assert command == (0.0, 0.0)  # was v = -1799 m/s
+        probe.wait_for(lambda: 'ahead of the odometry' in node.log(), 5, 'the warning')
+        assert '-3600.000 s' in node.log()
+        second = probe.publisher(Odometry, 'reference')
+        probe.wait_for(lambda: second.get_subscription_count() > 0, 10, 'the second publisher')
+        probe.wait_for(lambda: driver.answer(30 * SECOND) == (0.0, 0.0), 10,
+                       'a zero for two reference publishers')
+        assert 'more than one publisher on reference' in node.log()
