@@ -173,3 +173,17 @@ def test_shipped_summary_matches_the_offline_simulation():
         expected = tracking_metrics(run.t, run.state, run.reference, run.command).as_dict()
         for name, value in expected.items():
             assert float(row[name]) == pytest.approx(value, rel=1e-5, abs=1e-5), (row, name)
+
+
+def test_recovering_twice_keeps_the_first_original(tmp_path):
+    _, payloads = write_bag(tmp_path / 'bag', 2000, chunk_size=8192, close=False)
+    (path,) = (tmp_path / 'bag').glob('*.mcap')
+    with open(path, 'r+b') as stream:
+        stream.truncate(path.stat().st_size // 2)
+    damaged = path.read_bytes()
+    _, first = recover(tmp_path / 'bag')
+    _, second = recover(tmp_path / 'bag')  # run again by mistake
+    assert path.with_suffix('.mcap.orig').read_bytes() == damaged  # still the damaged file
+    assert second == first
+    via_rosbags, _ = assert_bag_readable(tmp_path / 'bag')
+    assert [m[2] for m in via_rosbags] == payloads[:first]

@@ -130,6 +130,17 @@ def test_two_reference_publishers_stop_the_robot():
     assert commands(gate.on_odometry(10.01, 10 * NS + 10**7, STATE, 0.0))[0].command != ZERO
 
 
+def test_a_second_cmd_vel_publisher_is_a_throttled_warning_only():
+    gate = make_gate()
+    gate.on_reference(reference_at(10.0), 0.0)
+    gate.on_odometry(10.0, 10 * NS, STATE, 0.0)
+    gate.cmd_vel_publishers = 2
+    (notice,) = notices(gate.on_watchdog(0.1, 0))
+    assert '2 publishers on cmd_vel' in notice.text
+    assert gate.on_watchdog(0.15, 0) == []  # throttled
+    assert commands(gate.on_odometry(10.01, 10 * NS + 10**7, STATE, 0.2))[0].command != ZERO
+
+
 def test_wait_for_reference_holds_the_odometry_until_the_sample_arrives():
     gate = make_gate(wait_for_reference=True)
     assert gate.on_odometry(10.0, 10 * NS, STATE, 0.0) == []  # nothing yet: a lockstep start

@@ -12,6 +12,7 @@ Recorder, experiment runner and replay with the installed executables over DDS.
 
 import csv
 import io
+import os
 import re
 import resource
 import signal
@@ -206,3 +207,65 @@ def test_an_output_that_cannot_be_created_is_one_line_at_start(tmp_path):
         assert recorder.wait(timeout=30) == 1
         assert recorder.log().strip().splitlines() == [
             f'recorder: cannot create {blocker / "bag"}: Not a directory']
+
+
+def _experiment_interrupted(tmp_path, send):
+    """Start a two-run experiment, interrupt it during the second run; return what is left."""
+    output = tmp_path / 'out'
+    stale = output / 'runs' / 'origin_0_0_spatial'  # an earlier invocation's leftover
+    stale.mkdir(parents=True)
+    process = subprocess.Popen(
+        [executable('experiment'), '--output', str(output), '--origins', '3_3', '--controllers',
+         'kanayama', 'ramsete', '--duration', '20'],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    second = output / 'runs' / 'origin_3_3_ramsete'
+    try:
+        deadline = time.monotonic() + 180
+        while not (second / 'logs' / 'tracking_controller.log').exists():  # run 2 under way
+            assert process.poll() is None, process.communicate()
+            assert time.monotonic() < deadline, 'the second run did not start'
+            time.sleep(0.1)
+        assert not stale.exists()  # cleared: this invocation owns the output
+        send(process)
+        started = time.monotonic()
+        stdout, stderr = process.communicate(timeout=30)
+        stopped_in = time.monotonic() - started
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+    return output, second, process, stdout, stderr, stopped_in
+
+
+@pytest.mark.parametrize('how', ['ctrl-c', 'sigterm'])
+def test_experiment_stops_cleanly_on_ctrl_c_and_sigterm(tmp_path, how):
+    def send(process):
+        if how == 'ctrl-c':  # a terminal signals the whole foreground process group
+            os.killpg(process.pid, signal.SIGINT)
+        else:  # kill PID: the runner alone, which must stop its nodes itself
+            process.send_signal(signal.SIGTERM)
+    output, second, process, stdout, stderr, stopped_in = _experiment_interrupted(tmp_path, send)
+    assert process.returncode == 130, stdout + stderr
+    assert stopped_in < 20.0
+    assert 'Traceback' not in stdout + stderr
+    (line,) = [line for line in stderr.splitlines() if line.startswith('experiment: ')]
+    signame = 'SIGINT' if how == 'ctrl-c' else 'SIGTERM'
+    assert line.startswith(f'experiment: interrupted by {signame} during origin_3_3_ramsete')
+    assert '1 of 2 runs done' in line
+    # the run already done keeps its figure and its row
+    assert (output / 'runs' / 'origin_3_3_kanayama' / 'figure.png').exists()
+    rows = list(csv.DictReader((output / 'summary.csv').open()))
+    assert [row['controller'] for row in rows] == ['kanayama']
+    # the interrupted run's bag was finished by its recorder
+    via_rosbags, _ = assert_bag_readable(second / 'bag')
+    assert via_rosbags
+    # no node is left behind: the runner's process group (its nodes') is empty
+    with pytest.raises(ProcessLookupError):
+        os.killpg(process.pid, 0)
+
+
+def test_bad_durations_are_refused():
+    for bad in ('nan', 'inf', '-1', '0', 'soon'):
+        done = subprocess.run([executable('experiment'), '--duration', bad],
+                              capture_output=True, text=True, timeout=60)
+        assert done.returncode == 2, bad
+        assert 'argument --duration' in done.stderr.splitlines()[-1], done.stderr

@@ -23,14 +23,26 @@ Output (``--output``, default ``output/experiment``)::
 A run that fails (a node dies, a time-out) is reported with that node's log
 and makes the exit code 1; the runs that finished are kept. Runs are
 deterministic: the same configuration gives the same numbers.
+
+The output directory holds one invocation's results: what an earlier one left
+there (``runs/``, the figures, the tables) is removed first.
+
+Ctrl-C (SIGINT, to the whole process group from a terminal) or SIGTERM stops
+the job within seconds: the run in progress is stopped cleanly -- its
+recorder finishes the bag (partial, not analysed) -- the runs already done
+keep their figures and table rows, no node is left running, and the exit
+code is 130 with one line saying what was interrupted. A SIGINT inherited as
+ignored (a background job of a non-interactive shell) stays ignored.
 """
 
 from __future__ import annotations
 
 import argparse
 from dataclasses import dataclass
+import math
 from pathlib import Path
 import shutil
+import signal
 import sys
 import time
 from typing import Callable, Sequence
@@ -49,10 +61,41 @@ CONTROLLER_TOPICS = ('cmd_vel=geometry_msgs/msg/TwistStamped',
                      'tracking_error=geometry_msgs/msg/PoseStamped',
                      'tracking_error_metrics=geometry_msgs/msg/Vector3Stamped')
 START_TIMEOUT = 30.0  # s of wall time for the recorder to see odometry and reference
+MAX_DURATION = 3600.0  # simulated s per run
+INTERRUPTED_EXIT = 130  # 128 + SIGINT, what a shell reports for Ctrl-C
 
 
 class RunFailed(RuntimeError):
     """A run that did not finish; the message carries the failing node's log."""
+
+
+class Interrupted(Exception):
+    """SIGINT or SIGTERM arrived; the run in progress was stopped cleanly."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+class StopRequest:
+    """SIGINT / SIGTERM as a flag the runner checks while it waits (no KeyboardInterrupt)."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+
+    def install(self) -> None:
+        """Catch SIGINT and SIGTERM, leaving a SIGINT inherited as ignored ignored."""
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            if signal.getsignal(signum) is not signal.SIG_IGN:
+                signal.signal(signum, self._set)
+
+    def _set(self, signum: int, frame: object) -> None:
+        self.signum = signum
+
+    def check(self) -> None:
+        """Raise Interrupted once a stop was asked for."""
+        if self.signum is not None:
+            raise Interrupted(self.signum)
 
 
 @dataclass(frozen=True)
@@ -85,9 +128,10 @@ def clock_watcher() -> object:
 
 
 def _wait_for_log(process: NodeProcess, texts: Sequence[str], others: Sequence[NodeProcess],
-                  timeout: float) -> None:
+                  timeout: float, stop: StopRequest) -> None:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
+        stop.check()
         log = process.log()
         if all(text in log for text in texts):
             return
@@ -99,8 +143,25 @@ def _wait_for_log(process: NodeProcess, texts: Sequence[str], others: Sequence[N
     raise RunFailed(f'{process.name} did not report {texts} within {timeout} s:\n{process.log()}')
 
 
-def run_one(spec: RunSpec, directory: Path, report: Callable[[float], None]) -> Path:
-    """Run one configuration; return its bag directory (RunFailed on failure)."""
+def _stop_all(processes: list[NodeProcess]) -> list[NodeProcess]:
+    """Stop the nodes with SIGINT, the recorder (first in the list) last; return the failed."""
+    recorder, others = processes[0], processes[1:]
+    failed = [node for node in others if node.stop() != 0]
+    time.sleep(0.3)  # let the last messages reach the recorder
+    if recorder.stop() != 0:
+        failed.append(recorder)
+    return failed
+
+
+def run_one(spec: RunSpec, directory: Path, report: Callable[[float], None],
+            stop: StopRequest | None = None) -> Path:
+    """
+    Run one configuration; return its bag directory.
+
+    RunFailed on failure; Interrupted once ``stop`` was asked for, after
+    stopping every node cleanly (the recorder finishes the bag).
+    """
+    stop = stop or StopRequest()
     if directory.exists():
         shutil.rmtree(directory)
     logs = directory / 'logs'
@@ -119,11 +180,12 @@ def run_one(spec: RunSpec, directory: Path, report: Callable[[float], None]) -> 
         # The simulator re-sends its first step until answered: once the recorder
         # has it, starting the controller loses nothing.
         _wait_for_log(recorder, ('first message on /odom', 'first message on /reference'),
-                      processes, START_TIMEOUT)
+                      processes, START_TIMEOUT, stop)
         processes.append(NodeProcess('tracking_controller', '--params-file', params, '-p',
                                      f'controller:={spec.controller}', log_dir=logs))
         deadline = time.monotonic() + max(120.0, 20.0 * spec.duration)
         while simulator.running():
+            stop.check()
             for node in processes:
                 if not node.running():
                     raise RunFailed(f'{node.name} exited with {node.process.returncode}:\n'
@@ -135,14 +197,13 @@ def run_one(spec: RunSpec, directory: Path, report: Callable[[float], None]) -> 
         if simulator.process.returncode != 0:
             raise RunFailed(f'unicycle_simulator exited with {simulator.process.returncode}:\n'
                             f'{simulator.log()}')
-        for node in processes[1:]:
-            if node.stop() != 0:
-                raise RunFailed(f'{node.name} exited with {node.process.returncode}:\n'
-                                f'{node.log()}')
-        time.sleep(0.3)  # let the last messages reach the recorder
-        if recorder.stop() != 0:
-            raise RunFailed(f'recorder exited with {recorder.process.returncode}:\n'
-                            f'{recorder.log()}')
+        failed = _stop_all(processes)
+        if failed:
+            raise RunFailed(f'{failed[0].name} exited with {failed[0].process.returncode}:\n'
+                            f'{failed[0].log()}')
+    except Interrupted:
+        _stop_all(processes)
+        raise
     finally:
         for node in processes:
             node.kill()
@@ -160,15 +221,35 @@ def build_parser() -> argparse.ArgumentParser:
                         help='ellipse origins (x_y)')
     parser.add_argument('--controllers', nargs='+', default=sorted(CONTROLLERS),
                         choices=sorted(CONTROLLERS), help='controllers to run')
-    parser.add_argument('--duration', type=float, default=PAPER_DURATION,
-                        help='simulated seconds per run')
+    parser.add_argument('--duration', type=duration_seconds, default=PAPER_DURATION,
+                        help=f'simulated seconds per run, in (0, {MAX_DURATION:g}]')
     return parser
+
+
+def duration_seconds(text: str) -> float:
+    """Parse --duration: a finite number of seconds in (0, MAX_DURATION]."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'not a number: {text!r}') from None
+    if not (math.isfinite(value) and 0.0 < value <= MAX_DURATION):
+        raise argparse.ArgumentTypeError(f'got {text}, allowed: a number in (0, '
+                                         f'{MAX_DURATION:g}]')
+    return value
+
+
+def clear_previous_results(output: Path) -> None:
+    """Remove what an earlier invocation wrote into ``output`` (only our own outputs)."""
+    shutil.rmtree(output / 'runs', ignore_errors=True)
+    for path in [*output.glob('origin_*.png'), output / 'summary.md', output / 'summary.csv']:
+        path.unlink(missing_ok=True)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    if args.duration <= 0:
-        build_parser().error('--duration must be positive')
+    stop = StopRequest()
+    stop.install()
+    clear_previous_results(args.output)
     from unicycle_tracking.ros.domain import isolate
     domain = isolate()
     specs = [RunSpec(o, c, args.duration) for o in args.origins for c in args.controllers]
@@ -176,8 +257,12 @@ def main(argv: Sequence[str] | None = None) -> int:
           flush=True)
     watcher = clock_watcher()
     rows, failures, finished = [], [], {}
+    interrupted: tuple[Interrupted, RunSpec | None] | None = None
     try:
         for index, spec in enumerate(specs, 1):
+            if stop.signum is not None:  # between two runs
+                interrupted = (Interrupted(stop.signum), None)
+                break
             directory = args.output / 'runs' / spec.label
             started = time.monotonic()
             interactive = sys.stdout.isatty()
@@ -190,8 +275,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                           f'{total:g} s simulated, {watcher.seconds / elapsed:4.1f}x real time',
                           end='', flush=True)
             try:
-                bag = run_one(spec, directory, report)
+                bag = run_one(spec, directory, report, stop)
                 run = trajectory_from_bag(bag)
+            except Interrupted as error:
+                interrupted = (error, spec)
+                break
             except (RunFailed, BagError) as error:
                 print(f'\n[{index}/{len(specs)}] {spec.label}: FAILED\n{error}', flush=True)
                 failures.append(spec.label)
@@ -217,6 +305,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         md_path, csv_path = write_tables(rows, args.output / 'summary')
         print(markdown_table(rows), end='')
         print(f'tables: {md_path}, {csv_path}')
+    if interrupted is not None:
+        error, spec = interrupted
+        where = 'between runs' if spec is None else (
+            f'during {spec.label}, whose partial bag is kept, not analysed: '
+            f'{args.output / "runs" / spec.label / "bag"}')
+        print(f'experiment: interrupted by {error} {where}; {len(rows)} of {len(specs)} runs '
+              'done', file=sys.stderr, flush=True)
+        return INTERRUPTED_EXIT
     if failures:
         print(f'{len(failures)} of {len(specs)} runs failed: {", ".join(failures)}')
         return 1

@@ -25,7 +25,8 @@ The rules:
 * time going backwards (odometry, or a reference older than all samples):
   every time-dependent state is reset;
 * more than one publisher on ``reference``: a zero command instead of the
-  law, whatever the samples say (two sources cannot both be right);
+  law, whatever the samples say (two sources cannot both be right); more
+  than one on ``cmd_vel``: a warning (the other is not ours to stop);
 * inactive (lifecycle): no command at all; deactivation sends one zero.
 
 Notices repeat at most once per ``throttle`` seconds each (a clock going
@@ -108,6 +109,7 @@ class CommandGate:
         self.config = config
         self.active = active
         self.reference_publishers = 1  # from the ROS graph; > 1 stops the robot
+        self.cmd_vel_publishers = 1  # from the ROS graph, ours included; > 1 is a warning
         self.latest: Odometry | None = None
         self.last_odometry_wall = -math.inf
         self.pending_since: float | None = None  # odometry waiting for the reference
@@ -163,15 +165,19 @@ class CommandGate:
         """
         if not self.active:
             return []
+        events: list[Event] = []
+        if self.cmd_vel_publishers > 1:
+            events += self._notice('cmd_vel', f'{self.cmd_vel_publishers} publishers on cmd_vel: '
+                                   'another node commands this robot too', wall)
         idle_wait = self.pending_since is not None and not self.moving
         if self.odometry_stale(wall) and not idle_wait:
-            return [*self._notice('watchdog', 'zero command: no odometry within odom_timeout',
-                                  wall), self._publish(ZERO, now_ns)]
+            return [*events, *self._notice('watchdog', 'zero command: no odometry within '
+                                           'odom_timeout', wall), self._publish(ZERO, now_ns)]
         if (self.pending_since is not None
                 and (self.moving or self.loop.references.latest is not None)
                 and wall - self.pending_since > self.config.reference_wait):
-            return self._act(wall)
-        return []
+            return events + self._act(wall)
+        return events
 
     # --- lifecycle --------------------------------------------------------
     def activate(self) -> None:

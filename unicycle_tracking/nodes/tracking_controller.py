@@ -278,9 +278,10 @@ class TrackingController(ManagedLifecycleNode):
         self.perform(self.gate.on_rate_tick(time.monotonic()))
 
     def watchdog(self) -> None:
-        """Read the graph (publishers on reference), then the gate's watchdog."""
+        """Read the graph (publishers on reference and cmd_vel), then the gate's watchdog."""
         self.gate.reference_publishers = self.count_publishers(
             self.reference_subscription.topic_name)
+        self.gate.cmd_vel_publishers = self.count_publishers(self.cmd_publisher.topic_name)
         self.perform(self.gate.on_watchdog(time.monotonic(), self.get_clock().now().nanoseconds))
 
     # --- output -----------------------------------------------------------
@@ -320,8 +321,7 @@ class TrackingController(ManagedLifecycleNode):
         wall, gate = time.monotonic(), self.gate
         graph = GraphFacts()
         if gate is not None:
-            graph = GraphFacts(gate.reference_publishers,
-                               self.count_publishers(self.cmd_publisher.topic_name))
+            graph = GraphFacts(gate.reference_publishers, gate.cmd_vel_publishers)
         report = self.health.report(
             wall, active=gate is not None and gate.active,
             odometry_seen=gate is not None and gate.latest is not None,

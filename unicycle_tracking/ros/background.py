@@ -9,6 +9,7 @@ from typing import Any
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
 
 
 class BackgroundNode:
@@ -16,12 +17,13 @@ class BackgroundNode:
     A node for tools that observe a running system (progress, tests, benchmarks).
 
     Its own :class:`rclpy.Context` keeps it apart from any other rclpy use in
-    the process; :meth:`close` shuts it down and joins the thread.
+    the process, and it installs no signal handlers (its host decides what
+    Ctrl-C does); :meth:`close` shuts it down and joins the thread.
     """
 
     def __init__(self, name: str) -> None:
         self.context = rclpy.Context()
-        rclpy.init(context=self.context)
+        rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node(name, context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
