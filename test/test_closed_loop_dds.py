@@ -21,7 +21,9 @@ from ros_harness import CONFIG, NodeProcess, Probe
 
 from unicycle_tracking.core import se2
 from unicycle_tracking.core.controllers import CONTROLLERS, make_controller
+from unicycle_tracking.core.errors import lyapunov_pose, spatial_error_pose
 from unicycle_tracking.core.paper import PAPER_CASES, PAPER_DURATION, PAPER_RATE_HZ
+from unicycle_tracking.core.references import Ellipse
 from unicycle_tracking.core.simulation import simulate
 
 pytestmark = pytest.mark.dds
@@ -69,3 +71,48 @@ def test_lockstep_run_matches_offline_simulation_and_converges(case, controller)
     assert np.max(np.abs(se2.wrap_angle(ros.theta - offline.state.theta))) < 1e-6
     final = case.reference.pose(PAPER_DURATION)
     assert math.hypot(ros.x[-1] - final.x, ros.y[-1] - final.y) < 0.05
+
+
+def test_a_hand_written_lockstep_setup_is_exact_with_default_parameters():
+    """
+    Lockstep with nothing tuned: simulator lockstep, use_sim_time elsewhere.
+
+    The defaults (reference published 0.1 s ahead, the controller waiting for
+    it under sim time, the discrete feed-forward) give the exact reference
+    sample at every step: the run equals the offline simulation of the same
+    law, and L never rises by more than 1e-8 in a step (offline, with exact
+    samples, it rises by at most 2e-10; with the continuous feed-forward by
+    up to 6e-7 from the zero-order hold alone).
+    """
+    duration, rate = 10.0, 100.0
+    with Probe() as probe:
+        odometry = probe.record(Odometry, 'odom')
+        with NodeProcess('reference_publisher', '-p', 'use_sim_time:=true') as reference, \
+                NodeProcess('unicycle_simulator', '-p', 'publish_clock:=true', '-p',
+                            'lockstep:=true', '-p', f'duration:={duration}') as simulator:
+            probe.wait_for(lambda: len(odometry) > 0, 30, 'the first odometry')
+            with NodeProcess('tracking_controller', '-p', 'use_sim_time:=true') as tracker:
+                assert simulator.wait(timeout=120) == 0, simulator.log()
+                steps = int(duration * rate)
+                probe.wait_for(lambda: len(odometry) >= steps + 1, 10, 'all odometry')
+                assert tracker.stop() == 0, tracker.log()
+            assert reference.stop() == 0, reference.log()
+        with probe.lock:
+            messages = list(odometry)
+    stamps, ros = poses_from(messages)
+    _, first = np.unique(stamps, return_index=True)
+    stamps, ros = stamps[first], se2.Pose(*(f[first] for f in ros))
+    reference_curve = Ellipse()  # the reference publisher's default curve
+    origin = tuple(float(c) for c in reference_curve.pose(0.0)[:2])  # error_origin_mode follow
+    offline = simulate(make_controller('spatial', error_origin=origin), reference_curve,
+                       se2.Pose(0.0, 0.0, 0.0), duration, 1.0 / rate, feedforward='discrete')
+    assert np.max(np.abs(ros.x - offline.state.x)) < 1e-6
+    assert np.max(np.abs(ros.y - offline.state.y)) < 1e-6
+    # L of the run itself: the recorded poses against the reference at their stamps, in
+    # the error frame (origin at the first reference sample)
+    want = reference_curve.pose(stamps)
+    lyapunov = np.array([lyapunov_pose(spatial_error_pose(
+        se2.Pose(ros.x[k] - origin[0], ros.y[k] - origin[1], ros.theta[k]),
+        se2.Pose(want.x[k] - origin[0], want.y[k] - origin[1], want.theta[k])))
+        for k in range(len(stamps))])
+    assert np.max(np.diff(lyapunov)) <= 1e-8

@@ -120,8 +120,11 @@ class Rig:
 def rig():
     # A generous odom_timeout, so that a loaded machine does not put watchdog zeros
     # among the answers; the watchdog test shortens it live.
+    # The continuous feed-forward: each step gives the law u_d itself (the default, discrete,
+    # would derive it from the samples at this stamp and the next).
     with Probe() as probe, NodeProcess('tracking_controller', '-p', 'wait_for_reference:=true',
-                                       '-p', 'odom_timeout:=5.0') as node:
+                                       '-p', 'odom_timeout:=5.0',
+                                       '-p', 'feedforward:=continuous') as node:
         yield Rig(probe, node)
 
 
@@ -240,7 +243,8 @@ def test_zero_command_on_shutdown_and_exit_zero(rig, signum):
 
 def test_fixed_rate_mode_commands_from_the_latest_odometry():
     with Probe() as probe, NodeProcess('tracking_controller', '-p', 'rate_hz:=50.0',
-                                       '-p', 'odom_timeout:=5.0') as node:
+                                       '-p', 'odom_timeout:=5.0',
+                                       '-p', 'feedforward:=continuous') as node:
         rig = Rig(probe, node, warm_up=False)  # commands never stop coming here
         expected = node_law('spatial').command(STATE, REFERENCE, REFERENCE_INPUT)
 

@@ -150,8 +150,20 @@ def test_wait_for_reference_holds_the_odometry_until_the_sample_arrives():
     # once a reference was seen, the wait ends after reference_wait with what there is
     assert gate.on_odometry(10.01, 10 * NS + 10**7, STATE, 100.0) == []
     assert gate.on_watchdog(100.1, 0) == []
+    assert gate.on_watchdog(100.1, 0) == []
     (publish,) = commands(gate.on_watchdog(100.25, 0))
     assert publish.stamp_ns == 10 * NS + 10**7 and publish.output.status is Status.OK
+
+
+def test_the_reference_wait_counts_from_the_first_reference():
+    """An odometry that waited long for a slow-starting reference still gets its full wait."""
+    gate = make_gate(wait_for_reference=True)
+    gate.loop.feedforward = 'discrete'  # needs the sample after the stamp too
+    assert gate.on_odometry(0.0, 0, STATE, 0.0) == []
+    assert gate.on_reference(reference_at(0.0), 50.0) == []  # 50 s later, and only t = 0
+    assert gate.on_watchdog(50.1, 0) == []  # not 50 s of waiting: 0.1 s since the reference
+    (publish,) = commands(gate.on_reference(reference_at(0.01), 50.15))
+    assert publish.output.status is Status.OK
 
 
 def test_watchdog_zero_on_stale_odometry_never_before_the_first():

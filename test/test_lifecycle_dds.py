@@ -62,7 +62,8 @@ class Driver:
 
     The controllers run with ``wait_for_reference``: the two topics arrive in
     no set order, and odometry that came first waits for its reference
-    instead of being answered with "no reference yet".
+    instead of being answered with "no reference yet"; and with the
+    continuous feed-forward, so that the law gets u_d as sent.
     """
 
     def __init__(self, probe, odom_qos=qos_profile_sensor_data):
@@ -98,7 +99,8 @@ def law():
 def test_the_controller_is_driven_through_the_lifecycle_services():
     with Probe() as probe, NodeProcess('tracking_controller', '-p', 'autostart:=false',
                                        '-p', 'odom_timeout:=5.0',
-                                       '-p', 'wait_for_reference:=true') as node:
+                                       '-p', 'wait_for_reference:=true',
+                                       '-p', 'feedforward:=continuous') as node:
         driver = Driver(probe)
         assert state(probe, 'tracking_controller') == State.PRIMARY_STATE_UNCONFIGURED
         assert transition(probe, 'tracking_controller', Transition.TRANSITION_CONFIGURE)
@@ -164,7 +166,8 @@ def test_the_reference_pauses_on_deactivate_and_continues():
 def test_best_effort_odometry_reaches_the_controller_and_the_reference_publisher():
     start = Pose(12.0, -7.0, 1.1)
     with Probe() as probe, NodeProcess('tracking_controller', '-p', 'odom_timeout:=5.0',
-                                       '-p', 'wait_for_reference:=true'), \
+                                       '-p', 'wait_for_reference:=true',
+                                       '-p', 'feedforward:=continuous'), \
             NodeProcess('reference_publisher', '-p', 'start_at_robot:=true', '-r',
                         'reference:=published_reference', '-r', 'odom:=robot_odom'):
         driver = Driver(probe)  # best-effort odometry publisher
@@ -199,12 +202,13 @@ def latest_status(received):
 def test_diagnostics_levels_and_values():
     with Probe() as probe, NodeProcess('tracking_controller', '-p', 'odom_timeout:=1.0',
                                        '-p', 'autostart:=false',
-                                       '-p', 'wait_for_reference:=true'):
+                                       '-p', 'wait_for_reference:=true',
+                                       '-p', 'feedforward:=continuous'):
         received = diagnostics(probe)
         probe.wait_for(lambda: received, 10, '/diagnostics')
         status, values = latest_status(received)
         assert status.level == DiagnosticStatus.WARN and 'inactive' in status.message
-        assert status.name == 'tracking_controller: tracking'
+        assert status.name == '/tracking_controller: tracking'
         assert transition(probe, 'tracking_controller', Transition.TRANSITION_CONFIGURE)
         assert transition(probe, 'tracking_controller', Transition.TRANSITION_ACTIVATE)
         driver = Driver(probe)
@@ -226,7 +230,8 @@ def test_diagnostics_levels_and_values():
 
 def test_a_reference_an_hour_ahead_and_two_reference_publishers_stop_the_robot():
     with Probe() as probe, NodeProcess('tracking_controller', '-p', 'odom_timeout:=5.0',
-                                       '-p', 'wait_for_reference:=true') as node:
+                                       '-p', 'wait_for_reference:=true',
+                                       '-p', 'feedforward:=continuous') as node:
         driver = Driver(probe)
         assert driver.answer(10 * SECOND) == pytest.approx(law(), abs=1e-12)
         command = driver.answer(20 * SECOND, reference_stamp_ns=3620 * SECOND)

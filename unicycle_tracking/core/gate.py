@@ -15,9 +15,9 @@ The rules:
   (:class:`~tracking.TrackingLoop`); with ``fixed_rate`` instead one per
   rate tick from the latest odometry;
 * with ``wait_for_reference``, odometry newer than the reference waits for
-  it: until the reference catches up, or ``reference_wait`` of wall time once
-  a reference has been seen (until the first one, a lockstep start, it
-  waits on);
+  it: until the reference catches up, or ``reference_wait`` of wall time
+  counted from the later of the odometry's arrival and the first reference
+  sample's (until the first one, a lockstep start, it waits on);
 * odometry that stops for ``odom_timeout`` while the robot may be moving:
   a zero command at each watchdog tick until it returns; before any odometry
   nothing is published (a base never commanded stands still, and in
@@ -113,6 +113,7 @@ class CommandGate:
         self.latest: Odometry | None = None
         self.last_odometry_wall = -math.inf
         self.pending_since: float | None = None  # odometry waiting for the reference
+        self.first_reference_at: float | None = None  # wall time, since the last reset
         self.moving = False  # the last command published was not zero
         self.throttle = Throttle()
 
@@ -124,6 +125,8 @@ class CommandGate:
             events += self._notice('reset', 'reference time went backwards: state reset', wall)
             self.reset()
             self.loop.add_reference(sample)
+        if self.first_reference_at is None:
+            self.first_reference_at = wall
         broken = self.loop.references.discontinuity
         if broken is not None:
             events += self._notice('jump', f'the reference jumps by {broken[0]:.3g} m / '
@@ -174,8 +177,9 @@ class CommandGate:
             return [*events, *self._notice('watchdog', 'zero command: no odometry within '
                                            'odom_timeout', wall), self._publish(ZERO, now_ns)]
         if (self.pending_since is not None
-                and (self.moving or self.loop.references.latest is not None)
-                and wall - self.pending_since > self.config.reference_wait):
+                and (self.moving or self.first_reference_at is not None)
+                and wall - max(self.pending_since, self.first_reference_at or -math.inf)
+                > self.config.reference_wait):
             return events + self._act(wall)
         return events
 
@@ -200,6 +204,7 @@ class CommandGate:
         """Forget everything time-dependent."""
         self.loop.reset()
         self.pending_since = None
+        self.first_reference_at = None
 
     def odometry_stale(self, wall: float) -> bool:
         """Return True when odometry came once but not within odom_timeout."""

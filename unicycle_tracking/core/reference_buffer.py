@@ -148,6 +148,14 @@ class ReferenceBuffer:
             self._samples.popleft()
         return True
 
+    def spacing_after(self, t: float) -> float:
+        """Return the stamp distance from a sample at t to the next one (NaN if none)."""
+        samples = self._samples
+        index = bisect_left([s.t for s in samples], t)
+        if index < len(samples) and samples[index].t == t and index + 1 < len(samples):
+            return samples[index + 1].t - t
+        return math.nan
+
     def offset(self, t: float) -> float:
         """Return t minus the stamp of the nearest sample (> 0: the samples are older)."""
         samples = self._samples

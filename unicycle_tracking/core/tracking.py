@@ -108,13 +108,28 @@ class TrackingLoop:
         return self._last_odometry_time is not None and t < self._last_odometry_time
 
     def reference_needed_until(self, t: float) -> float:
-        """Return the latest stamp the reference must reach to act on odometry at t."""
-        if self.feedforward == 'discrete' and self._step_at(t) > 0.0:
-            return t + self._step_at(t)
-        return t
+        """
+        Return the latest stamp the reference must reach to act on odometry at t.
+
+        The discrete feed-forward needs the sample one step on: at t + dt, or,
+        before dt is known, any sample after t (its spacing gives dt).
+        """
+        if self.feedforward != 'discrete':
+            return t
+        step = self._step_at(t)
+        return t + step if step > 0.0 else math.nextafter(t, math.inf)
 
     def _step_at(self, t: float) -> float:
+        """
+        Return the control step dt at odometry stamp t: the time since the last odometry.
+
+        Before two odometry stamps have given it, the spacing of the reference
+        samples after t stands in (a lockstep run's first step: the reference
+        is published on the controller's grid), else NaN (no discrete step).
+        """
         if self._last_odometry_time is None or t <= self._last_odometry_time:
+            if math.isnan(self._last_step):
+                return self.references.spacing_after(t)
             return self._last_step
         return t - self._last_odometry_time
 

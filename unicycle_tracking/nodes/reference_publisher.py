@@ -34,6 +34,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+from typing import Any
 
 from nav_msgs.msg import Odometry, Path
 import numpy as np
@@ -57,6 +58,7 @@ from unicycle_tracking.ros.runner import AUTOSTART, ManagedLifecycleNode, run
 PATH_SAMPLES = 400
 RESEND_AFTER = 0.1  # s of wall time without a publication
 MAX_CATCH_UP_NS = 1_000_000_000  # a longer gap restarts the grid instead of a burst
+LOOKAHEAD = 0.1  # s: ten steps of a 100 Hz loop
 
 SPECS = (
     AUTOSTART,
@@ -82,8 +84,9 @@ SPECS = (
                   'first publication', validation.bounded(-1.0, 1e10)),
     ParameterSpec('start_at_robot', False, 'wait for odom and start the curve at the robot',
                   validation.boolean),
-    ParameterSpec('lookahead', 0.0, 'publish each sample this far ahead of the clock (s); '
-                  'lets a controller use the discrete feed-forward',
+    ParameterSpec('lookahead', LOOKAHEAD, 'publish each sample this far ahead of the clock '
+                  '(s): a reference is a plan, known ahead; the controller then always has the '
+                  'exact sample at its odometry stamp and the one after (discrete feed-forward)',
                   validation.bounded(0.0, 10.0)),
 )
 CONFIGURED = tuple(spec for spec in SPECS if spec is not AUTOSTART)
@@ -92,8 +95,8 @@ CONFIGURED = tuple(spec for spec in SPECS if spec is not AUTOSTART)
 class ReferencePublisher(ManagedLifecycleNode):
     """Publish the reference and its path."""
 
-    def __init__(self) -> None:
-        super().__init__('reference_publisher')
+    def __init__(self, **node_options: Any) -> None:
+        super().__init__('reference_publisher', **node_options)
         declare_only(self, CONFIGURED)
         self.grid: SampleGrid | None = None
         self.active = False

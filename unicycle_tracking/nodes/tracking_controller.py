@@ -44,10 +44,14 @@ exit 0. Gains, limits and the controller itself can be changed live with
 ``ros2 param set``; an invalid value is refused with its reason and the old
 one stays.
 
-With ``wait_for_reference`` an odometry message newer than the newest
-reference waits for the reference to catch up, so lockstep runs use the exact
-reference sample: at most ``reference_wait`` of wall time once a reference has
-been seen, and until the first one arrives (a lockstep start).
+With ``wait_for_reference`` (by default: under ``use_sim_time``) an odometry
+message newer than what the reference reaches waits for the reference to
+catch up, so lockstep runs use the exact reference sample at every step: at
+most ``reference_wait`` of wall time once a reference has been seen, and until
+the first one arrives (a lockstep start). With the default ``discrete``
+feed-forward and the reference publisher's default ``lookahead`` (0.1 s), a
+hand-written lockstep configuration is exact with nothing else tuned: the
+spatial L never rises by more than 1e-8 in a step (``test_closed_loop_dds``).
 """
 
 from __future__ import annotations
@@ -87,6 +91,13 @@ DIAGNOSTICS_PERIOD = 1.0  # s of wall time
 MAX_TIMEOUT = 5.0  # s: longer would let a robot run blind for longer than it can stop
 
 
+def wait_mode(value: Any) -> bool | str:
+    """Accept true, false or 'auto' for wait_for_reference."""
+    if isinstance(value, bool) or value == 'auto':
+        return value
+    raise ValueError('allowed: true, false or auto')
+
+
 def _gain_specs() -> list[ParameterSpec]:
     """One live parameter per gain of every registered controller, ``<name>.<gain>``."""
     return [ParameterSpec(f'{name}.{field.name}', field.default, field.metadata['description'],
@@ -99,8 +110,10 @@ SPECS = (
     ParameterSpec('controller', 'spatial', 'the tracking law',
                   validation.one_of(tuple(sorted(CONTROLLERS))), live=True),
     *_gain_specs(),
-    ParameterSpec('feedforward', 'continuous', 'u_d(t), or the held twist between samples '
-                  '(needs reference samples ahead: reference_publisher lookahead)',
+    ParameterSpec('feedforward', 'discrete', 'discrete: the held twist that carries the '
+                  'reference from one odometry stamp to the next (keeps E constant under '
+                  'zero-order hold; needs reference samples ahead: reference_publisher '
+                  'lookahead); continuous: u_d(t), as the paper',
                   validation.one_of(FEEDFORWARD_MODES), live=True),
     ParameterSpec('error_origin_mode', 'follow', 'where the spatial error is computed: follow = '
                   'at the reference (its first sample, moved when it is error_origin_radius '
@@ -133,8 +146,9 @@ SPECS = (
                   validation.text),
     ParameterSpec('rate_hz', 0.0, 'command rate (Hz); 0 = one command per odometry message',
                   validation.bounded(0.0, 1000.0)),
-    ParameterSpec('wait_for_reference', False, 'hold odometry until the reference reaches its '
-                  'stamp (lockstep)', validation.boolean),
+    ParameterSpec('wait_for_reference', 'auto', 'hold odometry until the reference reaches '
+                  'what its step needs: true, false, or auto = true with use_sim_time (the '
+                  'clock waits for the controller, so waiting costs nothing)', wait_mode),
     ParameterSpec('reference_wait', 0.2, 'longest wait for the reference (s, wall)',
                   validation.bounded(0.0, MAX_TIMEOUT, low_open=True)),
 )
@@ -161,17 +175,18 @@ def build_loop(values: dict[str, Any]) -> TrackingLoop:
                         continuity, origin)
 
 
-def gate_config(values: dict[str, Any]) -> GateConfig:
-    """Return the gate's timing parameters."""
-    return GateConfig(values['odom_timeout'], values['wait_for_reference'],
+def gate_config(values: dict[str, Any], sim_time: bool) -> GateConfig:
+    """Return the gate's timing parameters (``sim_time``: the node runs on /clock)."""
+    wait = values['wait_for_reference']
+    return GateConfig(values['odom_timeout'], sim_time if wait == 'auto' else wait,
                       values['reference_wait'], values['rate_hz'] > 0.0)
 
 
 class TrackingController(ManagedLifecycleNode):
     """Wire the command gate to odom, reference, cmd_vel and the diagnostics."""
 
-    def __init__(self) -> None:
-        super().__init__('tracking_controller')
+    def __init__(self, **node_options: Any) -> None:
+        super().__init__('tracking_controller', **node_options)
         declare_only(self, CONFIGURED)
         self.values: dict[str, Any] = {}
         self.gate: CommandGate | None = None
@@ -192,7 +207,7 @@ class TrackingController(ManagedLifecycleNode):
             raise ParameterError(f'parameter {error}') from None
         self.values.clear()
         self.values.update(values)
-        self.gate = CommandGate(loop, gate_config(values), active=False)
+        self.gate = CommandGate(loop, gate_config(values, self.sim_time()), active=False)
         self.health = TrackingHealth(values['controller'], time.monotonic())
         command_type = TwistStamped if values['stamped_cmd_vel'] else Twist
         self.cmd_publisher = self.create_publisher(command_type, 'cmd_vel', 10)
@@ -249,8 +264,12 @@ class TrackingController(ManagedLifecycleNode):
             current.origin.radius = loop.origin.radius  # keep the origin it follows
         else:
             current.origin = loop.origin
-        self.gate.config = gate_config(values)
+        self.gate.config = gate_config(values, self.sim_time())
         self.health.controller = values['controller']
+
+    def sim_time(self) -> bool:
+        """Return True when the node runs on /clock (use_sim_time)."""
+        return bool(self.get_parameter('use_sim_time').value)
 
     # --- input ------------------------------------------------------------
     def on_reference(self, msg: Odometry) -> None:
@@ -328,7 +347,8 @@ class TrackingController(ManagedLifecycleNode):
             odometry_stale=gate is not None and gate.active and gate.odometry_stale(wall),
             graph=graph)
         status = DiagnosticStatus(
-            level=bytes([int(report.level)]), name=f'{self.get_name()}: tracking',
+            level=bytes([int(report.level)]),
+            name=f'{self.get_fully_qualified_name()}: tracking',
             message=report.message, hardware_id=self.get_fully_qualified_name(),
             values=[KeyValue(key=k, value=v) for k, v in report.values.items()])
         array = DiagnosticArray(status=[status])

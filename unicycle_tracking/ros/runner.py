@@ -89,8 +89,8 @@ class ManagedLifecycleNode(Managed, LifecycleNode):
     shutdown destroy the entities; the shutdown transition ends the process.
     """
 
-    def __init__(self, name: str) -> None:
-        super().__init__(name)
+    def __init__(self, name: str, **node_options: Any) -> None:
+        super().__init__(name, **node_options)
         self.entities: list[Any] = []  # publishers, subscriptions, timers made by configure
         self.autostart = declare(self, [AUTOSTART])['autostart']
         self.configure_error: ParameterError | StartupError | None = None
@@ -170,10 +170,15 @@ def help_text(name: str, description: str, specs: Sequence[ParameterSpec]) -> st
     return '\n'.join(lines) + '\n'
 
 
-def run(name: str, factory: Callable[[], Managed], description: str,
+def run(name: str, factory: Callable[[], Managed | Sequence[Managed]], description: str,
         specs: Sequence[ParameterSpec], argv: Sequence[str] | None = None,
         executor: str = 'single_threaded') -> int:
-    """Run the node built by ``factory`` until a signal or ``finished``; return the exit code."""
+    """
+    Run the node(s) built by ``factory`` until a signal or all are ``finished``.
+
+    Several nodes (the fleet) share one executor and one DDS participant.
+    Return the exit code.
+    """
     argv = list(sys.argv if argv is None else argv)
     own = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
     if '-h' in own or '--help' in own:
@@ -187,10 +192,14 @@ def run(name: str, factory: Callable[[], Managed], description: str,
     except RCLError as error:  # unparsable --ros-args
         print(f'{name}: {str(error).splitlines()[0]}', file=sys.stderr, flush=True)
         return 2
+    error: ParameterError | StartupError | None = None
+    nodes: list[Managed] = []
     try:
-        node = factory()
-        error = node.start() if isinstance(node, ManagedLifecycleNode) and node.autostart \
-            else None
+        built = factory()
+        nodes = list(built) if isinstance(built, (list, tuple)) else [built]
+        for node in nodes:
+            if isinstance(node, ManagedLifecycleNode) and node.autostart:
+                error = error or node.start()
     except (ParameterError, StartupError) as raised:
         error = raised
     if error is not None:
@@ -198,19 +207,23 @@ def run(name: str, factory: Callable[[], Managed], description: str,
         rclpy.try_shutdown()
         return 2 if isinstance(error, ParameterError) else 1
     spinner = _make_executor(executor)
-    spinner.add_node(node)
+    for node in nodes:
+        spinner.add_node(node)
     try:
-        while not stop.is_set() and not node.finished and rclpy.ok():
+        while not stop.is_set() and not all(n.finished for n in nodes) and rclpy.ok():
             spinner.spin_once(timeout_sec=0.05)
         drain_until = time.monotonic() + DRAIN_TIMEOUT
-        while node.busy() and time.monotonic() < drain_until:
+        while any(n.busy() for n in nodes) and time.monotonic() < drain_until:
             spinner.spin_once(timeout_sec=0.05)
-        node.on_exit()
+        for node in nodes:
+            node.on_exit()
     finally:
-        spinner.remove_node(node)
-        node.destroy_node()
+        for node in nodes:
+            spinner.remove_node(node)
+            node.destroy_node()
         rclpy.try_shutdown()
-    if node.failure is not None:
-        print(f'{name}: {node.failure}', file=sys.stderr, flush=True)
+    failures = [n.failure for n in nodes if n.failure is not None]
+    if failures:
+        print(f'{name}: {failures[0]}', file=sys.stderr, flush=True)
         return 1
     return 0

@@ -1,0 +1,125 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+fleet: N robots' reference publisher and tracking controller in one process.
+
+Robot i runs under the namespace ``<namespace_prefix><i>`` (``robot0``,
+``robot1``, ...) and speaks exactly the topics the separate executables speak
+(``/robot3/odom``, ``/robot3/reference``, ``/robot3/cmd_vel``, ...), so the
+same controllers drive real robots, one stack per namespace, unchanged. All
+nodes share one executor and one DDS participant (one rclpy context): a
+Python process and a participant per node is what limits the separate
+executables to a few robots on two cores (benchmark 6).
+
+Every parameter given with ``-p`` or a parameter file's ``/**`` section
+reaches every robot's nodes (``-p controller:=kanayama``). With ``simulate``
+(default true) one more node, ``fleet_simulator``, steps all N kinematic
+unicycles in one timer at ``rate_hz`` in real time, each from
+``initial_pose``, publishing ``/robotI/odom`` and holding ``/robotI/cmd_vel``
+(zero after ``cmd_timeout``); without it the stacks wait for real robots'
+odometry.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from typing import Any
+
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
+
+from unicycle_tracking.core import validation
+from unicycle_tracking.core.plausibility import MAX_POSITION
+from unicycle_tracking.core.se2 import Pose
+from unicycle_tracking.core.unicycle_model import UnicycleModel
+from unicycle_tracking.nodes.reference_publisher import ReferencePublisher
+from unicycle_tracking.nodes.tracking_controller import TrackingController
+from unicycle_tracking.ros.conversions import BadMessage, odometry_msg, read_twist
+from unicycle_tracking.ros.parameters import declare, ParameterSpec
+from unicycle_tracking.ros.runner import Managed, ManagedNode, run
+
+SPECS = (
+    ParameterSpec('robots', 1, 'number of robots', validation.bounded_integer(1, 500)),
+    ParameterSpec('namespace_prefix', 'robot', 'robot i runs in namespace <prefix><i>',
+                  validation.text),
+    ParameterSpec('simulate', True, 'also simulate the robots (one batch simulator node)',
+                  validation.boolean),
+    ParameterSpec('rate_hz', 100.0, 'simulation and odometry rate (Hz) with simulate',
+                  validation.bounded(0.0, 2000.0, low_open=True)),
+    ParameterSpec('cmd_timeout', 0.5, 'a simulated robot holds a command this long (s)',
+                  validation.bounded(0.0, 10.0, low_open=True)),
+    ParameterSpec('initial_pose', [3.5, -0.3, 1.5707963267948966], 'every simulated robot '
+                  "starts here [x (m), y (m), theta (rad)] (default: off the default ellipse's "
+                  'start by (0.5, -0.3))',
+                  validation.bounded_array(3, -MAX_POSITION, MAX_POSITION)),
+)
+
+
+class FleetSimulator(ManagedNode):
+    """N kinematic unicycles stepped together in real time."""
+
+    def __init__(self, namespaces: list[str], rate_hz: float, cmd_timeout: float,
+                 initial_pose: Pose) -> None:
+        super().__init__('fleet_simulator')
+        self.models = [UnicycleModel(initial_pose, cmd_timeout) for _ in namespaces]
+        self.odom_publishers = [self.create_publisher(Odometry, f'/{ns}/odom', 10)
+                           for ns in namespaces]
+        for model, ns in zip(self.models, namespaces):
+            self.create_subscription(Twist, f'/{ns}/cmd_vel',
+                                     lambda msg, model=model: self.on_command(model, msg), 10)
+        self.last_tick = time.monotonic()
+        self.create_timer(1.0 / rate_hz, self.tick)
+
+    def on_command(self, model: UnicycleModel, msg: Twist) -> None:
+        """Hold a robot's new command."""
+        try:
+            model.set_command(read_twist(msg), time.monotonic())
+        except BadMessage as error:
+            self.get_logger().error(f'dropped cmd_vel: {error}', throttle_duration_sec=2.0)
+
+    def tick(self) -> None:
+        """Step every robot over the wall time since the last tick; publish its odometry."""
+        now = time.monotonic()
+        dt, self.last_tick = now - self.last_tick, now
+        stamp = self.get_clock().now().nanoseconds
+        for model, publisher in zip(self.models, self.odom_publishers):
+            model.step(now - dt, dt)
+            publisher.publish(odometry_msg(stamp, 'odom', 'base_link', model.pose,
+                                           model.applied))
+
+
+class Fleet(ManagedNode):
+    """The fleet's own parameters; it builds the robots' nodes."""
+
+    def __init__(self) -> None:
+        super().__init__('fleet')
+        self.params = declare(self, SPECS)
+
+    def nodes(self) -> list[Managed]:
+        """Return every robot's reference publisher and controller (and the simulator)."""
+        p = self.params
+        namespaces = [f'{p["namespace_prefix"]}{i}' for i in range(p['robots'])]
+        nodes: list[Any] = []
+        for ns in namespaces:
+            nodes += [ReferencePublisher(namespace=ns), TrackingController(namespace=ns)]
+        if p['simulate']:
+            nodes.append(FleetSimulator(namespaces, p['rate_hz'], p['cmd_timeout'],
+                                        Pose(*p['initial_pose'])))
+        self.get_logger().info(f'{len(namespaces)} robots: {namespaces[0]} ... '
+                               f'{namespaces[-1]}')
+        return nodes
+
+
+def build() -> list[Managed]:
+    """Build the fleet node and the nodes it describes."""
+    fleet = Fleet()
+    return [fleet, *fleet.nodes()]
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run('fleet', build, __doc__, SPECS, argv, executor='events')
+
+
+if __name__ == '__main__':
+    sys.exit(main())
