@@ -11,6 +11,10 @@ Benchmarks 3 to 6, over DDS on loopback with the installed executables.
    same serialized messages straight to a rosbags MCAP writer.
 6. A fleet of N namespaced robots in one domain: convergence, CPU per robot,
    missed cycles.
+7. The same fleet in one process (the ``fleet`` executable: one executor,
+   one DDS participant, one batch simulator), read from the controllers' own
+   /diagnostics: converged, command rate, CPU; against benchmark 6's baseline
+   of three processes per robot.
 """
 
 from __future__ import annotations
@@ -289,4 +293,58 @@ def fleet(sizes: tuple[int, ...] = (1, 5, 10), window: float = 10.0) -> list[Row
                         f'of a core per robot', f'{expected:.0f} odometry per robot expected',
                         f'{missed / (expected * n):.1%} missed', 'all converge, none missed',
                         verdict(converged == n and missed == 0)))
+    return rows
+
+
+def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: float = 10.0,
+                         error_topics: bool = True) -> list[Row]:
+    """
+    Run ``fleet`` with N robots at 100 Hz in real time; judge it by /diagnostics.
+
+    ``error_topics`` false turns off the controllers' per-step tracking_error
+    topics (two of the five messages each robot publishes a step).
+    """
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    rows = []
+    for n in sizes:
+        probe = BackgroundNode('fleet_probe')
+        reports: list[tuple[float, object]] = []
+
+        def on_diagnostics(array: DiagnosticArray) -> None:
+            for status in array.status:
+                reports.append((time.monotonic(), status))
+        probe.node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 100)
+        process = NodeProcess('fleet', '-p', f'robots:={n}', '-p', 'controller:=kanayama', '-p',
+                              f'publish_tracking_error:={str(error_topics).lower()}')
+        names = {f'/robot{i}/tracking_controller: tracking' for i in range(n)}
+        deadline = time.monotonic() + 60.0
+        while {s.name for _, s in reports} < names and time.monotonic() < deadline:
+            time.sleep(0.1)
+        time.sleep(8.0)  # convergence from the initial offset
+        cpu0, start = _cpu_seconds(process.process.pid), time.monotonic()
+        time.sleep(window)
+        cpu = (_cpu_seconds(process.process.pid) - cpu0) / window
+        end = time.monotonic()
+        process.stop()
+        probe.close()
+        inside = [s for t, s in reports if start <= t <= end and s.name in names]
+        per_robot: dict[str, list] = {}
+        for status in inside:
+            per_robot.setdefault(status.name, []).append(status)
+        rates, converged = [], 0
+        for name in names:
+            statuses = per_robot.get(name, [])
+            values = [{kv.key: kv.value for kv in s.values} for s in statuses]
+            rates += [float(v['command rate (Hz)']) for v in values]
+            if statuses and all(s.level == DiagnosticStatus.OK for s in statuses) and max(
+                    float(v['position error (m)']) for v in values) < 0.05:
+                converged += 1
+        rate = float(np.mean(rates)) if rates else 0.0
+        missed = max(0.0, 1.0 - rate / 100.0)
+        topics = '' if error_topics else ', error topics off'
+        rows.append(Row(f'7. fleet of {n} robot(s) in one process{topics}, real time, 100 Hz',
+                        f'{converged}/{n} converged (< 5 cm, all OK), {rate:.1f} commands/s per '
+                        f'robot, CPU {100 * cpu:.0f}% of a core', '100 commands/s per robot',
+                        f'{missed:.1%} missed', 'all converge, none missed',
+                        verdict(converged == n and missed < 0.01)))
     return rows

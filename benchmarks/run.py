@@ -21,14 +21,16 @@ from unicycle_tracking.ros.domain import isolate
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog='bench', description=__doc__.strip().split('\n')[0])
     parser.add_argument('--quick', action='store_true', help='1,000 latency cycles, not 10,000')
-    parser.add_argument('--only', nargs='+', type=int, choices=range(1, 7), default=range(1, 7),
+    parser.add_argument('--only', nargs='+', type=int, choices=range(1, 8), default=range(1, 8),
                         help='benchmark numbers to run')
     args = parser.parse_args(argv)
     isolate()
     cycles = 1000 if args.quick else 10000
     jobs = {1: bench_core.control_law, 2: bench_core.batch_simulation,
             3: lambda: bench_ros.loop_latency(cycles), 4: bench_ros.lockstep_speed,
-            5: bench_ros.recorder_throughput, 6: bench_ros.fleet}
+            5: bench_ros.recorder_throughput, 6: bench_ros.fleet,
+            7: lambda: bench_ros.fleet_in_one_process() + bench_ros.fleet_in_one_process(
+                (10, 20, 30), error_topics=False)}
     rows = []
     for number in args.only:
         print(f'running benchmark {number} ...', file=sys.stderr, flush=True)

@@ -121,3 +121,20 @@ def test_quaternion_round_trip(theta):
 def test_unusable_quaternion_is_rejected(q):
     with pytest.raises(ValueError, match='quaternion'):
         se2.from_quaternion(*q)
+
+
+def test_minus_is_the_log_of_the_relative_pose_and_inverts_plus():
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        a = se2.Pose(*rng.uniform(-50, 50, 2), rng.uniform(-4, 4))
+        b = se2.Pose(*rng.uniform(-50, 50, 2), rng.uniform(-4, 4))
+        want = se2.log(se2.compose(se2.inverse(se2.from_pose(*a)), se2.from_pose(*b)))
+        got = se2.minus(b, a)
+        # the same closed forms in another arrangement: rounding of 100 m coordinates
+        np.testing.assert_allclose(got, want, atol=1e-9)
+        back = se2.plus(a, got)
+        assert back.x == pytest.approx(b.x, abs=1e-9) and back.y == pytest.approx(b.y, abs=1e-9)
+        assert se2.wrap_angle(back.theta - b.theta) == pytest.approx(0.0, abs=1e-12)
+    batch = se2.minus(se2.Pose(np.ones(3), np.zeros(3), np.full(3, 0.5)),
+                      se2.Pose(np.zeros(3), np.zeros(3), np.zeros(3)), np)
+    np.testing.assert_allclose(batch[0], 0.5)

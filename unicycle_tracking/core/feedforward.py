@@ -18,7 +18,10 @@ a step and O(dt^2) over a lap, and zero for constant-input references
 
 from __future__ import annotations
 
+import math
 from typing import Any
+
+import numpy as np
 
 from unicycle_tracking.core import se2
 from unicycle_tracking.core.references import CurveReference
@@ -28,9 +31,13 @@ FEEDFORWARD_MODES = ('continuous', 'discrete')
 
 
 def discrete_input_from_poses(start: se2.Pose, end: se2.Pose, dt: float) -> UnicycleInput:
-    """Return the held input (Omega, v) that best carries ``start`` to ``end`` in dt."""
-    twist = se2.log(se2.compose(se2.inverse(se2.from_pose(*start)), se2.from_pose(*end)))
-    return UnicycleInput(twist[..., 0] / dt, twist[..., 1] / dt)
+    """
+    Return the held input (Omega, v) that best carries ``start`` to ``end`` in dt.
+
+    log(X_start^-1 X_end) / dt without its unactuated lateral part.
+    """
+    omega, v_x, _ = se2.minus(end, start, np if np.ndim(start.x) else math)
+    return UnicycleInput(omega / dt, v_x / dt)
 
 
 def reference_input(reference: CurveReference, t: Any, dt: float, mode: str) -> UnicycleInput:

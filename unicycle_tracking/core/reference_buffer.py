@@ -44,6 +44,10 @@ class ReferenceSample:
     control_input: UnicycleInput
 
 
+def _stamp(sample: ReferenceSample) -> float:
+    return sample.t
+
+
 def propagate(sample: ReferenceSample, t: float) -> ReferenceSample:
     """Move a sample to time t along its own (held) twist."""
     dt = t - sample.t
@@ -54,8 +58,8 @@ def propagate(sample: ReferenceSample, t: float) -> ReferenceSample:
 def interpolate(a: ReferenceSample, b: ReferenceSample, t: float) -> ReferenceSample:
     """Return the geodesic between two samples at time t (t_a <= t <= t_b)."""
     s = (t - a.t) / (b.t - a.t)
-    step = se2.log(se2.compose(se2.inverse(se2.from_pose(*a.pose)), se2.from_pose(*b.pose)))
-    pose = se2.plus(a.pose, tuple(float(c) for c in s * step))
+    omega, v_x, v_y = se2.minus(b.pose, a.pose)
+    pose = se2.plus(a.pose, (s * omega, s * v_x, s * v_y))
     return ReferenceSample(t, pose, UnicycleInput(
         a.control_input.omega + s * (b.control_input.omega - a.control_input.omega),
         a.control_input.v + s * (b.control_input.v - a.control_input.v)))
@@ -131,7 +135,7 @@ class ReferenceBuffer:
             index = len(samples)
             samples.append(sample)
         else:
-            index = bisect_left([s.t for s in samples], sample.t)
+            index = bisect_left(samples, sample.t, key=_stamp)
             if samples[index].t == sample.t:
                 samples[index] = sample
             else:
@@ -151,7 +155,7 @@ class ReferenceBuffer:
     def spacing_after(self, t: float) -> float:
         """Return the stamp distance from a sample at t to the next one (NaN if none)."""
         samples = self._samples
-        index = bisect_left([s.t for s in samples], t)
+        index = bisect_left(samples, t, key=_stamp)
         if index < len(samples) and samples[index].t == t and index + 1 < len(samples):
             return samples[index + 1].t - t
         return math.nan
@@ -163,7 +167,7 @@ class ReferenceBuffer:
             return t - samples[-1].t
         if t <= samples[0].t:
             return t - samples[0].t
-        index = bisect_left([s.t for s in samples], t)
+        index = bisect_left(samples, t, key=_stamp)
         before, after = t - samples[index - 1].t, t - samples[index].t
         return before if before <= -after else after
 
@@ -175,7 +179,7 @@ class ReferenceBuffer:
         newest = samples[-1]
         if t >= newest.t:  # the common case: odometry at or after the newest sample
             return newest if t == newest.t else propagate(newest, t)
-        index = bisect_left([s.t for s in samples], t)
+        index = bisect_left(samples, t, key=_stamp)
         if index < len(samples) and samples[index].t == t:
             return samples[index]
         if index == 0:

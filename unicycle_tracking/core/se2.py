@@ -209,6 +209,24 @@ def plus(pose: Pose, xi: tuple[Any, Any, Any], m: Any = math) -> Pose:
     return Pose(pose.x + dx, pose.y + dy, pose.theta + omega)
 
 
+def minus(end: Pose, start: Pose, m: Any = math) -> tuple[Any, Any, Any]:
+    """
+    Right minus on poses: the twist xi = log(X_start^-1 X_end), so plus(start, xi) = end.
+
+    manif's ``rminus``, with |Omega| <= pi, in components (the inverse of
+    :func:`plus`): v = R(-(theta_start + Omega/2)) (p_end - p_start) / sinc(Omega/2),
+    where sinc(Omega/2) >= 2/pi. ``m`` is ``math`` for floats and ``numpy``
+    for arrays; no matrices, so the controller's per-message path stays cheap.
+    """
+    omega = wrap_angle(end.theta - start.theta)
+    half = 0.5 * omega
+    scale = 1.0 / sinc(half, m)
+    heading = start.theta + half
+    c, s = m.cos(heading), m.sin(heading)
+    dx, dy = end.x - start.x, end.y - start.y
+    return omega, scale * (c * dx + s * dy), scale * (-s * dx + c * dy)
+
+
 def to_quaternion(theta: Any) -> tuple[Any, Any, Any, Any]:
     """Planar rotation by theta about z as a unit quaternion (x, y, z, w)."""
     half = np.asarray(theta, dtype=float) / 2.0

@@ -4,7 +4,8 @@
 fleet: N robots' reference publisher and tracking controller in one process.
 
 Robot i runs under the namespace ``<namespace_prefix><i>`` (``robot0``,
-``robot1``, ...) and speaks exactly the topics the separate executables speak
+``robot1``, ...; from ``first_robot``, so that several fleet processes can
+share the robots, one core each) and speaks exactly the topics the separate executables speak
 (``/robot3/odom``, ``/robot3/reference``, ``/robot3/cmd_vel``, ...), so the
 same controllers drive real robots, one stack per namespace, unchanged. All
 nodes share one executor and one DDS participant (one rclpy context): a
@@ -41,6 +42,9 @@ from unicycle_tracking.ros.runner import Managed, ManagedNode, run
 
 SPECS = (
     ParameterSpec('robots', 1, 'number of robots', validation.bounded_integer(1, 500)),
+    ParameterSpec('first_robot', 0, 'index of the first robot (several fleet processes can '
+                  'share the robots: one Python process uses one core)',
+                  validation.bounded_integer(0, 100000)),
     ParameterSpec('namespace_prefix', 'robot', 'robot i runs in namespace <prefix><i>',
                   validation.text),
     ParameterSpec('simulate', True, 'also simulate the robots (one batch simulator node)',
@@ -99,7 +103,8 @@ class Fleet(ManagedNode):
     def nodes(self) -> list[Managed]:
         """Return every robot's reference publisher and controller (and the simulator)."""
         p = self.params
-        namespaces = [f'{p["namespace_prefix"]}{i}' for i in range(p['robots'])]
+        namespaces = [f'{p["namespace_prefix"]}{i}'
+                      for i in range(p['first_robot'], p['first_robot'] + p['robots'])]
         nodes: list[Any] = []
         for ns in namespaces:
             nodes += [ReferencePublisher(namespace=ns), TrackingController(namespace=ns)]

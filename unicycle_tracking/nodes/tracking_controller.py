@@ -140,6 +140,9 @@ SPECS = (
                   validation.bounded_array(2, 0.0, 100.0, low_open=True), live=True),
     ParameterSpec('stamped_cmd_vel', False, 'publish TwistStamped (Jazzy diff_drive_controller)',
                   validation.boolean),
+    ParameterSpec('publish_tracking_error', True, 'publish tracking_error and '
+                  'tracking_error_metrics with every command (two messages per step; '
+                  '/diagnostics reports the errors either way)', validation.boolean),
     ParameterSpec('odom_frame_id', 'odom', 'expected frame_id of odometry and reference',
                   validation.text),
     ParameterSpec('base_frame_id', 'base_link', 'expected child_frame_id of odometry',
@@ -312,7 +315,8 @@ class TrackingController(ManagedLifecycleNode):
                 continue
             self.publish_command(event)
             self.health.record(event.output)
-            if event.output is not None and event.output.status is Status.OK:
+            if (event.output is not None and event.output.status is Status.OK
+                    and self.values['publish_tracking_error']):
                 self.publish_errors(event.output, event.stamp_ns)
 
     def publish_command(self, event: Any) -> None:

@@ -25,6 +25,9 @@ Time modes:
   use TwistStamped where that matters). Runs are deterministic and as fast as
   the nodes answer.
 
+The time modes are :mod:`unicycle_tracking.core.sim_clock`'s clocks; this node
+wires them to the timers and topics.
+
 With ``duration`` > 0 the node exits 0 once that much time has been simulated,
 after reliable subscribers have acknowledged the last odometry (at most 2 s),
 so a recorder has the final step.
@@ -45,6 +48,7 @@ from unicycle_tracking.core import validation
 from unicycle_tracking.core.limits import CommandLimits, from_parameter
 from unicycle_tracking.core.plausibility import MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION
 from unicycle_tracking.core.se2 import Pose
+from unicycle_tracking.core.sim_clock import LockstepClock, RealTimeClock, SimulatedClock
 from unicycle_tracking.core.unicycle_model import UnicycleModel
 from unicycle_tracking.ros.conversions import (
     BadMessage, odometry_msg, read_twist, to_nanoseconds, to_stamp)
@@ -103,73 +107,69 @@ class UnicycleSimulator(ManagedNode):
             'max_linear_acceleration')))
         self.model = UnicycleModel(Pose(*p['initial_pose']), p['cmd_timeout'], limits,
                                    tuple(p['odom_noise_std']), p['noise_seed'])
-        self.step_ns = round(1e9 / p['rate_hz'])
+        step_ns, duration_ns = round(1e9 / p['rate_hz']), round(p['duration'] * 1e9)
         self.odom_publisher = self.create_publisher(Odometry, 'odom', 10)
         command_type = TwistStamped if p['stamped_cmd_vel'] else Twist
         self.create_subscription(command_type, 'cmd_vel', self.on_command, 10)
-        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        if p['lockstep']:
+            self.clock = LockstepClock(step_ns, duration_ns, RESEND_AFTER)
+            self.create_timer(0.1, self.resend_if_unanswered, clock=steady)
+        elif p['publish_clock']:
+            self.clock = SimulatedClock(step_ns, duration_ns)
+            self.create_timer(1.0 / (p['rate_hz'] * p['real_time_factor']), self.advance,
+                              clock=steady)
+        else:
+            self.clock = RealTimeClock(time.monotonic())
+            self.create_timer(1.0 / p['rate_hz'], self.tick_real_time)
         if p['publish_clock']:
             self.clock_publisher = self.create_publisher(ClockMsg, '/clock', 10)
-            self.sim_ns = 0
             self.publish_state()
-            if p['lockstep']:
-                self.last_sent = time.monotonic()
-                self.create_timer(0.1, self.resend_if_unanswered, clock=self.steady)
-            else:
-                self.create_timer(1.0 / (p['rate_hz'] * p['real_time_factor']),
-                                  self.advance, clock=self.steady)
-        else:
-            self.last_tick = time.monotonic()
-            self.create_timer(1.0 / p['rate_hz'], self.tick_real_time)
 
     # --- time -------------------------------------------------------------
     def now_ns(self) -> int:
         """Return the simulated time, or the wall-clock ROS time in real-time mode."""
-        if self.params['publish_clock']:
-            return self.sim_ns
+        if isinstance(self.clock, SimulatedClock):
+            return self.clock.now_ns
         return self.get_clock().now().nanoseconds
 
     def publish_state(self) -> None:
         """Publish /clock (simulated time) and the odometry for the current instant."""
         stamp = self.now_ns()
-        if self.params['publish_clock']:
+        if isinstance(self.clock, SimulatedClock):
             self.clock_publisher.publish(ClockMsg(clock=to_stamp(stamp)))
+            self.finished = self.clock.finished
+        if isinstance(self.clock, LockstepClock):
+            self.clock.sent(time.monotonic())
         self.odom_publisher.publish(odometry_msg(
             stamp, self.params['frame_id'], self.params['child_frame_id'],
             self.model.measured_pose(), self.model.applied))
-        duration = self.params['duration']
-        if self.params['publish_clock'] and duration > 0.0 and stamp >= round(duration * 1e9):
-            self.finished = True
 
     def advance(self) -> None:
-        """Integrate one step with the held command and publish the new instant."""
-        self.model.step(self.now_ns() * 1e-9, self.step_ns * 1e-9)
-        if self.params['publish_clock']:
-            self.sim_ns += self.step_ns
+        """Integrate one simulated step with the held command and publish the new instant."""
+        self.model.step(self.clock.advance(), self.clock.step)
         self.publish_state()
 
     def tick_real_time(self) -> None:
         """Real-time mode: integrate over the wall time since the last tick."""
-        now = time.monotonic()
-        dt, self.last_tick = now - self.last_tick, now
-        self.model.step(self.now_ns() * 1e-9, dt)
+        self.model.step(self.now_ns() * 1e-9, self.clock.tick(time.monotonic()))
         self.publish_state()
 
     # --- commands ---------------------------------------------------------
     def on_command(self, msg: Twist | TwistStamped) -> None:
-        """Hold a new command; in lockstep, step once it answers the last odometry."""
+        """Hold a new command; in lockstep, step once it answers the current instant."""
         twist = msg.twist if self.params['stamped_cmd_vel'] else msg
         try:
             command = read_twist(twist)
         except BadMessage as error:
             self.get_logger().error(f'dropped cmd_vel: {error}', throttle_duration_sec=2.0)
             return
-        if self.params['lockstep']:
-            if self.params['stamped_cmd_vel'] and to_nanoseconds(msg.header.stamp) != self.sim_ns:
+        if isinstance(self.clock, LockstepClock):
+            stamp = to_nanoseconds(msg.header.stamp) if self.params['stamped_cmd_vel'] else None
+            if not self.clock.answers(stamp):
                 return  # answers another step
-            self.model.set_command(command, self.sim_ns * 1e-9)
+            self.model.set_command(command, self.clock.now_ns * 1e-9)
             self.advance()
-            self.last_sent = time.monotonic()
         else:
             self.model.set_command(command, self.now_ns() * 1e-9)
 
@@ -183,9 +183,8 @@ class UnicycleSimulator(ManagedNode):
 
     def resend_if_unanswered(self) -> None:
         """Lockstep: re-send the current instant when nobody answered it."""
-        if time.monotonic() - self.last_sent > RESEND_AFTER:
+        if self.clock.resend_due(time.monotonic()):
             self.publish_state()
-            self.last_sent = time.monotonic()
 
 
 def main(argv: list[str] | None = None) -> int:

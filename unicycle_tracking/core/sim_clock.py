@@ -1,0 +1,82 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+The simulator's three time modes, without ROS: when to step, by how much, when done.
+
+* :class:`RealTimeClock`: a stand-in for a robot; each tick integrates over
+  the wall time since the last one.
+* :class:`SimulatedClock`: the simulator owns time; each tick advances it by
+  one step (``step_ns``), at whatever pace the caller ticks.
+* :class:`LockstepClock`: a simulated clock that advances only when the
+  command answering the current instant arrives: with a stamp, the one
+  stamped with the current instant; without (plain Twist), the first command
+  after the instant was sent. While nobody answers, the instant is re-sent
+  every ``resend_after`` seconds of wall time (a controller that starts late
+  still gets it).
+
+A simulated clock is ``finished`` once it reaches ``duration_ns`` (0: never).
+"""
+
+from __future__ import annotations
+
+import math
+
+
+class RealTimeClock:
+    """Steps as long as the wall time between ticks."""
+
+    def __init__(self, wall: float) -> None:
+        self.last_tick = wall
+
+    def tick(self, wall: float) -> float:
+        """Return the step (s) since the last tick."""
+        dt, self.last_tick = wall - self.last_tick, wall
+        return dt
+
+
+class SimulatedClock:
+    """Simulated time in integer nanoseconds, advanced one step at a time."""
+
+    def __init__(self, step_ns: int, duration_ns: int = 0) -> None:
+        if step_ns <= 0 or duration_ns < 0:
+            raise ValueError('step must be > 0 and duration >= 0')
+        self.step_ns = step_ns
+        self.duration_ns = duration_ns
+        self.now_ns = 0
+
+    @property
+    def step(self) -> float:
+        """Return the step in seconds."""
+        return self.step_ns * 1e-9
+
+    def advance(self) -> float:
+        """Move on by one step; return the time (s) the step started at."""
+        start = self.now_ns * 1e-9
+        self.now_ns += self.step_ns
+        return start
+
+    @property
+    def finished(self) -> bool:
+        """Return True once the duration has been simulated."""
+        return self.duration_ns > 0 and self.now_ns >= self.duration_ns
+
+
+class LockstepClock(SimulatedClock):
+    """A simulated clock that waits for the answer to its current instant."""
+
+    def __init__(self, step_ns: int, duration_ns: int = 0, resend_after: float = 1.0) -> None:
+        super().__init__(step_ns, duration_ns)
+        self.resend_after = resend_after
+        self.last_sent = -math.inf
+
+    def answers(self, stamp_ns: int | None) -> bool:
+        """Return True when a command stamped ``stamp_ns`` (None: unstamped) answers now."""
+        return stamp_ns is None or stamp_ns == self.now_ns
+
+    def sent(self, wall: float) -> None:
+        """Note that the current instant went out at ``wall``."""
+        self.last_sent = wall
+
+    def resend_due(self, wall: float) -> bool:
+        """Return True when the current instant has waited ``resend_after`` for an answer."""
+        return wall - self.last_sent > self.resend_after
