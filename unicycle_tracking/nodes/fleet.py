@@ -68,7 +68,7 @@ class FleetSimulator(ManagedNode):
         super().__init__('fleet_simulator')
         self.models = [UnicycleModel(initial_pose, cmd_timeout) for _ in namespaces]
         self.odom_publishers = [self.create_publisher(Odometry, f'/{ns}/odom', 10)
-                           for ns in namespaces]
+                                for ns in namespaces]
         for model, ns in zip(self.models, namespaces):
             self.create_subscription(Twist, f'/{ns}/cmd_vel',
                                      lambda msg, model=model: self.on_command(model, msg), 10)
