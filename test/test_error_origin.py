@@ -132,3 +132,26 @@ def test_body_fixed_laws_are_untouched_by_the_rule():
     output = loop.step(1.0, state)
     assert output.command == make_controller('kanayama').command(
         state, Pose(50.0, 60.0, 0.0), UnicycleInput(0.0, 1.0))
+
+
+def test_the_rate_map_centre_is_slowest_the_path_fastest_far_away_slow_again():
+    """
+    The linearised decay rate of the spatial law by error origin (issue 12, part 1).
+
+    On the paper's ellipse (centred at 0): 0.157 /s at the centre (the paper's
+    (0, 0) run), 0.69 /s on the path at the ends of the short axis, 0.48 at
+    the ends of the long one, and 0.0014 /s 30 m away. The paper's (3, 3) run is
+    the origin at (-3, -3) from the centre: 0.325 /s, which is why it converged
+    faster than the (0, 0) run in our simulations.
+    """
+    from unicycle_tracking.core.analysis import floquet_decay_rates
+    from unicycle_tracking.core.paper import PAPER_CASES
+    reference = PAPER_CASES[0].reference
+    rates = floquet_decay_rates(reference, [[0.0, 0.0], [3.0, 0.0], [-3.0, 0.0], [0.0, 5.0],
+                                            [-3.0, -3.0], [30.0, 0.0]])
+    centre, short_end, other_short_end, long_end, paper_3_3, far = rates
+    assert centre == pytest.approx(0.1565, abs=5e-4)
+    assert short_end == pytest.approx(other_short_end, rel=1e-9)  # the ellipse's symmetry
+    assert short_end > 4 * centre and long_end > 3 * centre
+    assert paper_3_3 == pytest.approx(0.3252, abs=5e-4)
+    assert far < 0.01

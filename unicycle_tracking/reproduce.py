@@ -5,7 +5,9 @@ Offline reproduction of the paper's Section 6, without ROS.
 
 ``reproduce_paper --output DIR`` simulates both ellipse origins with every
 controller and writes ``DIR/<origin>.png`` (the four panels) and
-``DIR/metrics.md`` / ``DIR/metrics.csv``.
+``DIR/metrics.md`` / ``DIR/metrics.csv``, and ``DIR/rate_map.png``: the
+spatial law's linearised decay rate for every error origin on a grid
+around the paper's ellipse (the paper's open question, issue 12).
 """
 
 from __future__ import annotations
@@ -15,11 +17,13 @@ from pathlib import Path
 import sys
 from typing import Sequence
 
-from unicycle_tracking.core.analysis import tracking_metrics
+import numpy as np
+
+from unicycle_tracking.core.analysis import floquet_decay_rates, tracking_metrics
 from unicycle_tracking.core.controllers import CONTROLLERS, make_controller
 from unicycle_tracking.core.feedforward import FEEDFORWARD_MODES
 from unicycle_tracking.core.paper import PAPER_CASES, PAPER_DURATION, PAPER_RATE_HZ
-from unicycle_tracking.core.plotting import four_panel_figure
+from unicycle_tracking.core.plotting import four_panel_figure, rate_map_figure
 from unicycle_tracking.core.report import write_tables
 from unicycle_tracking.core.simulation import simulate
 
@@ -55,7 +59,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f'wrote {figure}')
     md_path, _ = write_tables(rows, args.output / 'metrics')
     print(md_path.read_text(), end='')
+    print(f'wrote {write_rate_map(args.output / "rate_map.png")}')
     return 0
+
+
+def write_rate_map(path: Path, half_width: float = 8.0, cells: int = 33) -> Path:
+    """Map the decay rate over error origins around the paper's ellipse (centred at 0)."""
+    reference = PAPER_CASES[0].reference
+    xs = ys = np.linspace(-half_width, half_width, cells)
+    grid_x, grid_y = np.meshgrid(xs, ys)
+    rates = floquet_decay_rates(reference, np.stack([grid_x.ravel(), grid_y.ravel()], -1),
+                                steps=1000).reshape(grid_x.shape)
+    lap = reference.pose(np.linspace(0.0, reference.period, 400))
+    return rate_map_figure((lap.x, lap.y), xs, ys, rates,
+                           "Spatial law's decay rate by error origin, paper ellipse", path)
 
 
 if __name__ == '__main__':

@@ -56,32 +56,54 @@ def smallest_eigenvalue(symmetric: FloatArray) -> float:
     return float(np.linalg.eigvalsh(symmetric)[0])
 
 
-def linearisation(reference_pose: Pose) -> FloatArray:
-    """Return F(t) = Ad^vee B B^T Ad^vee^T S, with d(eps)/dt = -F eps near E = I."""
+def linearisation(reference_pose: Pose, gains: tuple[float, float] = (1.0, 1.0)) -> FloatArray:
+    """Return F(t) = Ad^vee B K B^T Ad^vee^T S, with d(eps)/dt = -F eps near E = I."""
     ad_b = se2.adjoint_matrix(se2.from_pose(*reference_pose)) @ se2.B
-    return ad_b @ np.swapaxes(ad_b, -1, -2) @ se2.S
+    return ad_b @ np.diag(gains) @ np.swapaxes(ad_b, -1, -2) @ se2.S
 
 
-def floquet_decay_rate(reference: CurveReference, steps: int = 4000) -> float:
+def floquet_decay_rates(reference: CurveReference, origins: Any,
+                        gains: tuple[float, float] = (1.0, 1.0), steps: int = 4000) -> FloatArray:
     """
-    Return the exponential rate lambda of the linearisation over one period.
+    Return the linearised decay rate lambda of the spatial law for each error origin.
 
-    The monodromy Phi(T) of d(eps)/dt = -F(t) eps is integrated with RK4 and
-    lambda = -ln(spectral radius of Phi(T)) / T: eps decays like
-    exp(-lambda t) and L like exp(-2 lambda t).
+    ``origins`` has shape (G, 2): E computed in a frame at origin o sees the
+    reference at X_d translated by -o. For each, the monodromy Phi(T) of
+    d(eps)/dt = -F(t) eps over one period is integrated with RK4 (all origins
+    at once) and lambda = -ln(spectral radius of Phi(T)) / T: eps decays
+    like exp(-lambda t) and L like exp(-2 lambda t). F grows with |p_d - o|^2,
+    so ``steps`` is raised until h * max ||F|| <= 1/2, where RK4 is stable.
     """
+    origins = np.atleast_2d(np.asarray(origins, dtype=float))
     period = reference.period
+    probe = reference.pose(np.linspace(0.0, period, 257))
+    reach = np.max(np.hypot(probe.x[:, None] - origins[None, :, 0],
+                            probe.y[:, None] - origins[None, :, 1]))
+    stiffness = max(gains) * (2.0 + (1.0 + reach) ** 2)  # a bound on ||F|| (Frobenius, loose)
+    steps = max(steps, math.ceil(2.0 * period * stiffness))
     h = period / steps
-    F = linearisation(reference.pose(np.arange(2 * steps + 1) * (h / 2.0)))
-    phi = np.eye(3)
+
+    def F(t: float) -> FloatArray:
+        pose = reference.pose(t)
+        return linearisation(Pose(float(pose.x) - origins[:, 0], float(pose.y) - origins[:, 1],
+                                  np.full(len(origins), float(pose.theta))), gains)
+    phi = np.broadcast_to(np.eye(3), (len(origins), 3, 3)).copy()
+    f0 = F(0.0)
     for k in range(steps):
-        f0, f_half, f1 = F[2 * k], F[2 * k + 1], F[2 * k + 2]
+        f_half, f1 = F((k + 0.5) * h), F((k + 1) * h)
         k1 = -f0 @ phi
         k2 = -f_half @ (phi + 0.5 * h * k1)
         k3 = -f_half @ (phi + 0.5 * h * k2)
         k4 = -f1 @ (phi + h * k3)
         phi = phi + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    return -math.log(max(abs(np.linalg.eigvals(phi)))) / period
+        f0 = f1
+    radius = np.max(np.abs(np.linalg.eigvals(phi)), axis=-1)
+    return -np.log(radius) / period
+
+
+def floquet_decay_rate(reference: CurveReference, steps: int = 4000) -> float:
+    """Return the decay rate lambda with the error origin at the frame's origin (the paper's)."""
+    return float(floquet_decay_rates(reference, [[0.0, 0.0]], steps=steps)[0])
 
 
 @dataclass(frozen=True)

@@ -57,3 +57,29 @@ def four_panel_figure(runs: Mapping[str, Trajectory], title: str, path: Path) ->
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def rate_map_figure(reference_path: tuple[np.ndarray, np.ndarray], xs: np.ndarray,
+                    ys: np.ndarray, rates: np.ndarray, title: str, path: Path) -> Path:
+    """
+    Draw the spatial law's linearised decay rate as a function of the error origin.
+
+    ``rates`` has shape (len(ys), len(xs)); the reference path is drawn in
+    black, the best origin of the grid marked.
+    """
+    fig, ax = plt.subplots(figsize=(6.5, 5.5))
+    mesh = ax.pcolormesh(xs, ys, rates, shading='auto', cmap='viridis')
+    fig.colorbar(mesh, ax=ax, label='decay rate lambda (1/s): eps ~ exp(-lambda t)')
+    ax.plot(*reference_path, color='black', linewidth=1.5, label='reference')
+    row, col = np.unravel_index(np.argmax(rates), rates.shape)
+    ax.plot(xs[col], ys[row], marker='*', color='red', markersize=14, linestyle='none',
+            label=f'best origin ({xs[col]:g}, {ys[row]:g}): {rates[row, col]:.3f}/s')
+    ax.set_xlabel('error origin x (m)')
+    ax.set_ylabel('error origin y (m)')
+    ax.set_title(title)
+    ax.set_aspect('equal')
+    ax.legend(loc='upper right', fontsize=8)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110, bbox_inches='tight')
+    plt.close(fig)
+    return path
