@@ -13,6 +13,7 @@ is covered by a declared key, so a ROS user's machine has what runs.
 
 import ast
 from functools import lru_cache
+import os
 from pathlib import Path
 import sys
 import xml.etree.ElementTree as ElementTree
@@ -21,7 +22,13 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-ROSDISTRO = ROOT.parent / 'shared' / 'rosdistro'
+ROSDISTRO = Path(os.environ.get('ROSDISTRO_SNAPSHOT', ROOT.parent / 'shared' / 'rosdistro'))
+if not ROSDISTRO.is_dir():
+    # CI always has the snapshot beside the clone: there its absence is a failure.
+    if os.environ.get('CI'):
+        raise RuntimeError(f'no rosdistro snapshot at {ROSDISTRO}')
+    pytest.skip(f'no rosdistro snapshot at {ROSDISTRO} (set ROSDISTRO_SNAPSHOT)',
+                allow_module_level=True)
 UBUNTU_RELEASE = 'noble'  # Jazzy's Ubuntu (distribution.yaml release_platforms)
 # import name -> the key that installs it (ROS packages import under their own name)
 PYTHON_KEYS = {'numpy': 'python3-numpy', 'yaml': 'python3-yaml',

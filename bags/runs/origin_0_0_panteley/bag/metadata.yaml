@@ -5,7 +5,7 @@ rosbag2_bagfile_information:
     nanoseconds: 30000000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 17992
+  message_count: 18120
   topics_with_message_count:
   - topic_metadata:
       name: /reference_path
@@ -50,7 +50,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-    message_count: 3060
+    message_count: 3066
   - topic_metadata:
       name: /clock
       type: rosgraph_msgs/msg/Clock
@@ -72,7 +72,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-    message_count: 3003
+    message_count: 3004
   - topic_metadata:
       name: /odom
       type: nav_msgs/msg/Odometry
@@ -94,7 +94,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-    message_count: 3003
+    message_count: 3004
   - topic_metadata:
       name: /cmd_vel
       type: geometry_msgs/msg/TwistStamped
@@ -116,7 +116,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64
-    message_count: 3007
+    message_count: 3043
   - topic_metadata:
       name: /tracking_error
       type: geometry_msgs/msg/PoseStamped
@@ -138,7 +138,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-    message_count: 2959
+    message_count: 3001
   - topic_metadata:
       name: /tracking_error_metrics
       type: geometry_msgs/msg/Vector3Stamped
@@ -160,7 +160,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_d4829622288cbb443886e7ea94ea5671a3b1be6bab4ad04224432a65f7d7887a
-    message_count: 2959
+    message_count: 3001
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -171,6 +171,6 @@ rosbag2_bagfile_information:
       nanoseconds_since_epoch: 0
     duration:
       nanoseconds: 30000000000
-    message_count: 17992
+    message_count: 18120
   custom_data: null
   ros_distro: jazzy
