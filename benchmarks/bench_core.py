@@ -41,7 +41,7 @@ def control_law() -> list[Row]:
     controller = make_controller('spatial')
     state, reference = Pose(1.2, -0.7, 0.4), Pose(3.0, 1.0, 1.9)
     u_d = UnicycleInput(0.5, 2.0)
-    X, X_d = se2.from_pose(*state), se2.from_pose(*reference)
+    X, X_d = se2.from_xy_theta(*state), se2.from_xy_theta(*reference)
     ours = per_call(lambda: controller.command(state, reference, u_d), 20000)
     matrix = per_call(lambda: spatial_correction_matrix(X, X_d), 2000)
     bare = per_call(lambda: bare_component_law(1.2, -0.7, 0.4, 3.0, 1.0, 1.9, 0.5, 2.0), 20000)

@@ -33,9 +33,9 @@ def poses_from(messages):
     stamps = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in messages])
     x = np.array([m.pose.pose.position.x for m in messages])
     y = np.array([m.pose.pose.position.y for m in messages])
-    theta = np.array([se2.from_quaternion(m.pose.pose.orientation.x, m.pose.pose.orientation.y,
-                                          m.pose.pose.orientation.z, m.pose.pose.orientation.w)
-                      for m in messages])
+    theta = np.array([se2.yaw_from_quaternion(
+        m.pose.pose.orientation.x, m.pose.pose.orientation.y, m.pose.pose.orientation.z,
+        m.pose.pose.orientation.w) for m in messages])
     return stamps, se2.Pose(x, y, theta)
 
 

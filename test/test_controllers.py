@@ -23,7 +23,7 @@ def random_pose_arrays(n=200):
 def test_component_form_equals_matrix_form():
     state, reference = random_pose_arrays(), random_pose_arrays()
     components = np.stack(spatial_correction(state, reference, np), axis=-1)
-    matrix = spatial_correction_matrix(se2.from_pose(*state), se2.from_pose(*reference))
+    matrix = spatial_correction_matrix(se2.from_xy_theta(*state), se2.from_xy_theta(*reference))
     # |u_tilde| is up to ~200 here; the two forms round differently at ~1e-16 relative.
     np.testing.assert_allclose(components, matrix, rtol=1e-12, atol=1e-12)
 
@@ -34,8 +34,8 @@ def test_lyapunov_derivative_is_minus_gain_weighted_gradient_norm():
     state, reference = random_pose_arrays(), random_pose_arrays()
     zero = UnicycleInput(np.zeros(200), np.zeros(200))
     u_tilde = np.stack(controller.command(state, reference, zero, np), axis=-1)
-    X_d = se2.from_pose(*reference)
-    E = errors.spatial_error(se2.from_pose(*state), X_d)
+    X_d = se2.from_xy_theta(*reference)
+    E = errors.spatial_error(se2.from_xy_theta(*state), X_d)
     twist = np.einsum('ij,nj->ni', se2.B, u_tilde)
     E_dot = E @ se2.adjoint(X_d, se2.wedge(twist))
     l_dot = np.sum((E - np.eye(3)) * E_dot, axis=(-2, -1))

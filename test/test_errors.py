@@ -18,14 +18,14 @@ def random_pose_arrays(n=100):
 
 def test_spatial_error_pose_matches_matrix():
     state, reference = random_pose_arrays(), random_pose_arrays()
-    E = errors.spatial_error(se2.from_pose(*state), se2.from_pose(*reference))
-    np.testing.assert_allclose(se2.from_pose(*errors.spatial_error_pose(state, reference, np)),
+    E = errors.spatial_error(se2.from_xy_theta(*state), se2.from_xy_theta(*reference))
+    np.testing.assert_allclose(se2.from_xy_theta(*errors.spatial_error_pose(state, reference, np)),
                                E, atol=TOL)
 
 
 def test_body_error_is_expressed_in_the_reference_frame():
     state, reference = random_pose_arrays(), random_pose_arrays()
-    E = errors.body_error(se2.from_pose(*state), se2.from_pose(*reference))
+    E = errors.body_error(se2.from_xy_theta(*state), se2.from_xy_theta(*reference))
     c, s = np.cos(reference.theta), np.sin(reference.theta)
     dx, dy = state.x - reference.x, state.y - reference.y
     np.testing.assert_allclose(E[:, 0, 2], c * dx + s * dy, atol=TOL)
@@ -34,16 +34,17 @@ def test_body_error_is_expressed_in_the_reference_frame():
 
 def test_robot_frame_error_is_inverse_body_error():
     state, reference = random_pose_arrays(), random_pose_arrays()
-    E_inv = se2.inverse(errors.body_error(se2.from_pose(*state), se2.from_pose(*reference)))
+    E_inv = se2.inverse(errors.body_error(se2.from_xy_theta(*state),
+                                          se2.from_xy_theta(*reference)))
     e = errors.robot_frame_error(state, reference, np)
-    np.testing.assert_allclose(se2.from_pose(*e), E_inv, atol=TOL)
+    np.testing.assert_allclose(se2.from_xy_theta(*e), E_inv, atol=TOL)
     assert np.all(np.abs(e.theta) <= math.pi)
 
 
 def test_lyapunov_closed_form_equals_frobenius():
     state, reference = random_pose_arrays(), random_pose_arrays()
-    E = errors.spatial_error(se2.from_pose(*state), se2.from_pose(*reference))
+    E = errors.spatial_error(se2.from_xy_theta(*state), se2.from_xy_theta(*reference))
     closed = errors.lyapunov_pose(errors.spatial_error_pose(state, reference, np), np)
     np.testing.assert_allclose(closed, errors.lyapunov(E), rtol=1e-12)
     assert errors.lyapunov(np.eye(3)) == 0.0
-    assert errors.lyapunov(se2.from_pose(0.0, 0.0, math.pi)) == 4.0
+    assert errors.lyapunov(se2.from_xy_theta(0.0, 0.0, math.pi)) == 4.0

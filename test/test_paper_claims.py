@@ -44,7 +44,7 @@ def open_loop_drift(reference, dt, feedforward):
     start = reference.pose(0.0)
     offset = Pose(float(start.x) + 1.0, float(start.y) - 0.5, float(start.theta) + 0.3)
     run = simulate(FeedforwardOnly(), reference, offset, reference.period, dt, feedforward)
-    X, X_d = se2.from_pose(*run.state), se2.from_pose(*run.reference)
+    X, X_d = se2.from_xy_theta(*run.state), se2.from_xy_theta(*run.reference)
     E_r, E_l = errors.spatial_error(X, X_d), errors.body_error(X, X_d)
     return (np.max(np.abs(E_r - E_r[0])), np.max(np.abs(E_l - E_l[0])))
 
@@ -157,11 +157,11 @@ def test_local_exponential_convergence_at_the_floquet_rate():
 
 def test_linearisation_matches_finite_differences():
     reference_pose = Pose(2.0, -3.0, 0.7)
-    X_d = se2.from_pose(*reference_pose)
+    X_d = se2.from_xy_theta(*reference_pose)
     controller = make_controller('spatial')
 
     def eps_dot(eps):
-        state = se2.to_pose(se2.exp(eps) @ X_d)
+        state = se2.pose_from_matrix(se2.exp(eps) @ X_d)
         u = controller.command(state, reference_pose, se2.UnicycleInput(0.0, 0.0))
         E = se2.exp(eps)
         E_dot = E @ se2.adjoint(X_d, se2.wedge([u.omega, u.v, 0.0]))
@@ -178,7 +178,7 @@ def test_body_fixed_controllers_do_not_depend_on_the_origin(name):
     for case in PAPER_CASES:
         run = simulate(make_controller(name), case.reference, case.initial_pose,
                        PAPER_DURATION, 0.01)
-        E = errors.body_error(se2.from_pose(*run.state), se2.from_pose(*run.reference))
+        E = errors.body_error(se2.from_xy_theta(*run.state), se2.from_xy_theta(*run.reference))
         histories.append(E)
     assert np.max(np.abs(histories[0] - histories[1])) < 1e-9
 
@@ -188,13 +188,13 @@ def test_spatial_controller_depends_on_the_origin_and_error_origin_removes_it():
     for case in PAPER_CASES:
         run = simulate(make_controller('spatial'), case.reference, case.initial_pose,
                        PAPER_DURATION, 0.01)
-        runs[case.origin] = errors.body_error(se2.from_pose(*run.state),
-                                              se2.from_pose(*run.reference))
+        runs[case.origin] = errors.body_error(se2.from_xy_theta(*run.state),
+                                              se2.from_xy_theta(*run.reference))
     assert np.max(np.abs(runs[(0.0, 0.0)] - runs[(3.0, 3.0)])) > 0.5
     offset_case = PAPER_CASES[1]
     moved = simulate(make_controller('spatial', error_origin=offset_case.origin),
                      offset_case.reference, offset_case.initial_pose, PAPER_DURATION, 0.01)
-    E = errors.body_error(se2.from_pose(*moved.state), se2.from_pose(*moved.reference))
+    E = errors.body_error(se2.from_xy_theta(*moved.state), se2.from_xy_theta(*moved.reference))
     assert np.max(np.abs(E - runs[(0.0, 0.0)])) < 1e-9
 
 

@@ -19,8 +19,8 @@ TOL = 1e-12
 
 
 def random_poses(n=200):
-    return se2.from_pose(RNG.uniform(-10, 10, n), RNG.uniform(-10, 10, n),
-                         RNG.uniform(-math.pi, math.pi, n))
+    return se2.from_xy_theta(RNG.uniform(-10, 10, n), RNG.uniform(-10, 10, n),
+                             RNG.uniform(-math.pi, math.pi, n))
 
 
 def test_wedge_vee_round_trip_in_paper_order():
@@ -84,9 +84,9 @@ def test_plus_is_right_multiplication_by_exp():
     X = random_poses(50)
     xi = RNG.normal(size=(50, 3))
     xi[:10, 0] = 0.0
-    pose = se2.to_pose(X)
+    pose = se2.pose_from_matrix(X)
     moved = se2.plus(pose, tuple(xi.T), np)
-    expected = se2.to_pose(se2.compose(X, se2.exp(xi)))
+    expected = se2.pose_from_matrix(se2.compose(X, se2.exp(xi)))
     np.testing.assert_allclose(moved.x, expected.x, atol=TOL)
     np.testing.assert_allclose(moved.y, expected.y, atol=TOL)
     np.testing.assert_allclose(se2.wrap_angle(moved.theta - expected.theta), 0.0, atol=TOL)
@@ -106,21 +106,21 @@ def test_wrap_angle():
 
 def test_pose_matrix_round_trip():
     pose = Pose(1.0, -2.0, 3.0)
-    assert se2.to_pose(se2.from_pose(*pose)) == pytest.approx(pose)
+    assert se2.pose_from_matrix(se2.from_xy_theta(*pose)) == pytest.approx(pose)
 
 
 @pytest.mark.parametrize('theta', [0.0, 0.5, -2.5, math.pi - 1e-9])
 def test_quaternion_round_trip(theta):
-    q = se2.to_quaternion(theta)
-    assert se2.from_quaternion(*q) == pytest.approx(theta, abs=1e-12)
-    assert se2.from_quaternion(*(3.0 * c for c in q)) == pytest.approx(theta, abs=1e-12)
+    q = se2.quaternion_from_yaw(theta)
+    assert se2.yaw_from_quaternion(*q) == pytest.approx(theta, abs=1e-12)
+    assert se2.yaw_from_quaternion(*(3.0 * c for c in q)) == pytest.approx(theta, abs=1e-12)
 
 
 @pytest.mark.parametrize('q', [(0.0, 0.0, 0.0, 0.0), (0.0, 0.0, math.nan, 1.0),
                                (0.0, 0.0, math.inf, 1.0)])
 def test_unusable_quaternion_is_rejected(q):
     with pytest.raises(ValueError, match='quaternion'):
-        se2.from_quaternion(*q)
+        se2.yaw_from_quaternion(*q)
 
 
 def test_minus_is_the_log_of_the_relative_pose_and_inverts_plus():
@@ -128,7 +128,7 @@ def test_minus_is_the_log_of_the_relative_pose_and_inverts_plus():
     for _ in range(200):
         a = se2.Pose(*rng.uniform(-50, 50, 2), rng.uniform(-4, 4))
         b = se2.Pose(*rng.uniform(-50, 50, 2), rng.uniform(-4, 4))
-        want = se2.log(se2.compose(se2.inverse(se2.from_pose(*a)), se2.from_pose(*b)))
+        want = se2.log(se2.compose(se2.inverse(se2.from_xy_theta(*a)), se2.from_xy_theta(*b)))
         got = se2.minus(b, a)
         # the same closed forms in another arrangement: rounding of 100 m coordinates
         np.testing.assert_allclose(got, want, atol=1e-9)

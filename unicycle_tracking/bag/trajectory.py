@@ -33,7 +33,7 @@ def _sample(msg: object) -> tuple[int, ReferenceSample]:
     values = (p.x, p.y, q.x, q.y, q.z, q.w, twist.linear.x, twist.angular.z)
     if not all(math.isfinite(v) for v in values):
         raise ValueError('non-finite odometry')
-    theta = se2.from_quaternion(q.x, q.y, q.z, q.w)
+    theta = se2.yaw_from_quaternion(q.x, q.y, q.z, q.w)
     return stamp, ReferenceSample(stamp * 1e-9, Pose(p.x, p.y, theta),
                                   UnicycleInput(twist.angular.z, twist.linear.x))
 

@@ -33,7 +33,7 @@ from unicycle_tracking.core.se2 import FloatArray, Pose, UnicycleInput
 
 def excitation_matrix(reference_pose: Pose) -> FloatArray:
     """Return A = B^T Ad_{X_d}^vee^T S, shape (..., 2, 3)."""
-    ad = se2.adjoint_matrix(se2.from_pose(*reference_pose))
+    ad = se2.adjoint_matrix(se2.from_xy_theta(*reference_pose))
     return se2.B.T @ np.swapaxes(ad, -1, -2) @ se2.S
 
 
@@ -58,7 +58,7 @@ def smallest_eigenvalue(symmetric: FloatArray) -> float:
 
 def linearisation(reference_pose: Pose, gains: tuple[float, float] = (1.0, 1.0)) -> FloatArray:
     """Return F(t) = Ad^vee B K B^T Ad^vee^T S, with d(eps)/dt = -F eps near E = I."""
-    ad_b = se2.adjoint_matrix(se2.from_pose(*reference_pose)) @ se2.B
+    ad_b = se2.adjoint_matrix(se2.from_xy_theta(*reference_pose)) @ se2.B
     return ad_b @ np.diag(gains) @ np.swapaxes(ad_b, -1, -2) @ se2.S
 
 

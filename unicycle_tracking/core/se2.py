@@ -97,7 +97,7 @@ def _left_jacobian(theta: FloatArray) -> FloatArray:
     return out
 
 
-def from_pose(x: Any, y: Any, theta: Any) -> FloatArray:
+def from_xy_theta(x: Any, y: Any, theta: Any) -> FloatArray:
     """Build X = [[R(theta), p], [0, 1]] (paper eq. (lie_group_state))."""
     x, y, theta = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (x, y, theta)))
     out = np.zeros(x.shape + (3, 3))
@@ -112,7 +112,7 @@ def from_pose(x: Any, y: Any, theta: Any) -> FloatArray:
     return out
 
 
-def to_pose(X: Any) -> Pose:
+def pose_from_matrix(X: Any) -> Pose:
     """Read (x, y, theta) off X, theta in [-pi, pi]."""
     X = np.asarray(X, dtype=float)
     return Pose(X[..., 0, 2], X[..., 1, 2], np.arctan2(X[..., 1, 0], X[..., 0, 0]))
@@ -122,7 +122,7 @@ def exp(xi: Any) -> FloatArray:
     """Closed-form exponential se(2) -> SE(2), safe at small angles."""
     xi = np.asarray(xi, dtype=float)
     theta = xi[..., 0]
-    out = from_pose(0.0 * theta, 0.0 * theta, theta)
+    out = from_xy_theta(0.0 * theta, 0.0 * theta, theta)
     out[..., :2, 2] = np.einsum('...ij,...j->...i', _left_jacobian(theta), xi[..., 1:])
     return out
 
@@ -227,14 +227,14 @@ def minus(end: Pose, start: Pose, m: Any = math) -> tuple[Any, Any, Any]:
     return omega, scale * (c * dx + s * dy), scale * (-s * dx + c * dy)
 
 
-def to_quaternion(theta: Any) -> tuple[Any, Any, Any, Any]:
+def quaternion_from_yaw(theta: Any) -> tuple[Any, Any, Any, Any]:
     """Planar rotation by theta about z as a unit quaternion (x, y, z, w)."""
     half = np.asarray(theta, dtype=float) / 2.0
     zero = np.zeros_like(half)
     return zero, zero, np.sin(half), np.cos(half)
 
 
-def from_quaternion(qx: float, qy: float, qz: float, qw: float) -> float:
+def yaw_from_quaternion(qx: float, qy: float, qz: float, qw: float) -> float:
     """
     Yaw of a quaternion (x, y, z, w); raises ValueError if it is not usable.
 

@@ -44,7 +44,7 @@ def pose_to_msg(pose: Pose) -> PoseMsg:
     """Return a planar pose as geometry_msgs/Pose (z = 0, rotation about z)."""
     msg = PoseMsg()
     msg.position.x, msg.position.y = float(pose.x), float(pose.y)
-    qx, qy, qz, qw = se2.to_quaternion(pose.theta)
+    qx, qy, qz, qw = se2.quaternion_from_yaw(pose.theta)
     msg.orientation.x, msg.orientation.y = float(qx), float(qy)
     msg.orientation.z, msg.orientation.w = float(qz), float(qw)
     return msg
@@ -56,7 +56,7 @@ def pose_from_msg(msg: PoseMsg) -> Pose:
     try:
         plausibility.check_position(msg.position.x, msg.position.y)
         plausibility.check_quaternion(q.x, q.y, q.z, q.w)
-        theta = se2.from_quaternion(q.x, q.y, q.z, q.w)
+        theta = se2.yaw_from_quaternion(q.x, q.y, q.z, q.w)
     except ValueError as error:
         raise BadMessage(str(error)) from None
     return Pose(msg.position.x, msg.position.y, theta)
