@@ -102,7 +102,7 @@ def assert_bag_readable(directory, decode_every=1):
     with Bag(directory) as bag:
         via_rosbags = [(m.topic, m.log_time_ns, m.data) for m in bag.raw_messages()]
         for name, topic in bag.topics.items():
-            assert topic.type_hash == type_hash(topic.msgtype)
+            assert topic.type_description_hash == type_hash(topic.msgtype)
     header, via_mcap = read_with_mcap(directory, decode_every)
     assert header.profile == 'ros2'
     channels = {channel.id: (schema, channel) for *_, schema, channel in via_mcap}

@@ -244,8 +244,7 @@ def test_bags_of_the_old_form_stay_readable(good_bag, tmp_path):  # noqa: F811
     with pytest.raises(AssertionError):
         parse_v9(information(old))
     with Bag(old) as bag, Bag(good_bag) as new:
-        assert {n: (t.message_count, t.offered_qos) for n, t in bag.topics.items()} == {
-            n: (t.message_count, t.offered_qos) for n, t in new.topics.items()}
+        assert bag.topics == new.topics
         assert list(bag.raw_messages()) == list(new.raw_messages())
     out = subprocess.run([executable('analyze'), str(old), '--output', str(tmp_path / 'a')],
                          capture_output=True, text=True, timeout=60)

@@ -14,24 +14,15 @@ from pathlib import Path
 from typing import Any, Iterable, Iterator
 
 from rosbags.rosbag2 import Reader
+from rosbags.rosbag2.metadata import dump_qos_v9
 from rosbags.typesys import get_typestore, Stores
 
 from unicycle_tracking.bag.errors import BagError
+from unicycle_tracking.bag.metadata import TopicRecord
 
-__all__ = ['Bag', 'BagError', 'BagTopic', 'RawMessage', 'read_topics']
+__all__ = ['Bag', 'BagError', 'RawMessage', 'read_topics']
 
 _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
-
-
-@dataclass(frozen=True)
-class BagTopic:
-    """A topic of a bag: name, type, count and its recorded QoS/type hash."""
-
-    name: str
-    msgtype: str
-    message_count: int
-    offered_qos: Any
-    type_hash: str
 
 
 @dataclass(frozen=True)
@@ -66,10 +57,11 @@ class Bag:
         self._reader.close()
 
     @property
-    def topics(self) -> dict[str, BagTopic]:
-        """Return the bag's topics by name."""
-        return {c.topic: BagTopic(c.topic, c.msgtype, c.msgcount,
-                                  c.ext.offered_qos_profiles, c.digest)
+    def topics(self) -> dict[str, TopicRecord]:
+        """Return the bag's topics by name, as the writer describes them (QoS in v9 form)."""
+        return {c.topic: TopicRecord(
+                    c.topic, c.msgtype, [dict(q) for q in dump_qos_v9(c.ext.offered_qos_profiles)],
+                    c.digest, c.ext.serialization_format, c.msgcount)
                 for c in self._reader.connections}
 
     @property

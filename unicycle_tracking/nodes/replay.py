@@ -67,8 +67,8 @@ class Replay(ManagedNode):
             self.messages: list[RawMessage] = list(bag.raw_messages(topics))
         self.topic_publishers = {}
         for name, topic in topics.items():
-            profiles = topic.offered_qos
-            qos = qos_from_dict(_as_dict(profiles[0])) if profiles else QoSProfile(depth=10)
+            profiles = topic.offered_qos_profiles
+            qos = qos_from_dict(profiles[0]) if profiles else QoSProfile(depth=10)
             qos.depth = max(qos.depth, REPLAY_DEPTH)
             self.topic_publishers[name] = self.create_publisher(
                 message_class(topic.msgtype), name, qos)
@@ -120,15 +120,6 @@ class Replay(ManagedNode):
         """Wait until reliable subscribers have every message (a fast replay outruns them)."""
         for publisher in self.all_publishers():
             publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))
-
-
-def _as_dict(profile: object) -> dict:
-    """Return a rosbags Qos (or a dict) as the dict :func:`qos_from_dict` takes."""
-    if isinstance(profile, dict):
-        return profile
-    return {'history': profile.history.value, 'depth': profile.depth,
-            'reliability': profile.reliability.value, 'durability': profile.durability.value,
-            'liveliness': profile.liveliness.value}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
