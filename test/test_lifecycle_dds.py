@@ -243,3 +243,30 @@ def test_a_reference_an_hour_ahead_and_two_reference_publishers_stop_the_robot()
         probe.wait_for(lambda: driver.answer(30 * SECOND) == (0.0, 0.0), 10,
                        'a zero for two reference publishers')
         assert 'more than one publisher on reference' in node.log()
+
+
+def test_a_skidding_base_reports_best_effort_odometry_that_drifts_from_its_ground_truth():
+    with Probe() as probe, NodeProcess('unicycle_simulator', '-p', 'best_effort_odometry:=true',
+                                       '-p', 'track_scale:=1.5', '-p', 'odometry_drift:=true',
+                                       '-p', 'cmd_timeout:=5.0') as simulator:
+        odometry = probe.record(Odometry, 'odom', qos_profile_sensor_data)
+        truth = probe.record(Odometry, 'ground_truth')
+        command = probe.publisher(Twist, 'cmd_vel')
+        probe.wait_for(lambda: odometry and truth and command.get_subscription_count() > 0, 20,
+                       'odometry, ground truth and the command subscription')
+        twist = Twist()
+        twist.angular.z = 1.5
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline:  # until the base has turned for a while
+            command.publish(twist)
+            time.sleep(0.05)  # the pace of a teleop, not a wait for a result
+            reported = read_odometry(odometry[-1], 'odom', 'base_link')
+            if reported[1].theta > 1.0:
+                break
+        reported, real = odometry[-1], truth[-1]
+        assert reported.twist.twist.angular.z == pytest.approx(1.5)  # what the wheels say
+        assert real.twist.twist.angular.z == pytest.approx(1.0)  # the skid: 1.5 / 1.5
+        said = read_odometry(reported, 'odom', 'base_link')[1].theta
+        true = read_odometry(real, 'odom', 'base_link')[1].theta
+        assert said > 1.0 and true == pytest.approx(said / 1.5, abs=0.1)  # drifted
+        assert simulator.stop() == 0

@@ -5,8 +5,19 @@ unicycle_simulator: a kinematic unicycle that integrates exactly on SE(2).
 
 Subscribes ``cmd_vel`` (geometry_msgs/Twist, or TwistStamped with
 ``stamped_cmd_vel``); publishes ``odom`` (nav_msgs/Odometry: pose in
-``frame_id``, body twist in ``child_frame_id``) at ``rate_hz``, holding the
-latest command, zero when none came within ``cmd_timeout``.
+``frame_id``, body twist in ``child_frame_id``) at ``odom_rate_hz`` (default:
+every integration step, ``rate_hz``), holding the latest command, zero when
+none came within ``cmd_timeout``, and ``ground_truth`` (the same, the true
+pose and twist) with it.
+
+A base that misbehaves like a real one (every option off by default, so
+exact runs stay exact; :class:`unicycle_tracking.core.unicycle_model.Impairments`):
+command ``latency``, a first-order ``actuator_lag``, wheels (``wheel_radius``,
+``track``) with speed and acceleration limits, skid (``track_scale`` > 1 turns
+less than commanded) and a ``speed_scale`` error, noise on the reported pose
+and twist, odometry dead-reckoned from the noisy wheels (``odometry_drift``),
+best-effort odometry as many drivers publish it, all deterministic for a
+``noise_seed``.
 
 Time modes:
 
@@ -49,9 +60,10 @@ from unicycle_tracking.core.limits import CommandLimits, from_parameter
 from unicycle_tracking.core.plausibility import MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION
 from unicycle_tracking.core.se2 import Pose
 from unicycle_tracking.core.sim_clock import LockstepClock, RealTimeClock, SimulatedClock
-from unicycle_tracking.core.unicycle_model import UnicycleModel
+from unicycle_tracking.core.unicycle_model import Impairments, UnicycleModel
 from unicycle_tracking.ros.conversions import (
     BadMessage, odometry_msg, read_twist, to_nanoseconds, to_stamp)
+from unicycle_tracking.ros.messages import ODOMETRY_QOS
 from unicycle_tracking.ros.parameters import declare, ParameterError, ParameterSpec
 from unicycle_tracking.ros.runner import ManagedNode, run
 
@@ -77,6 +89,31 @@ SPECS = (
                   '[x (m), y (m), theta (rad)]', validation.bounded_array(3, 0.0, 10.0)),
     ParameterSpec('noise_seed', 0, 'seed of the odometry noise',
                   validation.bounded_integer(0, 2**31 - 1)),
+    ParameterSpec('odom_rate_hz', 0.0, 'odometry rate (Hz), 0 = every step (rate_hz); in '
+                  'lockstep each answer then advances rate_hz / odom_rate_hz steps',
+                  validation.bounded(0.0, 2000.0)),
+    ParameterSpec('best_effort_odometry', False, 'publish odom best effort (sensor-data QoS), '
+                  'as many drivers do', validation.boolean),
+    ParameterSpec('latency', 0.0, 'command latency (s)', validation.bounded(0.0, 2.0)),
+    ParameterSpec('actuator_lag', 0.0, 'first-order actuator time constant (s), 0 = none',
+                  validation.bounded(0.0, 10.0)),
+    ParameterSpec('wheel_radius', 0.0, 'wheel radius (m), 0 = no wheel model',
+                  validation.bounded(0.0, 10.0)),
+    ParameterSpec('track', 0.5, 'distance between the wheels (m)',
+                  validation.bounded(0.0, 20.0, low_open=True)),
+    ParameterSpec('max_wheel_speed', 0.0, 'wheel speed limit (rad/s), 0 = none',
+                  validation.bounded(0.0, 1e4)),
+    ParameterSpec('max_wheel_acceleration', 0.0, 'wheel acceleration limit (rad/s^2), 0 = none',
+                  validation.bounded(0.0, 1e5)),
+    ParameterSpec('track_scale', 1.0, 'effective / nominal track: > 1 turns less than '
+                  'commanded (skid steering)', validation.bounded(0.1, 10.0)),
+    ParameterSpec('speed_scale', 1.0, 'actual / commanded forward speed',
+                  validation.bounded(0.1, 10.0)),
+    ParameterSpec('twist_noise_std', [0.0, 0.0], 'std of the noise on the reported twist '
+                  '[Omega (rad/s), v (m/s)]', validation.bounded_array(2, 0.0, 10.0)),
+    ParameterSpec('odometry_drift', False, 'report odometry dead-reckoned from the noisy wheel '
+                  'twist (it drifts from the truth) instead of truth + pose noise',
+                  validation.boolean),
     ParameterSpec('publish_clock', False, 'own /clock (simulated time)', validation.boolean),
     ParameterSpec('lockstep', False, 'advance /clock only once the controller answered',
                   validation.boolean),
@@ -105,10 +142,20 @@ class UnicycleSimulator(ManagedNode):
         limits = CommandLimits(*(from_parameter(p[name]) for name in (
             'max_angular_speed', 'max_linear_speed', 'max_angular_acceleration',
             'max_linear_acceleration')))
+        impairments = Impairments(
+            p['latency'], p['actuator_lag'], p['wheel_radius'], p['track'],
+            from_parameter(p['max_wheel_speed']), from_parameter(p['max_wheel_acceleration']),
+            p['track_scale'], p['speed_scale'], tuple(p['twist_noise_std']),
+            p['odometry_drift'])
         self.model = UnicycleModel(Pose(*p['initial_pose']), p['cmd_timeout'], limits,
-                                   tuple(p['odom_noise_std']), p['noise_seed'])
+                                   tuple(p['odom_noise_std']), p['noise_seed'], impairments)
         step_ns, duration_ns = round(1e9 / p['rate_hz']), round(p['duration'] * 1e9)
-        self.odom_publisher = self.create_publisher(Odometry, 'odom', 10)
+        self.steps_per_odometry = (1 if p['odom_rate_hz'] == 0.0
+                                   else max(1, round(p['rate_hz'] / p['odom_rate_hz'])))
+        self.steps_since_odometry = 0
+        self.odom_publisher = self.create_publisher(
+            Odometry, 'odom', ODOMETRY_QOS if p['best_effort_odometry'] else 10)
+        self.truth_publisher = self.create_publisher(Odometry, 'ground_truth', 10)
         command_type = TwistStamped if p['stamped_cmd_vel'] else Twist
         self.create_subscription(command_type, 'cmd_vel', self.on_command, 10)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -134,26 +181,40 @@ class UnicycleSimulator(ManagedNode):
         return self.get_clock().now().nanoseconds
 
     def publish_state(self) -> None:
-        """Publish /clock (simulated time) and the odometry for the current instant."""
+        """Publish /clock (simulated time) and the odometry and ground truth of this instant."""
         stamp = self.now_ns()
         if isinstance(self.clock, SimulatedClock):
             self.clock_publisher.publish(ClockMsg(clock=to_stamp(stamp)))
             self.finished = self.clock.finished
         if isinstance(self.clock, LockstepClock):
             self.clock.sent(time.monotonic())
-        self.odom_publisher.publish(odometry_msg(
-            stamp, self.params['frame_id'], self.params['child_frame_id'],
-            self.model.measured_pose(), self.model.applied))
+        frame, child = self.params['frame_id'], self.params['child_frame_id']
+        self.steps_since_odometry = 0
+        self.odom_publisher.publish(odometry_msg(stamp, frame, child, self.model.measured_pose(),
+                                                 self.model.reported))
+        self.truth_publisher.publish(odometry_msg(stamp, frame, child, self.model.pose,
+                                                  self.model.applied))
+
+    def step_and_publish(self, t: float, dt: float) -> None:
+        """Integrate one step; publish the odometry when its rate says so (/clock always)."""
+        self.model.step(t, dt)
+        self.steps_since_odometry += 1
+        if self.steps_since_odometry >= self.steps_per_odometry or self.finished_now():
+            self.publish_state()
+        elif isinstance(self.clock, SimulatedClock):
+            self.clock_publisher.publish(ClockMsg(clock=to_stamp(self.now_ns())))
+
+    def finished_now(self) -> bool:
+        """Return True when a simulated clock has reached its duration."""
+        return isinstance(self.clock, SimulatedClock) and self.clock.finished
 
     def advance(self) -> None:
-        """Integrate one simulated step with the held command and publish the new instant."""
-        self.model.step(self.clock.advance(), self.clock.step)
-        self.publish_state()
+        """Integrate one simulated step with the held command and publish what is due."""
+        self.step_and_publish(self.clock.advance(), self.clock.step)
 
     def tick_real_time(self) -> None:
         """Real-time mode: integrate over the wall time since the last tick."""
-        self.model.step(self.now_ns() * 1e-9, self.clock.tick(time.monotonic()))
-        self.publish_state()
+        self.step_and_publish(self.now_ns() * 1e-9, self.clock.tick(time.monotonic()))
 
     # --- commands ---------------------------------------------------------
     def on_command(self, msg: Twist | TwistStamped) -> None:
@@ -169,7 +230,8 @@ class UnicycleSimulator(ManagedNode):
             if not self.clock.answers(stamp):
                 return  # answers another step
             self.model.set_command(command, self.clock.now_ns * 1e-9)
-            self.advance()
+            for _ in range(self.steps_per_odometry):  # to the next odometry instant
+                self.advance()
         else:
             self.model.set_command(command, self.now_ns() * 1e-9)
 
