@@ -39,30 +39,39 @@ def poses_from(messages):
     return stamps, se2.Pose(x, y, theta)
 
 
-@pytest.mark.parametrize('controller', sorted(CONTROLLERS))
-@pytest.mark.parametrize('case', PAPER_CASES, ids=lambda c: c.label)
-def test_lockstep_run_matches_offline_simulation_and_converges(case, controller):
-    params = str(CONFIG / f'paper_{case.label}.yaml')
+def lockstep_run(reference_args, simulator_args, controller_args, steps):
+    """
+    Run reference publisher, lockstep simulator and controller; return one pose per step.
+
+    The simulator re-sends step 0 until answered: once the probe has it, the
+    probe is matched and will see every step, so the controller starts then.
+    Re-sent odometry repeats stamps; one is kept per step.
+    """
     with Probe() as probe:
         odometry = probe.record(Odometry, 'odom')
-        with NodeProcess('reference_publisher', '--params-file', params) as reference, \
-                NodeProcess('unicycle_simulator', '--params-file', params) as simulator:
-            # The simulator re-sends step 0 until answered: once the probe has it,
-            # the probe is matched and will see every step.
+        with NodeProcess('reference_publisher', *reference_args) as reference, \
+                NodeProcess('unicycle_simulator', *simulator_args) as simulator:
             probe.wait_for(lambda: len(odometry) > 0, 30, 'the first odometry')
-            with NodeProcess('tracking_controller', '--params-file', params,
-                             '-p', f'controller:={controller}') as tracker:
+            with NodeProcess('tracking_controller', *controller_args) as tracker:
                 assert simulator.wait(timeout=120) == 0, simulator.log()
-                steps = int(PAPER_DURATION * PAPER_RATE_HZ)
                 probe.wait_for(lambda: len(odometry) >= steps + 1, 10, 'all odometry')
                 assert tracker.stop() == 0, tracker.log()
             assert reference.stop() == 0, reference.log()
         with probe.lock:
             messages = list(odometry)
     stamps, ros = poses_from(messages)
-    # Re-sent odometry (while the nodes start) repeats stamps; keep one per step.
     _, first = np.unique(stamps, return_index=True)
-    stamps, ros = stamps[first], se2.Pose(*(f[first] for f in ros))
+    return stamps[first], se2.Pose(*(f[first] for f in ros))
+
+
+@pytest.mark.parametrize('controller', sorted(CONTROLLERS))
+@pytest.mark.parametrize('case', PAPER_CASES, ids=lambda c: c.label)
+def test_lockstep_run_matches_offline_simulation_and_converges(case, controller):
+    params = str(CONFIG / f'paper_{case.label}.yaml')
+    steps = int(PAPER_DURATION * PAPER_RATE_HZ)
+    stamps, ros = lockstep_run(['--params-file', params], ['--params-file', params],
+                               ['--params-file', params, '-p', f'controller:={controller}'],
+                               steps)
     np.testing.assert_allclose(stamps, np.arange(steps + 1) / PAPER_RATE_HZ, atol=1e-9)
     offline = simulate(make_controller(controller), case.reference, case.initial_pose,
                        PAPER_DURATION, 1.0 / PAPER_RATE_HZ)
@@ -85,23 +94,10 @@ def test_a_hand_written_lockstep_setup_is_exact_with_default_parameters():
     up to 6e-7 from the zero-order hold alone).
     """
     duration, rate = 10.0, 100.0
-    with Probe() as probe:
-        odometry = probe.record(Odometry, 'odom')
-        with NodeProcess('reference_publisher', '-p', 'use_sim_time:=true') as reference, \
-                NodeProcess('unicycle_simulator', '-p', 'publish_clock:=true', '-p',
-                            'lockstep:=true', '-p', f'duration:={duration}') as simulator:
-            probe.wait_for(lambda: len(odometry) > 0, 30, 'the first odometry')
-            with NodeProcess('tracking_controller', '-p', 'use_sim_time:=true') as tracker:
-                assert simulator.wait(timeout=120) == 0, simulator.log()
-                steps = int(duration * rate)
-                probe.wait_for(lambda: len(odometry) >= steps + 1, 10, 'all odometry')
-                assert tracker.stop() == 0, tracker.log()
-            assert reference.stop() == 0, reference.log()
-        with probe.lock:
-            messages = list(odometry)
-    stamps, ros = poses_from(messages)
-    _, first = np.unique(stamps, return_index=True)
-    stamps, ros = stamps[first], se2.Pose(*(f[first] for f in ros))
+    stamps, ros = lockstep_run(['-p', 'use_sim_time:=true'],
+                               ['-p', 'publish_clock:=true', '-p', 'lockstep:=true',
+                                '-p', f'duration:={duration}'],
+                               ['-p', 'use_sim_time:=true'], int(duration * rate))
     reference_curve = Ellipse()  # the reference publisher's default curve
     origin = tuple(float(c) for c in reference_curve.pose(0.0)[:2])  # error_origin_mode follow
     offline = simulate(make_controller('spatial', error_origin=origin), reference_curve,
