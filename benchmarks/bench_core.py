@@ -10,6 +10,8 @@ Benchmarks 1 and 2: the control law and the batch simulation (no ROS).
 2. 10,000 initial conditions x 30 s at 100 Hz under ``spatial`` on the
    paper's ellipse, against looping the scalar path over the same runs
    (a sample of them timed and scaled).
+8. The search for the best error origin (``analysis.best_error_origin``),
+   against one origin's Floquet rate.
 """
 
 from __future__ import annotations
@@ -84,3 +86,15 @@ def batch_simulation() -> list[Row]:
                 f'{loop:.0f} s (scalar loop, {sample} runs timed, scaled)',
                 f'{loop / batch:.0f}x faster', '>= 50x faster and < 5 s',
                 verdict(loop / batch >= 50 and batch < 5))]
+
+
+def best_origin() -> list[Row]:
+    """8. The best error origin for the paper's ellipse, against one origin's Floquet rate."""
+    from unicycle_tracking.core.analysis import best_error_origin, floquet_decay_rates
+    reference = PAPER_CASES[0].reference
+    single = per_call(lambda: floquet_decay_rates(reference, [[0.0, 0.0]], steps=400), 3, 3)
+    search = per_call(lambda: best_error_origin(reference), 1, 3)
+    origin, rate = best_error_origin(reference)
+    return [Row('8. error_origin search, paper ellipse', f'{search:.2f} s -> origin '
+                f'({origin[0]:.2f}, {origin[1]:.2f}), {rate:.3f} /s', f'{single * 1e3:.0f} ms one '
+                'origin', f'{search / single:.0f} origins\' worth', '< 1 s', verdict(search < 1.0))]

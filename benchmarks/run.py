@@ -21,7 +21,7 @@ from unicycle_tracking.ros.domain import isolate
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog='bench', description=__doc__.strip().split('\n')[0])
     parser.add_argument('--quick', action='store_true', help='1,000 latency cycles, not 10,000')
-    parser.add_argument('--only', nargs='+', type=int, choices=range(1, 8), default=range(1, 8),
+    parser.add_argument('--only', nargs='+', type=int, choices=range(1, 9), default=range(1, 9),
                         help='benchmark numbers to run')
     args = parser.parse_args(argv)
     isolate()
@@ -30,7 +30,8 @@ def main(argv: list[str] | None = None) -> int:
             3: lambda: bench_ros.loop_latency(cycles), 4: bench_ros.lockstep_speed,
             5: bench_ros.recorder_throughput, 6: bench_ros.fleet,
             7: lambda: bench_ros.fleet_in_one_process() + bench_ros.fleet_in_one_process(
-                (10, 20, 30), error_topics=False)}
+                (10, 20, 30), error_topics=False),
+            8: bench_core.best_origin}
     rows = []
     for number in args.only:
         print(f'running benchmark {number} ...', file=sys.stderr, flush=True)

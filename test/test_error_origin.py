@@ -155,3 +155,34 @@ def test_the_rate_map_centre_is_slowest_the_path_fastest_far_away_slow_again():
     assert short_end > 4 * centre and long_end > 3 * centre
     assert paper_3_3 == pytest.approx(0.3252, abs=5e-4)
     assert far < 0.01
+
+
+def test_the_best_origin_is_found_and_tracks_at_least_as_fast_as_the_centre():
+    """
+    ``analysis.best_error_origin`` (issue 12, part 1) on the paper's ellipse.
+
+    Its rate is within 5 % of the best of a fine 31 x 31 grid over the same box
+    (it beats it: the fast origins lie on a thin ridge along the path), and in
+    closed loop from the paper's initial error it settles in 7.8 s against the
+    centre's 27.7 s.
+    """
+    import numpy as np
+
+    from unicycle_tracking.core.analysis import (
+        best_error_origin, floquet_decay_rates, tracking_metrics)
+    from unicycle_tracking.core.paper import PAPER_CASES, PAPER_DURATION
+    from unicycle_tracking.core.simulation import simulate
+    case = PAPER_CASES[0]
+    origin, rate = best_error_origin(case.reference)
+    xs, ys = np.linspace(-3.6, 3.6, 31), np.linspace(-6.0, 6.0, 31)
+    grid = np.stack([a.ravel() for a in np.meshgrid(xs, ys)], -1)
+    fine = floquet_decay_rates(case.reference, grid, steps=1000).max()
+    assert floquet_decay_rates(case.reference, [origin], steps=1000)[0] >= 0.95 * fine
+    settling = {}
+    for label, where in (('centre', case.origin), ('best', origin)):
+        run = simulate(make_controller('spatial', error_origin=where), case.reference,
+                       case.initial_pose, PAPER_DURATION, 0.01)
+        settling[label] = tracking_metrics(run.t, run.state, run.reference,
+                                           run.command).settling_time
+    assert settling['best'] <= settling['centre']
+    assert settling['best'] < 10.0 < 25.0 < settling['centre']

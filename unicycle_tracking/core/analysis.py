@@ -101,6 +101,37 @@ def floquet_decay_rates(reference: CurveReference, origins: Any,
     return -np.log(radius) / period
 
 
+def best_error_origin(reference: CurveReference, gains: tuple[float, float] = (1.0, 1.0),
+                      cells: int = 13, rounds: int = 3, keep: int = 3,
+                      steps: int = 400) -> tuple[tuple[float, float], float]:
+    """
+    Return the error origin with the fastest linearised decay, and its rate (issue 12).
+
+    A ``cells`` x ``cells`` grid over the path's bounding box (10 % margin: the
+    fast origins lie on or near the path, far ones are slow), then ``rounds``
+    of a 7 x 7 grid a third as wide around each of the ``keep`` best so far.
+    The rate is periodic-reference only (one period of the curve).
+    """
+    lap = reference.pose(np.linspace(0.0, reference.period, 400))
+    low = np.array([lap.x.min(), lap.y.min()])
+    high = np.array([lap.x.max(), lap.y.max()])
+    low, high = low - 0.1 * (high - low).max(), high + 0.1 * (high - low).max()
+    xs, ys = np.linspace(low[0], high[0], cells), np.linspace(low[1], high[1], cells)
+    origins = np.stack([a.ravel() for a in np.meshgrid(xs, ys)], -1)
+    rates = floquet_decay_rates(reference, origins, gains, steps)
+    spacing = (high - low) / (cells - 1)
+    for _ in range(rounds):
+        best = origins[np.argsort(rates)[-keep:]]
+        offsets = np.stack([a.ravel() for a in np.meshgrid(np.linspace(-1, 1, 7),
+                                                             np.linspace(-1, 1, 7))], -1)
+        candidates = (best[:, None, :] + offsets[None] * spacing).reshape(-1, 2)
+        origins = np.concatenate([best, candidates])
+        rates = floquet_decay_rates(reference, origins, gains, steps)
+        spacing = spacing / 3.0
+    index = int(np.argmax(rates))
+    return (float(origins[index, 0]), float(origins[index, 1])), float(rates[index])
+
+
 def floquet_decay_rate(reference: CurveReference, steps: int = 4000) -> float:
     """Return the decay rate lambda with the error origin at the frame's origin (the paper's)."""
     return float(floquet_decay_rates(reference, [[0.0, 0.0]], steps=steps)[0])
