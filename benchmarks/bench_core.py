@@ -97,4 +97,5 @@ def best_origin() -> list[Row]:
     origin, rate = best_error_origin(reference)
     return [Row('8. error_origin search, paper ellipse', f'{search:.2f} s -> origin '
                 f'({origin[0]:.2f}, {origin[1]:.2f}), {rate:.3f} /s', f'{single * 1e3:.0f} ms one '
-                'origin', f'{search / single:.0f} origins\' worth', '< 1 s', verdict(search < 1.0))]
+                'origin', f"{search / single:.0f} origins' worth", '< 1 s',
+                verdict(search < 1.0))]

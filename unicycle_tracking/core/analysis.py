@@ -122,8 +122,8 @@ def best_error_origin(reference: CurveReference, gains: tuple[float, float] = (1
     spacing = (high - low) / (cells - 1)
     for _ in range(rounds):
         best = origins[np.argsort(rates)[-keep:]]
-        offsets = np.stack([a.ravel() for a in np.meshgrid(np.linspace(-1, 1, 7),
-                                                             np.linspace(-1, 1, 7))], -1)
+        unit = np.linspace(-1.0, 1.0, 7)
+        offsets = np.stack([a.ravel() for a in np.meshgrid(unit, unit)], -1)
         candidates = (best[:, None, :] + offsets[None] * spacing).reshape(-1, 2)
         origins = np.concatenate([best, candidates])
         rates = floquet_decay_rates(reference, origins, gains, steps)
