@@ -76,3 +76,31 @@ def test_noise_is_deterministic_for_a_seed():
         drive(model, UnicycleInput(0.5, 1.0), 0.5)
         return model.measured_pose(), model.reported
     assert run(4) == run(4) and run(4) != run(5)
+
+
+def test_the_robustness_study_finds_turning_loss_the_impairment_that_matters():
+    """
+    Issue 10's study, a subset (core.robustness; the whole table is in the README).
+
+    On the exact base Kanayama tracks the real-robot ellipse to micrometres
+    and the spatial law to millimetres; 40 ms latency or 0.1 s lag cost them
+    millimetres; a 30 % turning loss leaves 0.1 m and more of steady error for
+    both, and no run on the typical base settles: that is what a controller
+    that copes must correct (not done yet).
+    """
+    from unicycle_tracking.core import robustness
+    bases = {name: robustness.BASES[name]
+             for name in ('exact', 'latency 40 ms', 'lag 0.1 s', 'turning loss 30 %')}
+    rows = {(r['base'], r['controller']): r
+            for r in robustness.study(('spatial', 'kanayama'), bases)}
+    assert rows[('exact', 'kanayama')]['max pos (m)'] < 1e-5
+    assert rows[('exact', 'spatial')]['max pos (m)'] < 0.005
+    for base in ('latency 40 ms', 'lag 0.1 s'):
+        for controller in ('spatial', 'kanayama'):
+            assert rows[(base, controller)]['max pos (m)'] < 0.01, (base, controller)
+    for controller in ('spatial', 'kanayama'):
+        assert rows[('turning loss 30 %', controller)]['RMS pos (m)'] > 0.05
+        assert rows[('turning loss 30 %', controller)]['settling (s)'] == math.inf
+        # never beyond the configured limits
+        assert rows[('turning loss 30 %', controller)]['peak v (m/s)'] <= 0.6 + 1e-12
+        assert rows[('turning loss 30 %', controller)]['peak Omega (rad/s)'] <= 1.5 + 1e-12

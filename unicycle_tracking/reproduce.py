@@ -7,7 +7,11 @@ Offline reproduction of the paper's Section 6, without ROS.
 controller and writes ``DIR/<origin>.png`` (the four panels) and
 ``DIR/metrics.md`` / ``DIR/metrics.csv``, and ``DIR/rate_map.png``: the
 spatial law's linearised decay rate for every error origin on a grid
-around the paper's ellipse (the paper's open question, issue 12).
+around the paper's ellipse (the paper's open question, issue 12). With
+``--robustness`` it runs the robustness study instead
+(:mod:`unicycle_tracking.core.robustness`: every controller on the real-robot
+ellipse, on bases with each impairment alone and all of them, judged on the
+truth) into ``DIR/robustness.md`` / ``.csv``.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ from typing import Sequence
 
 import numpy as np
 
+from unicycle_tracking.core import robustness
 from unicycle_tracking.core.analysis import floquet_decay_rates, tracking_metrics
 from unicycle_tracking.core.controllers import CONTROLLERS, make_controller
 from unicycle_tracking.core.feedforward import FEEDFORWARD_MODES
@@ -40,11 +45,18 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--duration', type=float, default=PAPER_DURATION, help='seconds')
     parser.add_argument('--feedforward', default='continuous', choices=FEEDFORWARD_MODES,
                         help='feed-forward of the reference input')
+    parser.add_argument('--robustness', action='store_true',
+                        help='run the robustness study (real-robot ellipse, impaired bases)')
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.robustness:
+        md_path, _ = write_tables(robustness.study(tuple(args.controllers)),
+                                  args.output / 'robustness')
+        print(md_path.read_text(), end='')
+        return 0
     rows = []
     for case in PAPER_CASES:
         runs = {}
