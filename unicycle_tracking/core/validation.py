@@ -83,6 +83,13 @@ def text(value: Any) -> str:
     return value
 
 
+def optional_text(value: Any) -> str:
+    """Any string, empty meaning none."""
+    if not isinstance(value, str):
+        raise ValueError('allowed: a string')
+    return value
+
+
 def text_array(value: Any) -> list[str]:
     """Accept an array of non-empty strings."""
     if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or not all(

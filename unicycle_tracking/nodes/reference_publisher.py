@@ -32,6 +32,7 @@ starts late still gets the sample it waits for. Which samples go out when is
 from __future__ import annotations
 
 import math
+import pathlib
 import sys
 import time
 from typing import Any
@@ -48,6 +49,7 @@ from unicycle_tracking.core.reference_grid import SampleGrid
 from unicycle_tracking.core.references import (
     anchored_at, make_reference, PAPER_ANGULAR_FREQUENCY, PAPER_SEMI_AXES, REFERENCES)
 from unicycle_tracking.core.se2 import Pose
+from unicycle_tracking.core.timed_poses import load_timed_poses
 from unicycle_tracking.ros.conversions import (
     BadMessage, odometry_msg, pose_stamped_msg, read_odometry, to_nanoseconds, to_stamp)
 from unicycle_tracking.ros.messages import ODOMETRY_QOS
@@ -62,8 +64,11 @@ LOOKAHEAD = 0.1  # s: ten steps of a 100 Hz loop
 
 SPECS = (
     AUTOSTART,
-    ParameterSpec('trajectory', 'ellipse', 'shape of the reference curve',
-                  validation.one_of(tuple(REFERENCES))),
+    ParameterSpec('trajectory', 'ellipse', 'shape of the reference curve, or file: the timed '
+                  'poses of trajectory_file', validation.one_of((*REFERENCES, 'file'))),
+    ParameterSpec('trajectory_file', '', 'with trajectory file: a CSV (t,x,y,theta) or YAML file '
+                  'of timed poses of a unicycle motion; t = 0 is its first row, after its last '
+                  'the reference stands still', validation.optional_text),
     ParameterSpec('semi_axes', list(PAPER_SEMI_AXES),
                   '[a, b] in m (a circle uses a as its radius)',
                   validation.bounded_array(2, 0.0, 1e4, low_open=True)),
@@ -105,13 +110,19 @@ class ReferencePublisher(ManagedLifecycleNode):
     def configure(self) -> None:
         """Read the parameters, build the curve, create the topics (nothing sent yet)."""
         p = self.params = read_declared(self, CONFIGURED)
-        try:
-            self.reference = make_reference(
-                p['trajectory'], semi_axes=tuple(p['semi_axes']),
-                angular_frequency=p['angular_frequency'], origin=tuple(p['origin']),
-                phase=p['phase'], direction=p['direction'])
-        except ValueError as error:
-            raise ParameterError(f'reference: {error}') from None
+        if p['trajectory'] == 'file':
+            try:
+                self.reference = load_timed_poses(pathlib.Path(p['trajectory_file']))
+            except ValueError as error:
+                raise ParameterError(f"parameter 'trajectory_file': {error}") from None
+        else:
+            try:
+                self.reference = make_reference(
+                    p['trajectory'], semi_axes=tuple(p['semi_axes']),
+                    angular_frequency=p['angular_frequency'], origin=tuple(p['origin']),
+                    phase=p['phase'], direction=p['direction'])
+            except ValueError as error:
+                raise ParameterError(f'reference: {error}') from None
         self.grid = SampleGrid(round(1e9 / p['rate_hz']), round(p['lookahead'] * 1e9),
                                MAX_CATCH_UP_NS,
                                None if p['start_time'] < 0.0 else round(p['start_time'] * 1e9))
