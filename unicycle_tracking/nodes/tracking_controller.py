@@ -71,7 +71,7 @@ from unicycle_tracking.core.controllers import CONTROLLERS, make_controller
 from unicycle_tracking.core.controllers.base import gain_fields
 from unicycle_tracking.core.error_origin import DEFAULT_RADIUS, ERROR_ORIGIN_MODES, FollowingOrigin
 from unicycle_tracking.core.feedforward import FEEDFORWARD_MODES
-from unicycle_tracking.core.gate import CommandGate, Event, GateConfig, Notice
+from unicycle_tracking.core.gate import CommandGate, Event, GateConfig, Notice, Publish
 from unicycle_tracking.core.health import GraphFacts, TrackingHealth
 from unicycle_tracking.core.limits import CommandLimits, from_parameter
 from unicycle_tracking.core.plausibility import MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION
@@ -319,7 +319,7 @@ class TrackingController(ManagedLifecycleNode):
                     and self.values['publish_tracking_error']):
                 self.publish_errors(event.output, event.stamp_ns)
 
-    def publish_command(self, event: Any) -> None:
+    def publish_command(self, event: Publish) -> None:
         """Publish a (finite) command on cmd_vel."""
         if self.values['stamped_cmd_vel']:
             self.cmd_publisher.publish(twist_stamped_msg(event.command, event.stamp_ns,
