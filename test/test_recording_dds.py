@@ -20,6 +20,7 @@ import subprocess
 import time
 
 import pytest
+from rosgraph_msgs.msg import Clock
 from test_bag_format import assert_bag_readable
 
 from unicycle_tracking.bag.reader import Bag
@@ -29,6 +30,7 @@ from unicycle_tracking.core.paper import PAPER_CASES
 from unicycle_tracking.core.simulation import simulate
 from unicycle_tracking.experiment import run_one, RunFailed, RunSpec
 from unicycle_tracking.processes import executable, NodeProcess
+from unicycle_tracking.ros.background import BackgroundNode
 
 pytestmark = pytest.mark.dds
 
@@ -214,25 +216,31 @@ def _experiment_interrupted(tmp_path, send):
     output = tmp_path / 'out'
     stale = output / 'runs' / 'origin_0_0_spatial'  # an earlier invocation's leftover
     stale.mkdir(parents=True)
-    process = subprocess.Popen(
-        [executable('experiment'), '--output', str(output), '--origins', '3_3', '--controllers',
-         'kanayama', 'ramsete', '--duration', '20'],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     second = output / 'runs' / 'origin_3_3_ramsete'
-    try:
-        deadline = time.monotonic() + 180
-        while not (second / 'logs' / 'tracking_controller.log').exists():  # run 2 under way
-            assert process.poll() is None, process.communicate()
-            assert time.monotonic() < deadline, 'the second run did not start'
-            time.sleep(0.1)
-        assert not stale.exists()  # cleared: this invocation owns the output
-        send(process)
-        started = time.monotonic()
-        stdout, stderr = process.communicate(timeout=30)
-        stopped_in = time.monotonic() - started
-    finally:
-        if process.poll() is None:
-            os.killpg(process.pid, signal.SIGKILL)
+    with BackgroundNode('interrupt_probe') as probe:  # in this test's domain, as the runs
+        clock = []
+        probe.node.create_subscription(
+            Clock, '/clock', lambda msg: clock.append((second / 'logs').exists()
+                                                      and msg.clock.sec >= 1), 10)
+        process = subprocess.Popen(
+            [executable('experiment'), '--output', str(output), '--origins', '3_3',
+             '--controllers', 'kanayama', 'ramsete', '--duration', '20',
+             '--domain-id', os.environ['ROS_DOMAIN_ID']],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+        try:
+            deadline = time.monotonic() + 180
+            while not any(clock):  # run 2 under way: its clock has passed 1 s
+                assert process.poll() is None, process.communicate()
+                assert time.monotonic() < deadline, 'the second run did not start'
+                time.sleep(0.05)
+            assert not stale.exists()  # cleared: this invocation owns the output
+            send(process)
+            started = time.monotonic()
+            stdout, stderr = process.communicate(timeout=30)
+            stopped_in = time.monotonic() - started
+        finally:
+            if process.poll() is None:
+                os.killpg(process.pid, signal.SIGKILL)
     return output, second, process, stdout, stderr, stopped_in
 
 

@@ -60,7 +60,8 @@ ORIGINS = {case.label.removeprefix('origin_'): case for case in PAPER_CASES}
 CONTROLLER_TOPICS = ('cmd_vel=geometry_msgs/msg/TwistStamped',
                      'tracking_error=geometry_msgs/msg/PoseStamped',
                      'tracking_error_metrics=geometry_msgs/msg/Vector3Stamped')
-START_TIMEOUT = 30.0  # s of wall time for the recorder to see odometry and reference
+START_TIMEOUT = 30.0  # s of wall time for the recorder to come up
+SUBSCRIBERS = 2  # on odom and reference: the recorder and the controller
 MAX_DURATION = 3600.0  # simulated s per run
 INTERRUPTED_EXIT = 130  # 128 + SIGINT, what a shell reports for Ctrl-C
 
@@ -127,20 +128,19 @@ def clock_watcher() -> object:
     return watcher
 
 
-def _wait_for_log(process: NodeProcess, texts: Sequence[str], others: Sequence[NodeProcess],
-                  timeout: float, stop: StopRequest) -> None:
+def _wait_for_node(observer: object, name: str, processes: Sequence[NodeProcess],
+                   timeout: float, stop: StopRequest) -> None:
+    """Wait until ``name`` is in the ROS graph (its process is up and spinning)."""
     deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
+    while name not in observer.node.get_node_names():
         stop.check()
-        log = process.log()
-        if all(text in log for text in texts):
-            return
-        for node in (process, *others):
+        for node in processes:
             if not node.running():
                 raise RunFailed(f'{node.name} exited with {node.process.returncode}:\n'
                                 f'{node.log()}')
+        if time.monotonic() > deadline:
+            raise RunFailed(f'{name} did not appear in the ROS graph within {timeout:g} s')
         time.sleep(0.05)
-    raise RunFailed(f'{process.name} did not report {texts} within {timeout} s:\n{process.log()}')
 
 
 def _stop_all(processes: list[NodeProcess]) -> list[NodeProcess]:
@@ -154,13 +154,20 @@ def _stop_all(processes: list[NodeProcess]) -> list[NodeProcess]:
 
 
 def run_one(spec: RunSpec, directory: Path, report: Callable[[float], None],
-            stop: StopRequest | None = None) -> Path:
+            stop: StopRequest | None = None, observer: object | None = None) -> Path:
     """
     Run one configuration; return its bag directory.
 
     RunFailed on failure; Interrupted once ``stop`` was asked for, after
-    stopping every node cleanly (the recorder finishes the bag).
+    stopping every node cleanly (the recorder finishes the bag). The recorder
+    is started first and the others once it is in the ROS graph, seen by
+    ``observer`` (a BackgroundNode; one of its own when None): a Ctrl-C from
+    then on finds a recorder that finishes its bag.
     """
+    if observer is None:
+        from unicycle_tracking.ros.background import BackgroundNode
+        with BackgroundNode('experiment_graph') as own:
+            return run_one(spec, directory, report, stop, own)
     stop = stop or StopRequest()
     if directory.exists():
         shutil.rmtree(directory)
@@ -172,18 +179,20 @@ def run_one(spec: RunSpec, directory: Path, report: Callable[[float], None],
                            '-p', f'topic_types:=[{",".join(CONTROLLER_TOPICS)}]', log_dir=logs)
     processes = [recorder]
     try:
-        processes.append(NodeProcess('reference_publisher', '--params-file', params,
+        _wait_for_node(observer, 'recorder', processes, START_TIMEOUT, stop)
+        # The recorder and the controller both subscribe to odom and reference:
+        # their publishers start once both are matched (a graph condition), so
+        # the bag has t = 0 whatever order the processes come up in.
+        wait = ['-p', f'wait_for_subscribers:={SUBSCRIBERS}']
+        processes.append(NodeProcess('reference_publisher', '--params-file', params, *wait,
                                      log_dir=logs))
         simulator = NodeProcess('unicycle_simulator', '--params-file', params, *duration,
-                                log_dir=logs)
+                                *wait, log_dir=logs)
         processes.append(simulator)
-        # The simulator re-sends its first step until answered: once the recorder
-        # has it, starting the controller loses nothing.
-        _wait_for_log(recorder, ('first message on /odom', 'first message on /reference'),
-                      processes, START_TIMEOUT, stop)
         processes.append(NodeProcess('tracking_controller', '--params-file', params, '-p',
                                      f'controller:={spec.controller}', log_dir=logs))
-        deadline = time.monotonic() + max(120.0, 20.0 * spec.duration)
+        timeout = max(120.0, 20.0 * spec.duration)
+        deadline = time.monotonic() + timeout
         while simulator.running():
             stop.check()
             for node in processes:
@@ -191,9 +200,10 @@ def run_one(spec: RunSpec, directory: Path, report: Callable[[float], None],
                     raise RunFailed(f'{node.name} exited with {node.process.returncode}:\n'
                                     f'{node.log()}')
             if time.monotonic() > deadline:
-                raise RunFailed(f'time-out: the run did not finish in {deadline} s')
+                raise RunFailed(f'time-out: the run did not finish in {timeout:g} s')
             report(spec.duration)
             time.sleep(0.1)
+        stop.check()  # a Ctrl-C that also reached the simulator ended the loop
         if simulator.process.returncode != 0:
             raise RunFailed(f'unicycle_simulator exited with {simulator.process.returncode}:\n'
                             f'{simulator.log()}')
@@ -221,6 +231,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help='ellipse origins (x_y)')
     parser.add_argument('--controllers', nargs='+', default=sorted(CONTROLLERS),
                         choices=sorted(CONTROLLERS), help='controllers to run')
+    parser.add_argument('--domain-id', type=domain_id, default=None,
+                        help='ROS_DOMAIN_ID to run in (to watch the runs, e.g. with Foxglove); '
+                        'default: a free one claimed for this invocation')
     parser.add_argument('--duration', type=duration_seconds, default=PAPER_DURATION,
                         help=f'simulated seconds per run, in (0, {MAX_DURATION:g}]')
     return parser
@@ -238,6 +251,17 @@ def duration_seconds(text: str) -> float:
     return value
 
 
+def domain_id(text: str) -> int:
+    """Parse --domain-id: an integer in [0, 232] (REP 2005's usable range on Linux)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'not an integer: {text!r}') from None
+    if not 0 <= value <= 232:
+        raise argparse.ArgumentTypeError(f'got {text}, allowed: an integer in [0, 232]')
+    return value
+
+
 def clear_previous_results(output: Path) -> None:
     """Remove what an earlier invocation wrote into ``output`` (only our own outputs)."""
     shutil.rmtree(output / 'runs', ignore_errors=True)
@@ -251,7 +275,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     stop.install()
     clear_previous_results(args.output)
     from unicycle_tracking.ros.domain import isolate
-    domain = isolate()
+    domain = isolate(args.domain_id)
     specs = [RunSpec(o, c, args.duration) for o in args.origins for c in args.controllers]
     print(f'{len(specs)} runs, {args.duration:g} s each, ROS_DOMAIN_ID={domain} (localhost)',
           flush=True)
@@ -275,7 +299,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                           f'{total:g} s simulated, {watcher.seconds / elapsed:4.1f}x real time',
                           end='', flush=True)
             try:
-                bag = run_one(spec, directory, report, stop)
+                bag = run_one(spec, directory, report, stop, watcher)
                 run = trajectory_from_bag(bag)
             except Interrupted as error:
                 interrupted = (error, spec)

@@ -25,7 +25,9 @@ t = 0 is the first publication unless ``start_time`` (node-clock seconds)
 says otherwise; with ``use_sim_time`` the node follows ``/clock``. While the
 clock stands still (a lockstep simulator waiting for its first command) the
 current samples are re-sent every 0.1 s of wall time, so a controller that
-starts late still gets the sample it waits for. Which samples go out when is
+starts late still gets the sample it waits for. With ``wait_for_subscribers``
+= n nothing is published (and t = 0 does not start) until ``reference`` has n
+matched subscriptions. Which samples go out when is
 :class:`unicycle_tracking.core.reference_grid.SampleGrid`'s decision.
 """
 
@@ -52,6 +54,7 @@ from unicycle_tracking.core.se2 import Pose
 from unicycle_tracking.core.timed_poses import load_timed_poses
 from unicycle_tracking.ros.conversions import (
     BadMessage, odometry_msg, pose_stamped_msg, read_odometry, to_nanoseconds, to_stamp)
+from unicycle_tracking.ros.graph import SubscriberWait, WAIT_FOR_SUBSCRIBERS
 from unicycle_tracking.ros.messages import ODOMETRY_QOS
 from unicycle_tracking.ros.parameters import (
     declare_only, ParameterError, ParameterSpec, read_declared)
@@ -93,6 +96,7 @@ SPECS = (
                   '(s): a reference is a plan, known ahead; the controller then always has the '
                   'exact sample at its odometry stamp and the one after (discrete feed-forward)',
                   validation.bounded(0.0, 10.0)),
+    WAIT_FOR_SUBSCRIBERS,
 )
 CONFIGURED = tuple(spec for spec in SPECS if spec is not AUTOSTART)
 
@@ -128,6 +132,7 @@ class ReferencePublisher(ManagedLifecycleNode):
                                None if p['start_time'] < 0.0 else round(p['start_time'] * 1e9))
         self.waiting_for_robot = p['start_at_robot']
         self.publisher = self.create_publisher(Odometry, 'reference', 10)
+        self.subscribers = SubscriberWait(self.publisher, p['wait_for_subscribers'])
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                              reliability=ReliabilityPolicy.RELIABLE)
         self.path_publisher = self.create_publisher(Path, 'reference_path', latched)
@@ -182,7 +187,7 @@ class ReferencePublisher(ManagedLifecycleNode):
     # --- output -----------------------------------------------------------
     def publish_due(self) -> bool:
         """Publish every sample the grid says is due; return whether anything was sent."""
-        if not self.active or self.waiting_for_robot:
+        if not self.active or self.waiting_for_robot or not self.subscribers.check():
             return False
         now_ns = self.get_clock().now().nanoseconds
         stamps = self.grid.due(now_ns)
@@ -204,7 +209,8 @@ class ReferencePublisher(ManagedLifecycleNode):
 
     def resend_if_quiet(self) -> None:
         """Re-send the samples from now to now + lookahead while the clock stands still."""
-        if (self.active and time.monotonic() - self.last_publication > RESEND_AFTER
+        if (self.active and self.subscribers.check()
+                and time.monotonic() - self.last_publication > RESEND_AFTER
                 and not self.publish_due()):
             for stamp_ns in self.grid.repeat(self.get_clock().now().nanoseconds):
                 self.publish_at(stamp_ns)

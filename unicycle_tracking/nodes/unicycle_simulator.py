@@ -39,6 +39,11 @@ Time modes:
 The time modes are :mod:`unicycle_tracking.core.sim_clock`'s clocks; this node
 wires them to the timers and topics.
 
+With ``wait_for_subscribers`` = n the first odometry (and, in simulated
+time, the clock's start) waits until ``odom`` has n matched subscriptions:
+a script starts a recorder and a controller with the simulator and loses
+nothing of t = 0, without reading logs.
+
 With ``duration`` > 0 the node exits 0 once that much time has been simulated,
 after reliable subscribers have acknowledged the last odometry (at most 2 s),
 so a recorder has the final step.
@@ -63,6 +68,7 @@ from unicycle_tracking.core.sim_clock import LockstepClock, RealTimeClock, Simul
 from unicycle_tracking.core.unicycle_model import Impairments, UnicycleModel
 from unicycle_tracking.ros.conversions import (
     BadMessage, odometry_msg, read_twist, to_nanoseconds, to_stamp)
+from unicycle_tracking.ros.graph import SubscriberWait, WAIT_FOR_SUBSCRIBERS
 from unicycle_tracking.ros.messages import ODOMETRY_QOS
 from unicycle_tracking.ros.parameters import declare, ParameterError, ParameterSpec
 from unicycle_tracking.ros.runner import ManagedNode, run
@@ -124,6 +130,7 @@ SPECS = (
     ParameterSpec('child_frame_id', 'base_link', 'robot body frame', validation.text),
     ParameterSpec('duration', 0.0, 'exit after this much simulated time (s), 0 = run on',
                   validation.bounded(0.0, 1e7)),
+    WAIT_FOR_SUBSCRIBERS,
 )
 
 
@@ -156,6 +163,7 @@ class UnicycleSimulator(ManagedNode):
         self.odom_publisher = self.create_publisher(
             Odometry, 'odom', ODOMETRY_QOS if p['best_effort_odometry'] else 10)
         self.truth_publisher = self.create_publisher(Odometry, 'ground_truth', 10)
+        self.subscribers = SubscriberWait(self.odom_publisher, p['wait_for_subscribers'])
         command_type = TwistStamped if p['stamped_cmd_vel'] else Twist
         self.create_subscription(command_type, 'cmd_vel', self.on_command, 10)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -171,7 +179,8 @@ class UnicycleSimulator(ManagedNode):
             self.create_timer(1.0 / p['rate_hz'], self.tick_real_time)
         if p['publish_clock']:
             self.clock_publisher = self.create_publisher(ClockMsg, '/clock', 10)
-            self.publish_state()
+            if self.subscribers.check():
+                self.publish_state()
 
     # --- time -------------------------------------------------------------
     def now_ns(self) -> int:
@@ -210,10 +219,15 @@ class UnicycleSimulator(ManagedNode):
 
     def advance(self) -> None:
         """Integrate one simulated step with the held command and publish what is due."""
+        if not self.subscribers.check():
+            return
         self.step_and_publish(self.clock.advance(), self.clock.step)
 
     def tick_real_time(self) -> None:
         """Real-time mode: integrate over the wall time since the last tick."""
+        if not self.subscribers.check():
+            self.clock.tick(time.monotonic())  # time starts with the first publication
+            return
         self.step_and_publish(self.now_ns() * 1e-9, self.clock.tick(time.monotonic()))
 
     # --- commands ---------------------------------------------------------
@@ -226,6 +240,8 @@ class UnicycleSimulator(ManagedNode):
             self.get_logger().error(f'dropped cmd_vel: {error}', throttle_duration_sec=2.0)
             return
         if isinstance(self.clock, LockstepClock):
+            if not self.subscribers.ready:
+                return  # nothing sent yet, so nothing to answer
             stamp = to_nanoseconds(msg.header.stamp) if self.params['stamped_cmd_vel'] else None
             if not self.clock.answers(stamp):
                 return  # answers another step
@@ -244,8 +260,8 @@ class UnicycleSimulator(ManagedNode):
             publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))
 
     def resend_if_unanswered(self) -> None:
-        """Lockstep: re-send the current instant when nobody answered it."""
-        if self.clock.resend_due(time.monotonic()):
+        """Lockstep: re-send the current instant when nobody answered it (or send it first)."""
+        if self.subscribers.check() and self.clock.resend_due(time.monotonic()):
             self.publish_state()
 
 

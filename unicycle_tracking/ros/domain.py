@@ -37,8 +37,8 @@ def claim_domain_id() -> int:
     raise RuntimeError(f'no free ROS_DOMAIN_ID under {LOCK_DIR}')
 
 
-def isolate() -> int:
-    """Keep discovery on localhost and claim a private domain; return its id."""
+def isolate(domain: int | None = None) -> int:
+    """Keep discovery on localhost in ``domain`` (None: claim a private one); return its id."""
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    os.environ['ROS_DOMAIN_ID'] = str(claim_domain_id())
+    os.environ['ROS_DOMAIN_ID'] = str(claim_domain_id() if domain is None else domain)
     return int(os.environ['ROS_DOMAIN_ID'])

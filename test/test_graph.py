@@ -1,0 +1,40 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""SubscriberWait: publishing starts at the first moment enough subscribers matched, then stays."""
+
+from unicycle_tracking.ros.graph import SubscriberWait, WAIT_FOR_SUBSCRIBERS
+
+
+class CountingPublisher:
+    """A publisher whose matched-subscription count the test sets."""
+
+    def __init__(self) -> None:
+        self.count = 0
+
+    def get_subscription_count(self) -> int:
+        return self.count
+
+
+def test_zero_wanted_is_ready_at_once():
+    assert SubscriberWait(CountingPublisher(), 0).check()
+
+
+def test_waits_for_the_count_then_latches():
+    publisher = CountingPublisher()
+    wait = SubscriberWait(publisher, 2)
+    assert not wait.check()
+    publisher.count = 1
+    assert not wait.check()
+    publisher.count = 2
+    assert wait.check()
+    publisher.count = 0  # a subscriber leaving later does not stop a running publisher
+    assert wait.check() and wait.ready
+
+
+def test_parameter_refuses_negative_counts():
+    try:
+        WAIT_FOR_SUBSCRIBERS.check(-1)
+    except ValueError as error:
+        assert 'allowed: an integer in [0, 1000]' in str(error)
+    else:
+        raise AssertionError('-1 subscribers accepted')

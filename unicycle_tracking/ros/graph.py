@@ -1,0 +1,39 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+Start publishing once the subscribers are there: a graph condition, not a log line.
+
+A publisher node with ``wait_for_subscribers`` = n holds its first
+publication until its main topic has n matched subscriptions, as its own
+writer sees them. With a reliable writer, a subscription it has matched
+receives everything written after (the writer re-sends until acknowledged),
+so a script that starts a recorder, a controller and the publishers together
+loses nothing of the first instant and never has to read anyone's log.
+"""
+
+from __future__ import annotations
+
+from rclpy.publisher import Publisher
+
+from unicycle_tracking.core import validation
+from unicycle_tracking.ros.parameters import ParameterSpec
+
+WAIT_FOR_SUBSCRIBERS = ParameterSpec(
+    'wait_for_subscribers', 0, 'hold the first publication until the main topic has this many '
+    'matched subscriptions (e.g. 2: a recorder and a controller); 0 = start at once',
+    validation.bounded_integer(0, 1000))
+
+
+class SubscriberWait:
+    """Latch: True from the first moment ``publisher`` has ``wanted`` subscriptions on."""
+
+    def __init__(self, publisher: Publisher, wanted: int) -> None:
+        self.publisher = publisher
+        self.wanted = wanted
+        self.ready = wanted == 0
+
+    def check(self) -> bool:
+        """Return whether publishing may start (polls the graph until it may)."""
+        if not self.ready:
+            self.ready = self.publisher.get_subscription_count() >= self.wanted
+        return self.ready
