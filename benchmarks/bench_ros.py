@@ -170,26 +170,40 @@ def _echo_round_trips(steps: int) -> float:
         process.wait(timeout=20)
 
 
-def lockstep_speed() -> list[Row]:
+def _lockstep_factor(one_process: bool) -> float:
+    """Return the paper run's simulated seconds per wall second while its /clock advances."""
     from unicycle_tracking.experiment import clock_watcher, run_one, RunSpec
     watcher = clock_watcher()
-    marks: dict[str, float] = {}
+    marks: dict[str, tuple[float, float]] = {}
 
-    def report(total: float) -> None:
+    def report(total: float) -> None:  # the span over which the clock advanced
         if watcher.seconds > 0.0 and 'start' not in marks:
             marks['start'] = (time.perf_counter(), watcher.seconds)
-        marks['last'] = (time.perf_counter(), watcher.seconds)
+        if watcher.seconds > marks.get('last', (0.0, 0.0))[1]:
+            marks['last'] = (time.perf_counter(), watcher.seconds)
 
     with tempfile.TemporaryDirectory() as directory:
-        run_one(RunSpec('3_3', 'spatial', 30.0), Path(directory) / 'run', report)
+        run_one(RunSpec('3_3', 'spatial', 30.0), Path(directory) / 'run', report,
+                observer=watcher, one_process=one_process)
     watcher.close()
     (t0, s0), (t1, s1) = marks['start'], marks['last']
-    factor = (s1 - s0) / (t1 - t0)
+    return (s1 - s0) / (t1 - t0)
+
+
+def lockstep_speed() -> list[Row]:
+    separate, together = _lockstep_factor(False), _lockstep_factor(True)
     floor = 30.0 / _echo_round_trips(3000)
-    return [Row('4. lockstep speed, paper run 30 s at 100 Hz, 3 nodes + recorder',
-                f'{factor:.1f}x real time', f'{floor:.1f}x (one echo round trip a step)',
-                f'{factor / floor:.2f} of the floor', '>= 10x real time',
-                verdict(factor >= 10))]
+    return [Row('4. lockstep speed, paper run 30 s at 100 Hz, 3 nodes + recorder, 4 processes',
+                f'{separate:.1f}x real time', f'{floor:.1f}x (one echo round trip a step)',
+                f'{separate / floor:.2f} of the floor', '>= 10x real time',
+                verdict(separate >= 10)),
+            Row('4. lockstep speed, the same as one `stack` process (experiment --one-process)',
+                f'{together:.1f}x real time', f'{separate:.1f}x in 4 processes',
+                f'{together / separate:.1f}x faster', '>= 10x real time',
+                verdict(together >= 10))]
+
+
+WRITERS = 20  # one odometry writer per robot, as a fleet publishes (each KEEP_LAST 10)
 
 
 def recorder_throughput(count: int = 20000) -> list[Row]:
@@ -209,24 +223,33 @@ def recorder_throughput(count: int = 20000) -> list[Row]:
         direct = count / (time.perf_counter() - start)
         best = 0.0
         results = []
-        for rate in (1000, 2000, 5000, 10000, 20000):
+        topics = [f'robot{i}/odom' for i in range(WRITERS)]
+        for rate in (5000, 10000, 20000, 30000, 40000):
             bag = Path(directory) / f'rate{rate}'
             n = min(count, rate * 3)
+            # serialized ahead, published as bytes: the driver's own rclpy cost
+            # (about 60 us a message) must not be what limits the rate
+            messages = [serialize_message(odometry_msg(k, 'odom', 'base_link',
+                                                       Pose(1.0, 2.0, 0.3),
+                                                       UnicycleInput(0.1, 1.0)))
+                        for k in range(n)]
             with NodeProcess('recorder', '-p', f'output:={bag}', '-p',
-                             'topics:=[odom]') as recorder:
+                             f'topics:=[{",".join(topics)}]') as recorder:
                 driver = Driver()
+                writers = [driver.node.create_publisher(Odometry, topic, 10) for topic in topics]
                 deadline = time.monotonic() + 20
-                while not driver.odom.get_subscription_count() and time.monotonic() < deadline:
+                while (not all(w.get_subscription_count() for w in writers)
+                       and time.monotonic() < deadline):
                     driver.executor.spin_once(timeout_sec=0.05)
                 time.sleep(0.5)
                 period, begin = 1.0 / rate, time.perf_counter()
-                for k in range(n):
+                for k, data in enumerate(messages):
                     while time.perf_counter() < begin + k * period:
                         pass
-                    driver.odom.publish(odometry_msg(k, 'odom', 'base_link', Pose(1.0, 2.0, 0.3),
-                                                     UnicycleInput(0.1, 1.0)))
+                    writers[k % WRITERS].publish(data)
                 achieved = n / (time.perf_counter() - begin)
-                driver.odom.wait_for_all_acked()
+                for writer in writers:
+                    writer.wait_for_all_acked()
                 driver.close()
                 recorder.stop()
             from unicycle_tracking.bag.reader import Bag
@@ -235,9 +258,11 @@ def recorder_throughput(count: int = 20000) -> list[Row]:
             results.append(f'{achieved:.0f}/s: {got}/{n}')
             if got == n:
                 best = max(best, achieved)
-    return [Row('5. recorder, Odometry without loss', f'{best:.0f} msg/s kept ('
-                + '; '.join(results) + ')', f'{direct:.0f} msg/s rosbags writer, direct',
-                f'{best / direct:.2f} of direct', '(reported)', '-')]
+    label = f'5. recorder, Odometry without loss, {WRITERS} writers (one per robot)'
+    return [Row(label, f'{best:.0f} msg/s kept (' + '; '.join(results) + ')',
+                f'{direct:.0f} msg/s rosbags writer, direct',
+                f'{best / direct:.2f} of direct', '>= 20000 msg/s kept',
+                verdict(best >= 20000))]
 
 
 def _cpu_seconds(pid: int) -> float:

@@ -37,18 +37,20 @@ pytestmark = pytest.mark.dds
 
 @pytest.fixture(scope='module')
 def experiment_runs(tmp_path_factory):
+    """Run the same configuration as four processes, then as one stack process."""
     outputs = []
-    for attempt in range(2):
+    for attempt, mode in enumerate(([], ['--one-process'])):
         output = tmp_path_factory.mktemp(f'experiment{attempt}')
         done = subprocess.run([executable('experiment'), '--output', str(output), '--origins',
-                               '3_3', '--controllers', 'ramsete', '--duration', '3'],
+                               '3_3', '--controllers', 'ramsete', '--duration', '3', *mode],
                               capture_output=True, text=True, timeout=300)
         assert done.returncode == 0, done.stdout + done.stderr
         outputs.append(output)
     return outputs
 
 
-def test_experiment_is_deterministic_and_matches_the_offline_simulation(experiment_runs):
+def test_experiment_is_the_same_in_one_process_and_matches_the_offline_simulation(
+        experiment_runs):
     first, second = ((o / 'summary.csv').read_text() for o in experiment_runs)
     assert first == second and 'ramsete' in first
     row = next(csv.DictReader(io.StringIO(first)))

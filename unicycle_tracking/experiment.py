@@ -154,7 +154,8 @@ def _stop_all(processes: list[NodeProcess]) -> list[NodeProcess]:
 
 
 def run_one(spec: RunSpec, directory: Path, report: Callable[[float], None],
-            stop: StopRequest | None = None, observer: object | None = None) -> Path:
+            stop: StopRequest | None = None, observer: object | None = None,
+            one_process: bool = False) -> Path:
     """
     Run one configuration; return its bag directory.
 
@@ -162,12 +163,13 @@ def run_one(spec: RunSpec, directory: Path, report: Callable[[float], None],
     stopping every node cleanly (the recorder finishes the bag). The recorder
     is started first and the others once it is in the ROS graph, seen by
     ``observer`` (a BackgroundNode; one of its own when None): a Ctrl-C from
-    then on finds a recorder that finishes its bag.
+    then on finds a recorder that finishes its bag. With ``one_process`` the
+    four nodes run as one ``stack`` process instead.
     """
     if observer is None:
         from unicycle_tracking.ros.background import BackgroundNode
         with BackgroundNode('experiment_graph') as own:
-            return run_one(spec, directory, report, stop, own)
+            return run_one(spec, directory, report, stop, own, one_process)
     stop = stop or StopRequest()
     if directory.exists():
         shutil.rmtree(directory)
@@ -175,22 +177,29 @@ def run_one(spec: RunSpec, directory: Path, report: Callable[[float], None],
     bag = directory / 'bag'
     params = str(share_file('config', f'paper_origin_{spec.origin}.yaml'))
     duration = ['-p', f'duration:={spec.duration}']
-    recorder = NodeProcess('recorder', '-p', 'use_sim_time:=true', '-p', f'output:={bag}',
-                           '-p', f'topic_types:=[{",".join(CONTROLLER_TOPICS)}]', log_dir=logs)
-    processes = [recorder]
+    recording = ['-p', f'output:={bag}', '-p', f'topic_types:=[{",".join(CONTROLLER_TOPICS)}]']
+    # The recorder and the controller both subscribe to odom and reference:
+    # their publishers start once both are matched (a graph condition), so
+    # the bag has t = 0 whatever order the nodes come up in.
+    wait = ['-p', f'wait_for_subscribers:={SUBSCRIBERS}']
+    controller = ['-p', f'controller:={spec.controller}']
+    if one_process:
+        simulator = NodeProcess('stack', '--params-file', params, '-p', 'record:=true',
+                                *recording, *duration, *wait, *controller, log_dir=logs)
+        processes = [simulator]
+    else:
+        processes = [NodeProcess('recorder', '-p', 'use_sim_time:=true', *recording,
+                                 log_dir=logs)]
     try:
-        _wait_for_node(observer, 'recorder', processes, START_TIMEOUT, stop)
-        # The recorder and the controller both subscribe to odom and reference:
-        # their publishers start once both are matched (a graph condition), so
-        # the bag has t = 0 whatever order the processes come up in.
-        wait = ['-p', f'wait_for_subscribers:={SUBSCRIBERS}']
-        processes.append(NodeProcess('reference_publisher', '--params-file', params, *wait,
-                                     log_dir=logs))
-        simulator = NodeProcess('unicycle_simulator', '--params-file', params, *duration,
-                                *wait, log_dir=logs)
-        processes.append(simulator)
-        processes.append(NodeProcess('tracking_controller', '--params-file', params, '-p',
-                                     f'controller:={spec.controller}', log_dir=logs))
+        if not one_process:
+            _wait_for_node(observer, 'recorder', processes, START_TIMEOUT, stop)
+            processes.append(NodeProcess('reference_publisher', '--params-file', params, *wait,
+                                         log_dir=logs))
+            simulator = NodeProcess('unicycle_simulator', '--params-file', params, *duration,
+                                    *wait, log_dir=logs)
+            processes.append(simulator)
+            processes.append(NodeProcess('tracking_controller', '--params-file', params,
+                                         *controller, log_dir=logs))
         timeout = max(120.0, 20.0 * spec.duration)
         deadline = time.monotonic() + timeout
         while simulator.running():
@@ -205,7 +214,7 @@ def run_one(spec: RunSpec, directory: Path, report: Callable[[float], None],
             time.sleep(0.1)
         stop.check()  # a Ctrl-C that also reached the simulator ended the loop
         if simulator.process.returncode != 0:
-            raise RunFailed(f'unicycle_simulator exited with {simulator.process.returncode}:\n'
+            raise RunFailed(f'{simulator.name} exited with {simulator.process.returncode}:\n'
                             f'{simulator.log()}')
         failed = _stop_all(processes)
         if failed:
@@ -231,6 +240,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help='ellipse origins (x_y)')
     parser.add_argument('--controllers', nargs='+', default=sorted(CONTROLLERS),
                         choices=sorted(CONTROLLERS), help='controllers to run')
+    parser.add_argument('--one-process', action='store_true',
+                        help='run each configuration as one stack process (the same nodes, '
+                        'one executor: faster) instead of four processes, as a launch file '
+                        'would start them')
     parser.add_argument('--domain-id', type=domain_id, default=None,
                         help='ROS_DOMAIN_ID to run in (to watch the runs, e.g. with Foxglove); '
                         'default: a free one claimed for this invocation')
@@ -299,7 +312,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                           f'{total:g} s simulated, {watcher.seconds / elapsed:4.1f}x real time',
                           end='', flush=True)
             try:
-                bag = run_one(spec, directory, report, stop, watcher)
+                bag = run_one(spec, directory, report, stop, watcher, args.one_process)
                 run = trajectory_from_bag(bag)
             except Interrupted as error:
                 interrupted = (error, spec)

@@ -44,7 +44,8 @@ time, the clock's start) waits until ``odom`` has n matched subscriptions:
 a script starts a recorder and a controller with the simulator and loses
 nothing of t = 0, without reading logs.
 
-With ``duration`` > 0 the node exits 0 once that much time has been simulated,
+With ``duration`` > 0 the node exits 0 once that much time has been simulated
+(in lockstep: once the last instant is answered, or after 1 s without),
 after reliable subscribers have acknowledged the last odometry (at most 2 s),
 so a recorder has the final step.
 """
@@ -194,7 +195,8 @@ class UnicycleSimulator(ManagedNode):
         stamp = self.now_ns()
         if isinstance(self.clock, SimulatedClock):
             self.clock_publisher.publish(ClockMsg(clock=to_stamp(stamp)))
-            self.finished = self.clock.finished
+            # lockstep ends once the last instant is answered (on_command)
+            self.finished = self.clock.finished and not isinstance(self.clock, LockstepClock)
         if isinstance(self.clock, LockstepClock):
             self.clock.sent(time.monotonic())
         frame, child = self.params['frame_id'], self.params['child_frame_id']
@@ -219,8 +221,8 @@ class UnicycleSimulator(ManagedNode):
 
     def advance(self) -> None:
         """Integrate one simulated step with the held command and publish what is due."""
-        if not self.subscribers.check():
-            return
+        if not self.subscribers.check() or self.clock.finished:
+            return  # not started, or done (in one process with others, spun on at exit)
         self.step_and_publish(self.clock.advance(), self.clock.step)
 
     def tick_real_time(self) -> None:
@@ -245,6 +247,9 @@ class UnicycleSimulator(ManagedNode):
             stamp = to_nanoseconds(msg.header.stamp) if self.params['stamped_cmd_vel'] else None
             if not self.clock.answers(stamp):
                 return  # answers another step
+            if self.clock.finished:  # the answer to the last instant: done
+                self.finished = True
+                return
             self.model.set_command(command, self.clock.now_ns * 1e-9)
             for _ in range(self.steps_per_odometry):  # to the next odometry instant
                 self.advance()
@@ -262,7 +267,10 @@ class UnicycleSimulator(ManagedNode):
     def resend_if_unanswered(self) -> None:
         """Lockstep: re-send the current instant when nobody answered it (or send it first)."""
         if self.subscribers.check() and self.clock.resend_due(time.monotonic()):
-            self.publish_state()
+            if self.clock.finished:
+                self.finished = True  # the last instant went unanswered: end anyway
+            else:
+                self.publish_state()
 
 
 def main(argv: list[str] | None = None) -> int:

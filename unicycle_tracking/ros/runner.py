@@ -14,11 +14,12 @@ Run a node as an executable: ``--help``, bad parameters, signals, exit codes.
   exit 2. With ``autostart`` false it waits, unconfigured, for
   ``ros2 lifecycle set`` or a lifecycle manager; the shutdown transition ends
   the process (exit 0).
-* SIGINT and SIGTERM end the spin loop; a node that is ``busy`` (the recorder
-  with messages still queued) is spun on until it is done, for at most
-  ``DRAIN_TIMEOUT``; then its ``on_exit`` runs while
-  the context is still valid (the tracking controller publishes a zero
-  command there), then the node is destroyed and the process exits 0 -- or
+* SIGINT and SIGTERM end the spin loop; then node by node, in order, a node
+  that is ``busy`` (the recorder with messages still queued) is spun on until
+  it is done, for at most ``DRAIN_TIMEOUT``, its ``on_exit`` runs while the
+  context is still valid (the tracking controller publishes a zero command
+  there) and it leaves the executor; then the nodes are destroyed and the
+  process exits 0 -- or
   1 with one line when the node ended on a ``failure`` (the recorder on a
   full disk).
   rclpy's own handlers would shut the context down first, so they are not
@@ -172,12 +173,14 @@ def help_text(name: str, description: str, specs: Sequence[ParameterSpec]) -> st
 
 def run(name: str, factory: Callable[[], Managed | Sequence[Managed]], description: str,
         specs: Sequence[ParameterSpec], argv: Sequence[str] | None = None,
-        executor: str = 'single_threaded') -> int:
+        executor: str = 'single_threaded', until_any: bool = False) -> int:
     """
     Run the node(s) built by ``factory`` until a signal or all are ``finished``.
 
-    Several nodes (the fleet) share one executor and one DDS participant.
-    Return the exit code.
+    Several nodes (the fleet, the stack) share one executor and one DDS
+    participant; with ``until_any`` the first finished node ends the run (the
+    stack's simulator at its duration, a recorder that failed). Return the
+    exit code.
     """
     argv = list(sys.argv if argv is None else argv)
     own = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
@@ -210,16 +213,20 @@ def run(name: str, factory: Callable[[], Managed | Sequence[Managed]], descripti
     for node in nodes:
         spinner.add_node(node)
     try:
-        while not stop.is_set() and not all(n.finished for n in nodes) and rclpy.ok():
+        done = any if until_any else all
+        while not stop.is_set() and not done(n.finished for n in nodes) and rclpy.ok():
             spinner.spin_once(timeout_sec=0.05)
-        drain_until = time.monotonic() + DRAIN_TIMEOUT
-        while any(n.busy() for n in nodes) and time.monotonic() < drain_until:
-            spinner.spin_once(timeout_sec=0.05)
-        for node in nodes:
+        # In order, each node drains its backlog, says its last words and
+        # leaves the executor: a recorder listed last drains what the others
+        # sent on exit, and their timers no longer keep it busy.
+        for node in list(nodes):
+            drain_until = time.monotonic() + DRAIN_TIMEOUT
+            while node.busy() and time.monotonic() < drain_until:
+                spinner.spin_once(timeout_sec=0.05)
             node.on_exit()
+            spinner.remove_node(node)
     finally:
         for node in nodes:
-            spinner.remove_node(node)
             node.destroy_node()
         rclpy.try_shutdown()
     failures = [n.failure for n in nodes if n.failure is not None]

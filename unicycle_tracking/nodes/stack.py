@@ -1,0 +1,63 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+stack: one robot's simulated stack -- reference, simulator, controller, recorder -- in one process.
+
+The same node classes as ``reference_publisher``, ``unicycle_simulator``,
+``tracking_controller`` and (with ``record``) ``recorder``, sharing one
+events executor and one DDS participant, so they speak exactly the separate
+executables' topics and take the same parameters (a parameter file's node
+sections by node name; ``-p`` values reach every node that declares them;
+each executable's ``--help`` lists its own).
+In lockstep a step then costs no process switches: benchmark 4 measures
+it against the four separate processes. The process ends when the
+simulator has simulated its ``duration`` (or on SIGINT / SIGTERM), after the
+recorder, stopped last, has finished the bag.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from unicycle_tracking.core import validation
+from unicycle_tracking.nodes.recorder import Recorder
+from unicycle_tracking.nodes.reference_publisher import ReferencePublisher
+from unicycle_tracking.nodes.tracking_controller import TrackingController
+from unicycle_tracking.nodes.unicycle_simulator import UnicycleSimulator
+from unicycle_tracking.ros.parameters import declare, ParameterSpec
+from unicycle_tracking.ros.runner import Managed, ManagedNode, run
+
+SPECS = (
+    ParameterSpec('record', False, "also record (the recorder's parameters: output, topics, "
+                  '...)', validation.boolean),
+)
+
+
+class Stack(ManagedNode):
+    """The stack's own parameters; it builds the nodes."""
+
+    def __init__(self) -> None:
+        super().__init__('stack')
+        self.params = declare(self, SPECS)
+
+    def nodes(self) -> list[Managed]:
+        """Return the stack's nodes, the recorder last (its on_exit runs after the others')."""
+        nodes: list[Managed] = [ReferencePublisher(), UnicycleSimulator(), TrackingController()]
+        if self.params['record']:
+            nodes.append(Recorder())
+        return nodes
+
+
+def build() -> list[Managed]:
+    """Build the stack node and its nodes."""
+    stack = Stack()
+    return [stack, *stack.nodes()]
+
+
+def main(argv: list[str] | None = None) -> int:
+    # the first finished node ends the stack: the simulator at its duration
+    return run('stack', build, __doc__, SPECS, argv, executor='events', until_any=True)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
