@@ -29,5 +29,8 @@ tracking_controller:
     base_frame_id: base_link
     max_linear_speed: 0.6  # m/s
     max_angular_speed: 1.5  # rad/s
+    max_linear_acceleration: 1.0  # m/s^2; NaN (.nan) = none
+    max_linear_deceleration: 2.0  # m/s^2
+    max_angular_acceleration: 4.0  # rad/s^2
     odom_timeout: 0.25  # s
     reference_timeout: 0.25  # s

@@ -47,6 +47,9 @@ CASES = [
      "parameter 'trajectory': got 'spiral', allowed: ellipse, circle, figure_eight, file"),
     ('reference_publisher', None, ['semi_axes:=[3.0, .inf]'],
      "parameter 'semi_axes': got [3.0, inf], allowed: an array of 2 numbers in (0, 10000]"),
+    ('tracking_controller', None, ['max_linear_acceleration:=0.0'],
+     "parameter 'max_linear_acceleration': got 0.0, allowed: NaN (off) or a number in "
+     '(0, 1000]'),
     ('reference_publisher', None, ['direction:=0'],
      "parameter 'direction': got 0, allowed: 1 (anticlockwise) or -1 (clockwise)"),
 ]

@@ -14,7 +14,7 @@ import pytest
 from unicycle_tracking.core import se2, validation
 from unicycle_tracking.core.controllers import make_controller
 from unicycle_tracking.core.limits import (
-    CommandLimits, from_parameter, limit_command, saturate, ZERO)
+    CommandLimits, from_optional, from_parameter, limit_command, saturate, ZERO)
 from unicycle_tracking.core.reference_buffer import ReferenceBuffer, ReferenceSample
 from unicycle_tracking.core.references import anchored_at, circle, Ellipse
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
@@ -127,6 +127,84 @@ def test_limits():
     assert from_parameter(0.0) == math.inf and from_parameter(3.0) == 3.0
     with pytest.raises(ValueError):
         from_parameter(-1.0)
+
+
+def test_optional_limits_are_nan_for_off_and_refuse_zero():
+    assert from_optional(math.nan) == math.inf and from_optional(0.5) == 0.5
+    for bad in (0.0, -1.0, math.inf):
+        with pytest.raises(ValueError, match='NaN'):
+            from_optional(bad)
+
+
+def test_deceleration_has_its_own_bound():
+    limits = CommandLimits(max_linear_acceleration=0.5, max_linear_deceleration=2.0)
+    moving = UnicycleInput(0.0, 1.0)
+    # speeding up: 0.5 m/s^2 x 0.1 s; slowing down: 2 m/s^2 x 0.1 s
+    assert limit_command(UnicycleInput(0.0, 3.0), moving, 0.1, limits).v == pytest.approx(1.05)
+    assert limit_command(ZERO, moving, 0.1, limits).v == pytest.approx(0.8)
+    # reversing from +1 m/s is first a deceleration
+    assert limit_command(UnicycleInput(0.0, -1.0), moving, 0.1, limits).v == pytest.approx(0.8)
+    # unset deceleration is the acceleration bound (the simulated base's symmetric limit)
+    symmetric = CommandLimits(max_linear_acceleration=0.5)
+    assert limit_command(ZERO, moving, 0.1, symmetric).v == pytest.approx(0.95)
+
+
+def test_no_interval_yet_allows_no_change_while_a_rate_is_limited():
+    limits = CommandLimits(max_angular_acceleration=1.0)
+    previous = UnicycleInput(0.2, 0.3)
+    assert limit_command(UnicycleInput(5.0, 1.0), previous, math.nan, limits) == (0.2, 1.0)
+    # an unlimited rate is not turned into 0 x inf = NaN
+    assert limit_command(UnicycleInput(5.0, 1.0), previous, 0.0, CommandLimits()) == (5.0, 1.0)
+
+
+def test_keep_curvature_scales_both_components_by_one_factor():
+    limits = CommandLimits(max_angular_speed=1.0, max_linear_speed=0.5, keep_curvature=True)
+    wanted = UnicycleInput(0.8, 1.0)  # v binds: scale 0.5
+    clipped = saturate(wanted, limits)
+    assert clipped == pytest.approx((0.4, 0.5))
+    assert clipped.omega / clipped.v == pytest.approx(wanted.omega / wanted.v, rel=1e-15)
+    both = saturate(UnicycleInput(-4.0, 1.0), limits)  # Omega binds harder: scale 0.25
+    assert both == pytest.approx((-1.0, 0.25))
+    per_component = saturate(UnicycleInput(-4.0, 1.0), CommandLimits(1.0, 0.5))
+    assert per_component == (-1.0, 0.5)  # curvature -2, not the asked -4
+    # rate limits: one share of the step along its direction
+    rates = CommandLimits(max_angular_acceleration=1.0, max_linear_acceleration=1.0,
+                          keep_curvature=True)
+    step = limit_command(UnicycleInput(2.0, 0.5), ZERO, 0.1, rates)
+    assert step == pytest.approx((0.1, 0.025))  # Omega binds: 0.1 / 2.0 of the step
+    assert step.omega / step.v == pytest.approx(4.0, rel=1e-15)
+
+
+@pytest.mark.parametrize('keep_curvature', [False, True])
+def test_loop_commands_respect_the_acceleration_limits_from_rest(keep_curvature):
+    """Offline closed loop on the real-robot ellipse: every command within the limits."""
+    reference = Ellipse((1.0, 1.5), 0.3)
+    limits = CommandLimits(1.5, 0.6, 2.0, 0.5, 1.0, keep_curvature)
+    dt = 0.02
+    for name in ('spatial', 'kanayama', 'ramsete', 'panteley'):
+        loop = TrackingLoop(make_controller(name), 'discrete', limits)
+        state = se2.plus(reference.pose(0.0), (0.3, -0.2, 0.3))
+        previous, error = ZERO, []
+        for k in range(int(30.0 / dt)):
+            t = k * dt
+            for s_t in (t, t + dt):
+                loop.add_reference(sample(reference, s_t))
+            out = loop.step(t, state)
+            assert out.status is Status.OK, (name, t, out.status)
+            command = out.command
+            # the rounding of previous + bound: a few ulps of the speeds
+            assert abs(command.omega) <= 1.5 + 1e-12 and abs(command.v) <= 0.6 + 1e-12
+            assert abs(command.omega - previous.omega) <= 2.0 * dt + 1e-12, (name, t)
+            bound = 1.0 if previous.v * (command.v - previous.v) < 0.0 else 0.5
+            assert abs(command.v - previous.v) <= bound * dt + 1e-12, (name, t)
+            state = se2.plus(state, (dt * command.omega, dt * command.v, 0.0))
+            previous = command
+            error.append(math.hypot(state.x - reference.pose(t + dt).x,
+                                    state.y - reference.pose(t + dt).y))
+        # still converging within the limits: the last second's error below that of
+        # 25 s (the unit-gain laws differ tenfold in speed, so no common number)
+        second = int(1.0 / dt)
+        assert max(error[-second:]) < max(error[-5 * second:-4 * second]), name
 
 
 def test_model_holds_command_then_stops_after_timeout():

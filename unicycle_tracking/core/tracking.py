@@ -39,7 +39,7 @@ from unicycle_tracking.core.error_origin import FollowingOrigin
 from unicycle_tracking.core.errors import (
     heading_error, lyapunov_pose, position_error, spatial_error_pose)
 from unicycle_tracking.core.feedforward import discrete_input_from_poses, FEEDFORWARD_MODES
-from unicycle_tracking.core.limits import CommandLimits, is_finite, saturate, ZERO
+from unicycle_tracking.core.limits import CommandLimits, is_finite, limit_command, ZERO
 from unicycle_tracking.core.reference_buffer import Continuity, ReferenceBuffer, ReferenceSample
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
 
@@ -69,7 +69,7 @@ class TrackingOutput:
     position_error: float = math.nan
     heading_error: float = math.nan
     reference_offset: float = math.nan  # s: odometry stamp minus the nearest sample's
-    saturated: bool = False  # the law asked for more than the speed limits
+    saturated: bool = False  # the law asked for more than the speed or rate limits allow
 
 
 class TrackingLoop:
@@ -90,6 +90,7 @@ class TrackingLoop:
         self.origin = origin
         self._last_odometry_time: float | None = None
         self._last_step = math.nan
+        self._previous = ZERO  # the last command returned: the rate limits start from it
 
     def reset(self) -> None:
         """Forget references and timing (time went backwards)."""
@@ -98,6 +99,7 @@ class TrackingLoop:
             self.origin.reset()
         self._last_odometry_time = None
         self._last_step = math.nan
+        self._previous = ZERO
 
     def add_reference(self, sample: ReferenceSample) -> bool:
         """Store a reference sample; False if it is older than every stored one."""
@@ -134,7 +136,18 @@ class TrackingLoop:
         return t - self._last_odometry_time
 
     def step(self, t: float, state: Pose) -> TrackingOutput:
-        """Compute the command for odometry (t, X)."""
+        """
+        Compute the command for odometry (t, X).
+
+        A zero command for a reference or law problem is a stop and is not
+        rate-limited (the base's own limiter applies); the next command
+        ramps from it within the acceleration limits.
+        """
+        output = self._compute(t, state)
+        self._previous = output.command
+        return output
+
+    def _compute(self, t: float, state: Pose) -> TrackingOutput:
         dt = self._step_at(t)
         if self._last_odometry_time is None or t > self._last_odometry_time:
             self._last_step, self._last_odometry_time = dt, t
@@ -159,7 +172,7 @@ class TrackingLoop:
             u_d = discrete_input_from_poses(reference.pose, references.at(t + dt).pose, dt)
             u_d = UnicycleInput(float(u_d.omega), float(u_d.v))
         wanted = self.controller.command(state, reference.pose, u_d)
-        command = saturate(wanted, self.limits)
+        command = limit_command(wanted, self._previous, dt, self.limits)
         if not is_finite(command):
             return TrackingOutput(Status.NON_FINITE, ZERO, reference, reference_offset=offset)
         error = spatial_error_pose(*_in_error_frame(self.controller, state, reference.pose))

@@ -9,6 +9,7 @@ asked for), so a parameter file may write ``1`` for ``1.0``.
 
 from __future__ import annotations
 
+import math
 from typing import Any, Callable, Sequence
 
 Check = Callable[[Any], Any]
@@ -36,6 +37,21 @@ def bounded(low: float, high: float, *, low_open: bool = False) -> Check:
         if not (low < number <= high if low_open else low <= number <= high):
             raise ValueError(message)
         return number
+    return check
+
+
+def optional_bounded(high: float) -> Check:
+    """Accept NaN (off, as diff_drive_controller's limits) or a number in (0, high]."""
+    message = f'allowed: NaN (off) or a number in (0, {high:g}]'
+    inner = bounded(0.0, high, low_open=True)
+
+    def check(value: Any) -> float:
+        if isinstance(value, float) and math.isnan(value):
+            return value
+        try:
+            return inner(value)
+        except ValueError:
+            raise ValueError(message) from None
     return check
 
 

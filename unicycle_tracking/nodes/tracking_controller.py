@@ -56,6 +56,7 @@ spatial L never rises by more than 1e-8 in a step (``test_closed_loop_dds``).
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from typing import Any
@@ -73,7 +74,7 @@ from unicycle_tracking.core.error_origin import DEFAULT_RADIUS, ERROR_ORIGIN_MOD
 from unicycle_tracking.core.feedforward import FEEDFORWARD_MODES
 from unicycle_tracking.core.gate import CommandGate, Event, GateConfig, Notice, Publish
 from unicycle_tracking.core.health import GraphFacts, TrackingHealth
-from unicycle_tracking.core.limits import CommandLimits, from_parameter
+from unicycle_tracking.core.limits import CommandLimits, from_optional, from_parameter
 from unicycle_tracking.core.plausibility import MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION
 from unicycle_tracking.core.reference_buffer import Continuity
 from unicycle_tracking.core.tracking import Status, TrackingLoop, TrackingOutput
@@ -89,6 +90,7 @@ THROTTLE = 2.0  # s between repeats of the same complaint about a dropped messag
 WATCHDOG_PERIOD = 0.05  # s of wall time
 DIAGNOSTICS_PERIOD = 1.0  # s of wall time
 MAX_TIMEOUT = 5.0  # s: longer would let a robot run blind for longer than it can stop
+MAX_ACCELERATION = 1000.0  # m/s^2 or rad/s^2: beyond any wheeled base
 
 
 def wait_mode(value: Any) -> bool | str:
@@ -129,6 +131,15 @@ SPECS = (
                   validation.bounded(0.0, MAX_LINEAR_SPEED), live=True),
     ParameterSpec('max_angular_speed', 0.0, '|Omega| saturation (rad/s), 0 = none',
                   validation.bounded(0.0, MAX_ANGULAR_SPEED), live=True),
+    ParameterSpec('max_linear_acceleration', math.nan, 'increase of |v| per s (m/s^2), NaN = '
+                  'none', validation.optional_bounded(MAX_ACCELERATION), live=True),
+    ParameterSpec('max_linear_deceleration', math.nan, 'decrease of |v| per s (m/s^2), NaN = '
+                  'none (a stop for a reference or law problem is never limited)',
+                  validation.optional_bounded(MAX_ACCELERATION), live=True),
+    ParameterSpec('max_angular_acceleration', math.nan, 'change of Omega per s (rad/s^2), NaN '
+                  '= none', validation.optional_bounded(MAX_ACCELERATION), live=True),
+    ParameterSpec('keep_curvature', False, 'saturate by one factor on (Omega, v), keeping Omega/v '
+                  '(the commanded arc), instead of clipping each', validation.boolean, live=True),
     ParameterSpec('odom_timeout', 0.5, 'odometry older than this (s, wall) stops the robot',
                   validation.bounded(0.0, MAX_TIMEOUT, low_open=True), live=True),
     ParameterSpec('reference_timeout', 0.5, 'a reference sample further than this (s) from the '
@@ -168,8 +179,13 @@ def build_loop(values: dict[str, Any]) -> TrackingLoop:
         controller = make_controller(other, **gains)
         if other == name:
             chosen = controller
-    limits = CommandLimits(max_angular_speed=from_parameter(values['max_angular_speed']),
-                           max_linear_speed=from_parameter(values['max_linear_speed']))
+    limits = CommandLimits(
+        max_angular_speed=from_parameter(values['max_angular_speed']),
+        max_linear_speed=from_parameter(values['max_linear_speed']),
+        max_angular_acceleration=from_optional(values['max_angular_acceleration']),
+        max_linear_acceleration=from_optional(values['max_linear_acceleration']),
+        max_linear_deceleration=from_optional(values['max_linear_deceleration']),
+        keep_curvature=values['keep_curvature'])
     position, heading = values['reference_jump_tolerance']
     continuity = Continuity(position, heading, values['reference_timeout'])
     origin = (FollowingOrigin(values['error_origin_radius'])
