@@ -103,32 +103,44 @@ class TimedPoses:
 
 def load_timed_poses(path: Path) -> TimedPoses:
     """Read a CSV or YAML file of timed poses; ValueError (one line) on any problem."""
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as error:
-        raise ValueError(f'cannot read {path}: {error.strerror}') from None
-    try:
-        rows = _yaml_rows(text) if path.suffix in ('.yaml', '.yml') else _csv_rows(text)
-    except (ValueError, TypeError, KeyError, yaml.YAMLError) as error:
-        reason = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
-        raise ValueError(f'{path} does not parse as timed poses: {reason}') from None
+    rows = read_rows(path, COLUMNS, 'timed poses')
     try:
         return TimedPoses.from_rows(rows)
     except ValueError as error:
         raise ValueError(f'{path}: {error}') from None
 
 
-def _csv_rows(text: str) -> list[list[float]]:
+def read_rows(path: Path, columns: Sequence[str], what: str) -> list[list[float]]:
+    """
+    Return the numeric rows of a CSV or YAML file (one-line ValueError naming ``what``).
+
+    CSV: an optional header naming ``columns`` (or a leading part of them);
+    YAML: a list of mappings by column name, or of lists.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as error:
+        raise ValueError(f'cannot read {path}: {error.strerror}') from None
+    try:
+        return (_yaml_rows(text, columns) if path.suffix in ('.yaml', '.yml')
+                else _csv_rows(text, columns))
+    except (ValueError, TypeError, KeyError, yaml.YAMLError) as error:
+        reason = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+        raise ValueError(f'{path} does not parse as {what}: {reason}') from None
+
+
+def _csv_rows(text: str, columns: Sequence[str]) -> list[list[float]]:
     lines = [row for row in csv.reader(text.splitlines()) if row and row[0].strip()]
-    if lines and [c.strip() for c in lines[0]] == list(COLUMNS):
+    header = [c.strip() for c in lines[0]] if lines else []
+    if header and header == list(columns[:len(header)]):
         lines = lines[1:]
     return [[float(c) for c in row] for row in lines]
 
 
-def _yaml_rows(text: str) -> list[list[float]]:
+def _yaml_rows(text: str, columns: Sequence[str]) -> list[list[float]]:
     document = yaml.safe_load(text)
     if not isinstance(document, list):
-        raise ValueError('expected a list of timed poses')
-    return [[float(item[c]) for c in COLUMNS] if isinstance(item, dict)
+        raise ValueError('expected a list')
+    return [[float(item[c]) for c in columns if c in item] if isinstance(item, dict)
             else [float(c) for c in item] for item in document]

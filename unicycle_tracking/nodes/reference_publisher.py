@@ -46,6 +46,7 @@ from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from unicycle_tracking.core import validation
+from unicycle_tracking.core.path_timing import load_waypoints, MotionLimits, replan_from
 from unicycle_tracking.core.plausibility import MAX_POSITION
 from unicycle_tracking.core.reference_grid import SampleGrid
 from unicycle_tracking.core.references import (
@@ -53,7 +54,8 @@ from unicycle_tracking.core.references import (
 from unicycle_tracking.core.se2 import Pose
 from unicycle_tracking.core.timed_poses import load_timed_poses
 from unicycle_tracking.ros.conversions import (
-    BadMessage, odometry_msg, pose_stamped_msg, read_odometry, to_nanoseconds, to_stamp)
+    BadMessage, odometry_msg, pose_stamped_msg, read_odometry, read_path, to_nanoseconds,
+    to_stamp)
 from unicycle_tracking.ros.graph import SubscriberWait, WAIT_FOR_SUBSCRIBERS
 from unicycle_tracking.ros.messages import ODOMETRY_QOS
 from unicycle_tracking.ros.parameters import (
@@ -61,17 +63,29 @@ from unicycle_tracking.ros.parameters import (
 from unicycle_tracking.ros.runner import AUTOSTART, ManagedLifecycleNode, run
 
 PATH_SAMPLES = 400
+FILE_TRAJECTORIES = ('file', 'waypoints')
 RESEND_AFTER = 0.1  # s of wall time without a publication
 MAX_CATCH_UP_NS = 1_000_000_000  # a longer gap restarts the grid instead of a burst
 LOOKAHEAD = 0.1  # s: ten steps of a 100 Hz loop
 
 SPECS = (
     AUTOSTART,
-    ParameterSpec('trajectory', 'ellipse', 'shape of the reference curve, or file: the timed '
-                  'poses of trajectory_file', validation.one_of((*REFERENCES, 'file'))),
+    ParameterSpec('trajectory', 'ellipse', 'shape of the reference curve; file: the timed poses '
+                  'of trajectory_file; waypoints: the x,y[,theta] points of trajectory_file; '
+                  'path: each nav_msgs/Path on plan (waypoints and path are driven straight '
+                  'with turns in place, under path_limits)',
+                  validation.one_of((*REFERENCES, *FILE_TRAJECTORIES, 'path'))),
     ParameterSpec('trajectory_file', '', 'with trajectory file: a CSV (t,x,y,theta) or YAML file '
-                  'of timed poses of a unicycle motion; t = 0 is its first row, after its last '
-                  'the reference stands still', validation.optional_text),
+                  'of timed poses of a unicycle motion (t = 0 is its first row); with waypoints: '
+                  'a CSV (x,y or x,y,theta) or YAML file of points (the first and last theta '
+                  'are the start and end headings); after its end the reference stands still',
+                  validation.optional_text),
+    ParameterSpec('path_limits', [0.5, 0.5, 1.0, 1.0], 'limits of a waypoints or path '
+                  'reference: [v (m/s), dv/dt (m/s^2), Omega (rad/s), dOmega/dt (rad/s^2)]',
+                  validation.bounded_array(4, 0.0, 100.0, low_open=True)),
+    ParameterSpec('path_tolerance', 0.01, 'a waypoints or path reference keeps within this (m) '
+                  'of the given points, dropping the vertices it can (fewer stops)',
+                  validation.bounded(0.0, 10.0)),
     ParameterSpec('semi_axes', list(PAPER_SEMI_AXES),
                   '[a, b] in m (a circle uses a as its radius)',
                   validation.bounded_array(2, 0.0, 1e4, low_open=True)),
@@ -114,12 +128,19 @@ class ReferencePublisher(ManagedLifecycleNode):
     def configure(self) -> None:
         """Read the parameters, build the curve, create the topics (nothing sent yet)."""
         p = self.params = read_declared(self, CONFIGURED)
-        if p['trajectory'] == 'file':
+        if p['trajectory'] == 'path' and p['start_at_robot']:
+            raise ParameterError("parameter 'start_at_robot': got True, allowed: false with "
+                                 "trajectory 'path' (a plan is already where it is to be driven)")
+        self.limits = MotionLimits(*p['path_limits'])
+        self.reference = None  # trajectory path: until the first plan
+        if p['trajectory'] in FILE_TRAJECTORIES:
             try:
-                self.reference = load_timed_poses(pathlib.Path(p['trajectory_file']))
+                file = pathlib.Path(p['trajectory_file'])
+                self.reference = (load_timed_poses(file) if p['trajectory'] == 'file' else
+                                  load_waypoints(file).timed(self.limits, p['path_tolerance']))
             except ValueError as error:
                 raise ParameterError(f"parameter 'trajectory_file': {error}") from None
-        else:
+        elif p['trajectory'] != 'path':
             try:
                 self.reference = make_reference(
                     p['trajectory'], semi_axes=tuple(p['semi_axes']),
@@ -143,6 +164,8 @@ class ReferencePublisher(ManagedLifecycleNode):
         if self.waiting_for_robot:
             self.entities.append(self.create_subscription(
                 Odometry, 'odom', self.on_first_odometry, ODOMETRY_QOS))
+        if p['trajectory'] == 'path':
+            self.entities.append(self.create_subscription(Path, 'plan', self.on_plan, 10))
         self.last_publication = -math.inf
         self.path_published = False
 
@@ -184,10 +207,42 @@ class ReferencePublisher(ManagedLifecycleNode):
         self.waiting_for_robot = False
         self.get_logger().info(f'reference starts at the robot: {pose}')
 
+    def on_plan(self, msg: Path) -> None:
+        """
+        Drive a new plan: from rest if none runs, else taking over at the next unsent sample.
+
+        The running reference is followed to the first stamp not yet published
+        (samples already sent stay valid), brakes there from its speed and
+        then drives the new path, so the reference stays continuous and the
+        controller sees no jump. A plan in another frame, with an implausible
+        pose or fewer than 2 distinct points is dropped with one line; the
+        reference goes on.
+        """
+        try:
+            waypoints = read_path(msg, self.params['frame_id'])
+            tolerance = self.params['path_tolerance']
+            if self.reference is None or self.grid.next_ns is None:
+                self.reference = waypoints.timed(self.limits, tolerance)
+                self.grid.start_ns = None  # t = 0 at the next publication
+            else:
+                switch_ns = self.grid.next_ns
+                t = self.grid.time_of(switch_ns)
+                self.reference = replan_from(
+                    self.reference.pose(t), self.reference.control_input(t).v,
+                    waypoints.points, self.limits, waypoints.end_heading, tolerance)
+                self.grid.start_ns = switch_ns
+        except (BadMessage, ValueError) as error:
+            self.get_logger().error(f'dropped plan: {error}', throttle_duration_sec=2.0)
+            return
+        self.path_published = False
+        self.get_logger().info(f'new plan: {len(msg.poses)} poses, '
+                               f'{self.reference.period:.1f} s')
+
     # --- output -----------------------------------------------------------
     def publish_due(self) -> bool:
         """Publish every sample the grid says is due; return whether anything was sent."""
-        if not self.active or self.waiting_for_robot or not self.subscribers.check():
+        if (not self.active or self.waiting_for_robot or self.reference is None
+                or not self.subscribers.check()):
             return False
         now_ns = self.get_clock().now().nanoseconds
         stamps = self.grid.due(now_ns)

@@ -14,9 +14,11 @@ import math
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Pose as PoseMsg, PoseStamped, Twist, TwistStamped
-from nav_msgs.msg import Odometry
+from nav_msgs.msg import Odometry, Path
+import numpy as np
 
 from unicycle_tracking.core import plausibility, se2
+from unicycle_tracking.core.path_timing import Waypoints
 from unicycle_tracking.core.reference_buffer import ReferenceSample
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
 
@@ -133,3 +135,34 @@ def pose_stamped_msg(pose: Pose, stamp_ns: int, frame_id: str) -> PoseStamped:
     msg.header.frame_id = frame_id
     msg.pose = pose_to_msg(pose)
     return msg
+
+
+def read_path(msg: Path, frame_id: str) -> Waypoints:
+    """
+    Return a nav_msgs/Path's points and end headings, or raise BadMessage.
+
+    The path must be in ``frame_id`` (no tf here to move it) and every
+    position plausible. The first and last orientations give the start and
+    end headings, when usable (a zero quaternion leaves that heading free).
+    """
+    if msg.header.frame_id != frame_id:
+        raise BadMessage(f"path in frame '{msg.header.frame_id}', expected '{frame_id}'")
+    if len(msg.poses) < 2:
+        raise BadMessage(f'a path needs at least 2 poses, got {len(msg.poses)}')
+    points = []
+    for index, stamped in enumerate(msg.poses):
+        position = stamped.pose.position
+        try:
+            plausibility.check_position(position.x, position.y)
+        except ValueError as error:
+            raise BadMessage(f'pose {index + 1}: {error}') from None
+        points.append((position.x, position.y))
+    return Waypoints(np.asarray(points), *(_heading(msg.poses[i].pose) for i in (0, -1)))
+
+
+def _heading(pose: PoseMsg) -> float | None:
+    q = pose.orientation
+    try:
+        return se2.yaw_from_quaternion(q.x, q.y, q.z, q.w)
+    except ValueError:
+        return None
