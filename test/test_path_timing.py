@@ -111,3 +111,113 @@ def test_a_new_path_brakes_from_the_current_speed_first():
     _, _, u = sampled(path, 1e-3)
     assert np.max(np.abs(np.diff(u.v))) <= LIMITS.max_linear_acceleration * 1e-3 * (1 + 1e-9)
     assert path.pose(path.period) == pytest.approx((5.0, 3.0, 0.0))
+
+
+def _track(name, reference, initial, limits, dt=0.01):
+    """Offline closed loop as the node runs it (discrete feed-forward, following origin)."""
+    from unicycle_tracking.core.controllers import make_controller
+    from unicycle_tracking.core.error_origin import FollowingOrigin
+    from unicycle_tracking.core.reference_buffer import ReferenceSample
+    from unicycle_tracking.core.tracking import Status, TrackingLoop
+    loop = TrackingLoop(make_controller(name), 'discrete', limits, origin=FollowingOrigin())
+    state, t, errors, commands = initial, [], [], []
+    for k in range(int((reference.period + 2.0) / dt)):
+        now = k * dt
+        for stamp in (now, now + dt):
+            loop.add_reference(ReferenceSample(stamp, reference.pose(stamp),
+                                               reference.control_input(stamp)))
+        out = loop.step(now, state)
+        assert out.status is Status.OK
+        commands.append(out.command)
+        state = se2.plus(state, (dt * out.command.omega, dt * out.command.v, 0.0))
+        want = reference.pose(now + dt)
+        t.append(now + dt)
+        errors.append(math.hypot(state.x - want.x, state.y - want.y))
+    return np.array(t), np.array(errors), np.array(commands)
+
+
+# The base's limits (the issue's: v <= 0.5 m/s, |dv/dt| <= 0.5 m/s^2, Omega <= 1 rad/s);
+# the plan keeps 80 % of them so that the controller has room to correct.
+BASE = {'max_angular_speed': 1.0, 'max_linear_speed': 0.5, 'max_angular_acceleration': 2.0,
+        'max_linear_acceleration': 0.5, 'max_linear_deceleration': 0.5}
+PLAN_LIMITS = MotionLimits(0.4, 0.4, 0.8, 0.8)
+
+
+@pytest.mark.parametrize('name', ['spatial', 'kanayama', 'ramsete', 'panteley'])
+def test_a_robot_at_the_plan_start_tracks_it_within_the_base_limits(name):
+    from unicycle_tracking.core.limits import CommandLimits
+    reference = time_path(PLANNER_PATH, PLAN_LIMITS, start_heading=0.0)
+    dt = 0.01
+    t, errors, commands = _track(name, reference, reference.pose(0.0), CommandLimits(**BASE),
+                                 dt)
+    assert np.all(np.abs(commands[:, 1]) <= BASE['max_linear_speed'])
+    assert np.all(np.abs(commands[:, 0]) <= BASE['max_angular_speed'])
+    previous = np.vstack(([[0.0, 0.0]], commands[:-1]))  # from rest
+    assert np.all(np.abs(np.diff(commands[:, 1], prepend=0.0))
+                  <= BASE['max_linear_acceleration'] * dt * (1 + 1e-9))
+    assert np.all(np.abs(commands[:, 0] - previous[:, 0])
+                  <= BASE['max_angular_acceleration'] * dt * (1 + 1e-9))
+    # the reference is exactly a unicycle motion and the discrete feed-forward carries
+    # it exactly: the robot stays on it to rounding, far below the issue's 5 cm
+    assert np.max(errors[t > 2.0]) < 1e-9
+
+
+@pytest.mark.parametrize('name', ['kanayama', 'ramsete', 'panteley'])
+def test_a_robot_off_the_plan_start_by_2_cm_stays_within_5_cm(name):
+    """Measured: 2.1-2.4 cm for these laws; the spatial law (unit gains) reaches 8.8 cm."""
+    from unicycle_tracking.core.limits import CommandLimits
+    reference = time_path(PLANNER_PATH, PLAN_LIMITS, start_heading=0.0)
+    t, errors, _ = _track(name, reference, Pose(0.0, 0.02, 0.02), CommandLimits(**BASE))
+    assert np.max(errors[t > 2.0]) < 0.05
+
+
+def test_waypoint_files_csv_and_yaml(tmp_path):
+    from unicycle_tracking.core.path_timing import load_waypoints
+    csv_file = tmp_path / 'w.csv'
+    csv_file.write_text('x,y,theta\n0,0,0.5\n1,0,9\n1,1,1.5\n')
+    loaded = load_waypoints(csv_file)
+    assert loaded.points.tolist() == [[0, 0], [1, 0], [1, 1]]
+    assert (loaded.start_heading, loaded.end_heading) == (0.5, 1.5)  # middle theta unused
+    yaml_file = tmp_path / 'w.yaml'
+    yaml_file.write_text('- {x: 0, y: 0}\n- {x: 2, y: 0}\n')
+    loaded = load_waypoints(yaml_file)
+    assert loaded.start_heading is None and loaded.timed(LIMITS).pose(100.0) == (2, 0, 0)
+
+
+@pytest.mark.parametrize('text, message', [
+    ('0,0\n1,0,0\n', 'every row needs x, y or x, y, theta (all rows alike)'),
+    ('0,0\nnan,1\n', 'row 2 is not finite'),
+    ('0,zero\n', 'does not parse as waypoints'),
+    ('', 'every row needs x, y'),
+])
+def test_bad_waypoint_files_are_one_line(tmp_path, text, message):
+    from unicycle_tracking.core.path_timing import load_waypoints
+    path = tmp_path / 'w.csv'
+    path.write_text(text)
+    with pytest.raises(ValueError) as raised:
+        load_waypoints(path)
+    assert message in str(raised.value) and '\n' not in str(raised.value)
+
+
+def test_a_path_message_is_read_with_its_end_headings_or_refused():
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path
+    from unicycle_tracking.ros.conversions import BadMessage, read_path
+
+    def message(points, frame='odom', w=1.0):
+        msg = Path()
+        msg.header.frame_id = frame
+        for x, y in points:
+            stamped = PoseStamped()
+            stamped.pose.position.x, stamped.pose.position.y = x, y
+            stamped.pose.orientation.w = w
+            msg.poses.append(stamped)
+        return msg
+    read = read_path(message([(0.0, 0.0), (1.0, 0.0)]), 'odom')
+    assert read.points.tolist() == [[0.0, 0.0], [1.0, 0.0]] and read.end_heading == 0.0
+    assert read_path(message([(0.0, 0.0), (1.0, 0.0)], w=0.0), 'odom').start_heading is None
+    for msg, reason in [(message([(0.0, 0.0), (1.0, 0.0)], 'map'), "frame 'map'"),
+                        (message([(0.0, 0.0)]), 'at least 2 poses, got 1'),
+                        (message([(0.0, 0.0), (math.inf, 0.0)]), 'pose 2: non-finite')]:
+        with pytest.raises(BadMessage, match=reason):
+            read_path(msg, 'odom')
