@@ -270,3 +270,65 @@ def test_a_skidding_base_reports_best_effort_odometry_that_drifts_from_its_groun
         true = read_odometry(real, 'odom', 'base_link')[1].theta
         assert said > 1.0 and true == pytest.approx(said / 1.5, abs=0.1)  # drifted
         assert simulator.stop() == 0
+
+
+def test_stop_and_start_services_hold_and_run_the_reference_and_a_lost_robot_holds_it():
+    """
+    The probe owns /clock: each step it advances the clock by 10 ms and waits for the sample.
+
+    stop slows the reference to a stand over pause_ramp (its speed falls by at most
+    v / pause_ramp per second), start runs it again; with max_lag, odometry that
+    stops holds it the same way.
+    """
+    from rosgraph_msgs.msg import Clock
+    from std_srvs.srv import Trigger
+    from unicycle_tracking.ros.conversions import to_stamp
+    with Probe() as probe, NodeProcess(
+            'reference_publisher', '-p', 'use_sim_time:=true', '-p', 'lookahead:=0.0',
+            '-p', 'start_time:=0.0', '-p', 'pause_ramp:=0.5', '-p', 'max_lag:=0.5') as node:
+        samples = probe.record(Odometry, 'reference')
+        clock = probe.publisher(Clock, '/clock')
+        odom = probe.publisher(Odometry, 'odom', qos_profile_sensor_data)
+        probe.wait_for(lambda: clock.get_subscription_count() > 0
+                       and odom.get_subscription_count() > 0, 30, 'the reference publisher')
+        speeds = {}
+
+        def step_to(k, robot_reports=True):
+            stamp = k * SECOND // 100
+            if robot_reports:  # the robot exactly on the reference (no lag)
+                want = speeds.get(k - 1, (Ellipse().pose(0.0), 0.0))[0]
+                odom.publish(odometry_msg(stamp, 'odom', 'base_link', want,
+                                          UnicycleInput(0.0, 0.0)))
+            clock.publish(Clock(clock=to_stamp(stamp)))
+
+            def arrived():
+                for msg in list(samples):
+                    t_ns = to_nanoseconds(msg.header.stamp)
+                    if t_ns % (SECOND // 100) == 0 and t_ns // (SECOND // 100) not in speeds:
+                        _, pose, u = read_odometry(msg, 'odom', None)
+                        speeds[t_ns // (SECOND // 100)] = (pose, u.v)
+                return k in speeds
+            probe.wait_for(arrived, 10, f'the sample at step {k}')
+            return speeds[k][1]
+
+        for k in range(0, 100):  # 1 s running with the robot on the reference
+            step_to(k)
+        running = speeds[99][1]
+        assert running > 1.0  # the default ellipse at full speed
+        stop = call(probe, Trigger, '/stop', Trigger.Request())
+        assert stop.success and 'stop service' in stop.message
+        for k in range(100, 200):
+            step_to(k)
+        held = [speeds[k][1] for k in range(100, 200)]
+        assert held[-1] == 0.0 and speeds[199][0] == speeds[190][0]  # standing
+        # slowed within the ramp: the rate falls 0.01 / 0.5 a step, so v by at most
+        # about v x 0.02 plus the plan's own change along the curve
+        assert max(abs(b - a) for a, b in zip(held, held[1:])) < 0.03 * running + 0.05
+        assert call(probe, Trigger, '/start', Trigger.Request()).success
+        for k in range(200, 300):
+            step_to(k)
+        assert speeds[299][1] > 1.0  # running again after the ramp
+        for k in range(300, 450):  # the robot goes silent: odometry lost after 0.5 s
+            step_to(k, robot_reports=False)
+        assert speeds[449][1] == 0.0 and speeds[449][0] == speeds[440][0]
+        assert node.stop() == 0

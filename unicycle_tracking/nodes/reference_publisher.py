@@ -17,6 +17,16 @@ activated again, the reference continues from where it stopped); cleanup
 forgets it; shutdown ends the process. With ``autostart`` (default) it
 configures and activates itself.
 
+Start and stop on command: the ``start`` and ``stop`` services
+(std_srvs/Trigger) run and hold the reference, which slows to a stand (or
+speeds up) over ``pause_ramp`` seconds where it is, by a time-scaling of the
+reference (:mod:`unicycle_tracking.core.time_scaling`): the path stays the
+same, driven slower. Pause instead of sprint: with ``max_lag`` the same
+happens while the robot's ``odom`` is further than ``max_lag`` from the
+reference or older than ``odom_timeout``, so a robot that fell behind is
+never asked to catch up at full speed. (Lifecycle deactivate is the other
+way to stop: the reference is then not published at all.)
+
 With ``start_at_robot`` the node, once active, first waits for one ``odom``
 message (sensor-data QoS: best-effort and reliable drivers alike) and moves
 the whole curve rigidly so that it starts at the robot's pose (for a real
@@ -44,6 +54,7 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_srvs.srv import Trigger
 
 from unicycle_tracking.core import validation
 from unicycle_tracking.core.path_timing import load_waypoints, MotionLimits, replan_from
@@ -51,7 +62,8 @@ from unicycle_tracking.core.plausibility import MAX_POSITION
 from unicycle_tracking.core.reference_grid import SampleGrid
 from unicycle_tracking.core.references import (
     anchored_at, make_reference, PAPER_ANGULAR_FREQUENCY, PAPER_SEMI_AXES, REFERENCES)
-from unicycle_tracking.core.se2 import Pose
+from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.time_scaling import TimeScaling
 from unicycle_tracking.core.timed_poses import load_timed_poses
 from unicycle_tracking.ros.conversions import (
     BadMessage, odometry_msg, pose_stamped_msg, read_odometry, read_path, to_nanoseconds,
@@ -110,6 +122,16 @@ SPECS = (
                   '(s): a reference is a plan, known ahead; the controller then always has the '
                   'exact sample at its odometry stamp and the one after (discrete feed-forward)',
                   validation.bounded(0.0, 10.0)),
+    ParameterSpec('max_lag', math.nan, 'pause instead of sprint: when the robot is further '
+                  'than this (m) from the reference, or its odom is older than odom_timeout, '
+                  "the reference's time slows to a hold and runs on once the robot is within "
+                  'half of it; NaN = off (odom is then not needed)',
+                  validation.optional_bounded(1e3)),
+    ParameterSpec('odom_timeout', 0.5, 'with max_lag: odometry older than this (s, node clock) '
+                  'holds the reference', validation.bounded(0.0, 10.0, low_open=True)),
+    ParameterSpec('pause_ramp', 1.0, 'seconds over which the reference slows from full speed to '
+                  'a hold (start/stop services, max_lag), and speeds up again',
+                  validation.bounded(0.0, 60.0, low_open=True)),
     WAIT_FOR_SUBSCRIBERS,
 )
 CONFIGURED = tuple(spec for spec in SPECS if spec is not AUTOSTART)
@@ -152,6 +174,9 @@ class ReferencePublisher(ManagedLifecycleNode):
                                MAX_CATCH_UP_NS,
                                None if p['start_time'] < 0.0 else round(p['start_time'] * 1e9))
         self.waiting_for_robot = p['start_at_robot']
+        self.scaling = TimeScaling(p['pause_ramp'])
+        self.watching_lag = not math.isnan(p['max_lag'])
+        self.last_odometry_ns: int | None = None
         self.publisher = self.create_publisher(Odometry, 'reference', 10)
         self.subscribers = SubscriberWait(self.publisher, p['wait_for_subscribers'])
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
@@ -161,9 +186,11 @@ class ReferencePublisher(ManagedLifecycleNode):
                          self.create_timer(1.0 / p['rate_hz'], self.publish_due),
                          self.create_timer(RESEND_AFTER, self.resend_if_quiet,
                                            clock=Clock(clock_type=ClockType.STEADY_TIME))]
-        if self.waiting_for_robot:
+        if self.waiting_for_robot or self.watching_lag:
             self.entities.append(self.create_subscription(
-                Odometry, 'odom', self.on_first_odometry, ODOMETRY_QOS))
+                Odometry, 'odom', self.on_odometry, ODOMETRY_QOS))
+        self.entities += [self.create_service(Trigger, 'start', self.on_start),
+                          self.create_service(Trigger, 'stop', self.on_stop)]
         if p['trajectory'] == 'path':
             self.entities.append(self.create_subscription(Path, 'plan', self.on_plan, 10))
         self.last_publication = -math.inf
@@ -193,19 +220,66 @@ class ReferencePublisher(ManagedLifecycleNode):
         return super().on_shutdown(state)
 
     # --- input ------------------------------------------------------------
-    def on_first_odometry(self, msg: Odometry) -> None:
-        """Anchor the curve at the robot's first pose after activation (start_at_robot)."""
-        if not (self.waiting_for_robot and self.active):
+    def on_odometry(self, msg: Odometry) -> None:
+        """Anchor the curve at the robot (start_at_robot); hold it while the robot lags."""
+        if not self.active:
             return
         try:
             _, pose, _ = read_odometry(msg, self.params['frame_id'], None)
         except BadMessage as error:
             self.get_logger().error(f'dropped odometry: {error}', throttle_duration_sec=2.0)
             return
-        self.reference = anchored_at(self.reference, pose)
-        self.grid.start_ns = to_nanoseconds(msg.header.stamp)
-        self.waiting_for_robot = False
-        self.get_logger().info(f'reference starts at the robot: {pose}')
+        stamp_ns = to_nanoseconds(msg.header.stamp)
+        if self.waiting_for_robot:
+            self.reference = anchored_at(self.reference, pose)
+            self.grid.start_ns = stamp_ns
+            self.waiting_for_robot = False
+            self.get_logger().info(f'reference starts at the robot: {pose}')
+        if not self.watching_lag:
+            return
+        self.last_odometry_ns = stamp_ns
+        if self.reference is None or self.grid.start_ns is None:
+            return
+        tau, _ = self.scaling.at(self.grid.time_of(stamp_ns))
+        want = self.reference.pose(tau)
+        lag = math.hypot(pose.x - want.x, pose.y - want.y)
+        if lag > self.params['max_lag']:
+            if 'robot behind' not in self.scaling.holds:
+                self.get_logger().warn(f'robot {lag:.2f} m behind the reference: holding it')
+            self.scaling.hold('robot behind')
+        elif lag < 0.5 * self.params['max_lag']:
+            self.scaling.release('robot behind')
+
+    def watch_odometry(self, now_ns: int) -> None:
+        """With max_lag: hold the reference while the odometry is missing or old."""
+        timeout_ns = self.params['odom_timeout'] * 1e9
+        if self.last_odometry_ns is None or now_ns - self.last_odometry_ns > timeout_ns:
+            self.scaling.hold('odometry lost')
+        else:
+            self.scaling.release('odometry lost')
+
+    def on_start(self, request: Trigger.Request, response: Trigger.Response
+                 ) -> Trigger.Response:
+        """Trigger start: the reference runs (speeding up over pause_ramp)."""
+        return self._trigger(response, release=True)
+
+    def on_stop(self, request: Trigger.Request, response: Trigger.Response
+                ) -> Trigger.Response:
+        """Trigger stop: the reference slows to a hold over pause_ramp, where it is."""
+        return self._trigger(response, release=False)
+
+    def _trigger(self, response: Trigger.Response, release: bool) -> Trigger.Response:
+        if not self.active:
+            response.success, response.message = False, 'inactive: activate the node first'
+            return response
+        if release:
+            self.scaling.release('stop service')
+        else:
+            self.scaling.hold('stop service')
+        response.success = True
+        response.message = ('running' if not self.scaling.holds else
+                            'holding: ' + ', '.join(sorted(self.scaling.holds)))
+        return response
 
     def on_plan(self, msg: Path) -> None:
         """
@@ -224,13 +298,15 @@ class ReferencePublisher(ManagedLifecycleNode):
             if self.reference is None or self.grid.next_ns is None:
                 self.reference = waypoints.timed(self.limits, tolerance)
                 self.grid.start_ns = None  # t = 0 at the next publication
+                self.scaling.restart()
             else:
                 switch_ns = self.grid.next_ns
-                t = self.grid.time_of(switch_ns)
+                tau, rate = self.scaling.at(self.grid.time_of(switch_ns))
                 self.reference = replan_from(
-                    self.reference.pose(t), self.reference.control_input(t).v,
+                    self.reference.pose(tau), rate * self.reference.control_input(tau).v,
                     waypoints.points, self.limits, waypoints.end_heading, tolerance)
                 self.grid.start_ns = switch_ns
+                self.scaling.restart(rate=1.0)  # the braking piece starts at the speed sent
         except (BadMessage, ValueError) as error:
             self.get_logger().error(f'dropped plan: {error}', throttle_duration_sec=2.0)
             return
@@ -245,6 +321,8 @@ class ReferencePublisher(ManagedLifecycleNode):
                 or not self.subscribers.check()):
             return False
         now_ns = self.get_clock().now().nanoseconds
+        if self.watching_lag:
+            self.watch_odometry(now_ns)
         stamps = self.grid.due(now_ns)
         if not self.path_published:
             self.publish_path(now_ns)
@@ -255,12 +333,12 @@ class ReferencePublisher(ManagedLifecycleNode):
     def publish_at(self, stamp_ns: int) -> None:
         """Publish the reference sample stamped ``stamp_ns``."""
         self.last_publication = time.monotonic()
-        t = self.grid.time_of(stamp_ns)
-        pose = self.reference.pose(t)
+        tau, rate = self.scaling.at(self.grid.time_of(stamp_ns))
+        pose, u = self.reference.pose(tau), self.reference.control_input(tau)
         self.publisher.publish(odometry_msg(
             stamp_ns, self.params['frame_id'], self.params['child_frame_id'],
             Pose(float(pose.x), float(pose.y), float(pose.theta)),
-            self.reference.control_input(t)))
+            UnicycleInput(rate * float(u.omega), rate * float(u.v))))
 
     def resend_if_quiet(self) -> None:
         """Re-send the samples from now to now + lookahead while the clock stands still."""

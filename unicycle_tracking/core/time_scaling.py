@@ -1,0 +1,82 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+Pause instead of sprint: a time-scaling of the reference, without ROS.
+
+The reference publisher describes X_d(tau), where the reference's own time
+tau advances at a rate s in [0, 1] per second of its clock t:
+
+    dtau/dt = s(t),   X_r(t) = X_d(tau(t)),   u_r(t) = s(t) u_d(tau(t)).
+
+X_r is the same path as X_d, driven slower, so it is still a unicycle motion
+(paper eq. (desired_trajectory_dynamics) with u_r = s u_d). s moves towards a
+target -- 1 to run, 0 to hold -- by at most 1 / ``ramp`` per second, so the
+reference slows to a stand and speeds up again gradually (its acceleration
+is s' v_d + s^2 dv_d/dtau: at most v_max / ramp more than the plan's). A
+robot that lost its odometry or fell behind is then never asked to catch up
+at full speed: the reference waits for it.
+
+Decisions take effect from the first stamp not yet computed (samples
+published ahead stay valid); a stamp computed before returns the same tau
+and s again (re-sent samples agree). Stamps are the publisher's grid:
+non-decreasing clock times in seconds from the reference's start.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+
+REMEMBERED = 4096  # stamps kept for re-sending (far more than a lookahead's worth)
+
+
+class TimeScaling:
+    """tau(t) and s(t) of one reference, held or run by its callers."""
+
+    def __init__(self, ramp: float = 1.0) -> None:
+        if not ramp > 0.0:
+            raise ValueError(f'ramp: got {ramp!r}, allowed: a number > 0 (s)')
+        self.ramp = ramp
+        self.holds: set[str] = set()  # reasons to hold; running when empty
+        self._computed: OrderedDict[float, tuple[float, float]] = OrderedDict()
+        self._rate = 1.0
+        self.restart()
+
+    @property
+    def target(self) -> float:
+        """Return the rate s moves towards: 0 while any hold is set, else 1."""
+        return 0.0 if self.holds else 1.0
+
+    def hold(self, reason: str) -> None:
+        """Slow the reference to a stand for ``reason`` (until :meth:`release`)."""
+        self.holds.add(reason)
+
+    def release(self, reason: str) -> None:
+        """Drop ``reason``; the reference runs again once no reason is left."""
+        self.holds.discard(reason)
+
+    def restart(self, rate: float | None = None) -> None:
+        """Start a new reference: tau = 0 at t = 0, keeping the rate unless given."""
+        self._t, self._tau = 0.0, 0.0
+        self._rate = self._rate if rate is None else rate
+        self._computed.clear()
+        self._computed[0.0] = (0.0, self._rate)
+
+    def at(self, t: float) -> tuple[float, float]:
+        """Return (tau, s) at clock time t (s since the reference's start)."""
+        if t in self._computed:
+            return self._computed[t]
+        if t < self._t:  # before every remembered stamp (the clock went back): the oldest
+            return self._computed[next(iter(self._computed))]
+        dt = t - self._t
+        change = self.target - self._rate
+        ramp_time = min(dt, abs(change) * self.ramp)
+        slope = (1.0 if change > 0 else -1.0) / self.ramp
+        # s is linear during the ramp, then constant: integrate it exactly
+        end_rate = self._rate + slope * ramp_time if ramp_time > 0.0 else self._rate
+        self._tau += (0.5 * (self._rate + end_rate) * ramp_time
+                      + end_rate * (dt - ramp_time))
+        self._t, self._rate = t, (self.target if ramp_time < dt else end_rate)
+        self._computed[t] = (self._tau, self._rate)
+        if len(self._computed) > REMEMBERED:
+            self._computed.popitem(last=False)
+        return self._tau, self._rate
