@@ -24,6 +24,7 @@ from unicycle_tracking.core import se2
 from unicycle_tracking.core.reference_buffer import ReferenceBuffer, ReferenceSample
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
 from unicycle_tracking.core.simulation import Trajectory
+from unicycle_tracking.core.timed_poses import TimedPoses
 
 
 def _sample(msg: object) -> tuple[int, ReferenceSample]:
@@ -67,3 +68,19 @@ def trajectory_from_bag(path: Path, odom_topic: str = '/odom',
     applied = [s.control_input for _, s in odometry[1:]]
     command = UnicycleInput(np.array([u.omega for u in applied]), np.array([u.v for u in applied]))
     return Trajectory(t - t[0], state, reference, command)
+
+
+def timed_poses_from_bag(path: Path, topic: str = '/odom') -> TimedPoses:
+    """
+    Return a recorded run's poses on ``topic`` as timed poses, t = 0 at its first stamp.
+
+    The robot's odometry (or a recorded reference) becomes a reference to
+    retrace; like a file of timed poses it must be a unicycle motion. BagError
+    (one line) if the bag, the topic or the motion is unusable.
+    """
+    samples = _unique_by_stamp(read_topics(path, [topic])[topic])
+    rows = [(s.t, s.pose.x, s.pose.y, s.pose.theta) for _, s in samples]
+    try:
+        return TimedPoses.from_rows(rows)
+    except ValueError as error:
+        raise BagError(f'bag {path}, topic {topic}: {error}') from None

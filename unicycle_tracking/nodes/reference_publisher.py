@@ -56,6 +56,8 @@ from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
+from unicycle_tracking.bag.errors import BagError
+from unicycle_tracking.bag.trajectory import timed_poses_from_bag
 from unicycle_tracking.core import validation
 from unicycle_tracking.core.path_timing import load_waypoints, MotionLimits, replan_from
 from unicycle_tracking.core.plausibility import MAX_POSITION
@@ -75,7 +77,7 @@ from unicycle_tracking.ros.parameters import (
 from unicycle_tracking.ros.runner import AUTOSTART, ManagedLifecycleNode, run
 
 PATH_SAMPLES = 400
-FILE_TRAJECTORIES = ('file', 'waypoints')
+FILE_TRAJECTORIES = ('file', 'waypoints', 'bag')
 RESEND_AFTER = 0.1  # s of wall time without a publication
 MAX_CATCH_UP_NS = 1_000_000_000  # a longer gap restarts the grid instead of a burst
 LOOKAHEAD = 0.1  # s: ten steps of a 100 Hz loop
@@ -84,14 +86,18 @@ SPECS = (
     AUTOSTART,
     ParameterSpec('trajectory', 'ellipse', 'shape of the reference curve; file: the timed poses '
                   'of trajectory_file; waypoints: the x,y[,theta] points of trajectory_file; '
-                  'path: each nav_msgs/Path on plan (waypoints and path are driven straight '
+                  'bag: a recorded run in trajectory_file; path: each nav_msgs/Path on plan (waypoints and path are driven straight '
                   'with turns in place, under path_limits)',
                   validation.one_of((*REFERENCES, *FILE_TRAJECTORIES, 'path'))),
     ParameterSpec('trajectory_file', '', 'with trajectory file: a CSV (t,x,y,theta) or YAML file '
                   'of timed poses of a unicycle motion (t = 0 is its first row); with waypoints: '
                   'a CSV (x,y or x,y,theta) or YAML file of points (the first and last theta '
-                  'are the start and end headings); after its end the reference stands still',
+                  'are the start and end headings); with bag: a recorded bag directory whose '
+                  'bag_topic is retraced, re-timed to start now (with start_at_robot: moved to '
+                  'the robot); after its end the reference stands still',
                   validation.optional_text),
+    ParameterSpec('bag_topic', '/odom', 'with trajectory bag: the recorded topic '
+                  '(nav_msgs/Odometry) whose poses are retraced', validation.text),
     ParameterSpec('path_limits', [0.5, 0.5, 1.0, 1.0], 'limits of a waypoints or path '
                   'reference: [v (m/s), dv/dt (m/s^2), Omega (rad/s), dOmega/dt (rad/s^2)]',
                   validation.bounded_array(4, 0.0, 100.0, low_open=True)),
@@ -158,9 +164,13 @@ class ReferencePublisher(ManagedLifecycleNode):
         if p['trajectory'] in FILE_TRAJECTORIES:
             try:
                 file = pathlib.Path(p['trajectory_file'])
-                self.reference = (load_timed_poses(file) if p['trajectory'] == 'file' else
-                                  load_waypoints(file).timed(self.limits, p['path_tolerance']))
-            except ValueError as error:
+                if p['trajectory'] == 'file':
+                    self.reference = load_timed_poses(file)
+                elif p['trajectory'] == 'bag':
+                    self.reference = timed_poses_from_bag(file, p['bag_topic'])
+                else:
+                    self.reference = load_waypoints(file).timed(self.limits, p['path_tolerance'])
+            except (ValueError, BagError) as error:
                 raise ParameterError(f"parameter 'trajectory_file': {error}") from None
         elif p['trajectory'] != 'path':
             try:
