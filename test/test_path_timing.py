@@ -117,23 +117,14 @@ def _track(name, reference, initial, limits, dt=0.01):
     """Offline closed loop as the node runs it (discrete feed-forward, following origin)."""
     from unicycle_tracking.core.controllers import make_controller
     from unicycle_tracking.core.error_origin import FollowingOrigin
-    from unicycle_tracking.core.reference_buffer import ReferenceSample
-    from unicycle_tracking.core.tracking import Status, TrackingLoop
+    from unicycle_tracking.core.simulation import run_node_loop
+    from unicycle_tracking.core.tracking import TrackingLoop
+    from unicycle_tracking.core.unicycle_model import UnicycleModel
     loop = TrackingLoop(make_controller(name), 'discrete', limits, origin=FollowingOrigin())
-    state, t, errors, commands = initial, [], [], []
-    for k in range(int((reference.period + 2.0) / dt)):
-        now = k * dt
-        for stamp in (now, now + dt):
-            loop.add_reference(ReferenceSample(stamp, reference.pose(stamp),
-                                               reference.control_input(stamp)))
-        out = loop.step(now, state)
-        assert out.status is Status.OK
-        commands.append(out.command)
-        state = se2.plus(state, (dt * out.command.omega, dt * out.command.v, 0.0))
-        want = reference.pose(now + dt)
-        t.append(now + dt)
-        errors.append(math.hypot(state.x - want.x, state.y - want.y))
-    return np.array(t), np.array(errors), np.array(commands)
+    run = run_node_loop(loop, UnicycleModel(initial, cmd_timeout=1.0), reference,
+                        reference.period + 2.0, dt)
+    errors = np.hypot(run.state.x - run.reference.x, run.state.y - run.reference.y)
+    return run.t, errors, np.column_stack(run.command)
 
 
 # The base's limits (the issue's: v <= 0.5 m/s, |dv/dt| <= 0.5 m/s^2, Omega <= 1 rad/s);

@@ -7,7 +7,9 @@ Offline reproduction of the paper's Section 6, without ROS.
 controller and writes ``DIR/<origin>.png`` (the four panels) and
 ``DIR/metrics.md`` / ``DIR/metrics.csv``, and ``DIR/rate_map.png``: the
 spatial law's linearised decay rate for every error origin on a grid
-around the paper's ellipse (the paper's open question, issue 12). With
+around the paper's ellipse (the paper's open question, issue 12), and
+``DIR/planner_path.png``: a planner-style path driven with turns in place
+(issue 9). With
 ``--robustness`` it runs the robustness study instead
 (:mod:`unicycle_tracking.core.robustness`: every controller on the real-robot
 ellipse, on bases with each impairment alone and all of them, judged on the
@@ -30,7 +32,13 @@ from unicycle_tracking.core.feedforward import FEEDFORWARD_MODES
 from unicycle_tracking.core.paper import PAPER_CASES, PAPER_DURATION, PAPER_RATE_HZ
 from unicycle_tracking.core.plotting import four_panel_figure, rate_map_figure
 from unicycle_tracking.core.report import write_tables
-from unicycle_tracking.core.simulation import simulate
+from unicycle_tracking.core.error_origin import FollowingOrigin
+from unicycle_tracking.core.limits import CommandLimits
+from unicycle_tracking.core.path_timing import MotionLimits, time_path
+from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.simulation import run_node_loop, simulate, Trajectory
+from unicycle_tracking.core.tracking import TrackingLoop
+from unicycle_tracking.core.unicycle_model import UnicycleModel
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -72,7 +80,32 @@ def main(argv: Sequence[str] | None = None) -> int:
     md_path, _ = write_tables(rows, args.output / 'metrics')
     print(md_path.read_text(), end='')
     print(f'wrote {write_rate_map(args.output / "rate_map.png")}')
+    print(f'wrote {write_planner_path(args.output / "planner_path.png", args.controllers)}')
     return 0
+
+
+PLANNER_PATH = ((0.0, 0.0), (6.0, 0.0), (6.0, 4.0), (0.0, 4.0), (0.0, 0.0))
+
+
+def write_planner_path(path: Path, controllers: Sequence[str]) -> Path:
+    """
+    Track a planner-style path (20 m, 90 degree corners) as the node does, from 2 cm off.
+
+    The path is timed at 80 % of a base's limits (core.path_timing) and the
+    controller commands within them (v 0.5 m/s, dv/dt 0.5 m/s^2, Omega 1
+    rad/s, dOmega/dt 2 rad/s^2), issue 9's measured case.
+    """
+    reference = time_path(PLANNER_PATH, MotionLimits(0.4, 0.4, 0.8, 0.8), start_heading=0.0)
+    limits = CommandLimits(1.0, 0.5, 2.0, 0.5, 0.5)
+    runs = {}
+    for name in controllers:
+        loop = TrackingLoop(make_controller(name), 'discrete', limits, origin=FollowingOrigin())
+        model = UnicycleModel(Pose(0.0, 0.02, 0.02), cmd_timeout=1.0)
+        run = run_node_loop(loop, model, reference, reference.period + 2.0, 0.01)
+        runs[name] = Trajectory(run.t, run.state, run.reference,
+                                UnicycleInput(run.command.omega[:-1], run.command.v[:-1]))
+    return four_panel_figure(runs, 'Planner-style path, turns in place, from 2 cm off '
+                             '(offline, as the node runs)', path)
 
 
 def write_rate_map(path: Path, half_width: float = 8.0, cells: int = 33) -> Path:

@@ -27,9 +27,9 @@ from unicycle_tracking.core.controllers import make_controller
 from unicycle_tracking.core.error_origin import FollowingOrigin
 from unicycle_tracking.core.errors import heading_error, position_error
 from unicycle_tracking.core.limits import CommandLimits
-from unicycle_tracking.core.reference_buffer import ReferenceSample
 from unicycle_tracking.core.references import CurveReference, Ellipse
-from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.se2 import Pose
+from unicycle_tracking.core.simulation import run_node_loop
 from unicycle_tracking.core.tracking import TrackingLoop
 from unicycle_tracking.core.unicycle_model import Impairments, UnicycleModel
 
@@ -94,22 +94,8 @@ def run(controller: str, base: Base, reference: CurveReference | None = None,
                           impairments=base.impairments)
     loop = TrackingLoop(make_controller(controller), 'discrete', REAL_ROBOT_LIMITS,
                         origin=FollowingOrigin())
-    steps = int(round(duration / dt))
-    t = np.arange(steps + 1) * dt
-    truth, commands = [], []
-    for k in range(steps + 1):
-        for when in (t[k], t[k] + dt):  # the sample at the stamp and the next (lookahead)
-            pose, u = reference.pose(when), reference.control_input(when)
-            loop.add_reference(ReferenceSample(float(when), Pose(*map(float, pose)),
-                                               UnicycleInput(float(u.omega), float(u.v))))
-        truth.append(model.pose)
-        command = loop.step(float(t[k]), model.measured_pose()).command
-        commands.append(command)
-        model.set_command(command, float(t[k]))
-        model.step(float(t[k]), dt)
-    state = Pose(*(np.array(f) for f in zip(*truth)))
-    want = reference.pose(t)
-    applied = UnicycleInput(*(np.array(f) for f in zip(*commands)))
+    run = run_node_loop(loop, model, reference, duration, dt)
+    t, state, want, applied = run.t, run.state, run.reference, run.command
     metrics = tracking_metrics(t, state, want, applied)
     last = t >= duration - steady
     pos = position_error(state, want, np)[last]

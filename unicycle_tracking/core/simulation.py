@@ -10,6 +10,11 @@ One loop serves both paths. Given a scalar initial pose it runs on Python
 floats with ``math`` (the path a node takes once per message); given arrays
 of N initial poses it runs all N at once with ``numpy`` -- a loop over time
 steps, never over runs.
+
+:func:`run_node_loop` runs what the controller node runs instead -- its
+:class:`TrackingLoop` (limits, feed-forward, error origin) -- against a
+:class:`UnicycleModel` base (impairments, limits, noise), offline: the
+robustness study and the path tests judge the node's behaviour with it.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ import numpy as np
 from unicycle_tracking.core import se2
 from unicycle_tracking.core.controllers.base import Controller
 from unicycle_tracking.core.feedforward import reference_input
+from unicycle_tracking.core.reference_buffer import ReferenceSample
 from unicycle_tracking.core.references import CurveReference
 from unicycle_tracking.core.se2 import FloatArray, Pose, UnicycleInput
 
@@ -79,3 +85,31 @@ def simulate(controller: Controller, reference: CurveReference, initial_pose: Po
             row += 1
     return Trajectory(t[kept], Pose(*np.moveaxis(states, 1, 0)),
                       Pose(*(f[kept] for f in ref)), UnicycleInput(*np.moveaxis(commands, 1, 0)))
+
+
+def run_node_loop(loop: Any, model: Any, reference: Any, duration: float,
+                  dt: float) -> Trajectory:
+    """
+    Run a TrackingLoop on a UnicycleModel for ``duration``; judge on the truth.
+
+    Each step the loop gets the reference samples at t and t + dt (a
+    publisher one step ahead, as ``lookahead`` gives it) and the model's
+    measured pose; the model holds the command for dt. The trajectory's
+    state is the model's true pose, its command the loop's output at each
+    of the K + 1 instants.
+    """
+    steps = int(round(duration / dt))
+    t = np.arange(steps + 1) * dt
+    truth, commands = [], []
+    for k in range(steps + 1):
+        for when in (float(t[k]), float(t[k] + dt)):
+            pose, u = reference.pose(when), reference.control_input(when)
+            loop.add_reference(ReferenceSample(when, Pose(*map(float, pose)),
+                                               UnicycleInput(float(u.omega), float(u.v))))
+        truth.append(model.pose)
+        command = loop.step(float(t[k]), model.measured_pose()).command
+        commands.append(command)
+        model.set_command(command, float(t[k]))
+        model.step(float(t[k]), dt)
+    return Trajectory(t, Pose(*(np.array(f) for f in zip(*truth))), reference.pose(t),
+                      UnicycleInput(*(np.array(f) for f in zip(*commands))))
