@@ -28,13 +28,13 @@ import numpy as np
 from unicycle_tracking.core import robustness
 from unicycle_tracking.core.analysis import floquet_decay_rates, tracking_metrics
 from unicycle_tracking.core.controllers import CONTROLLERS, make_controller
+from unicycle_tracking.core.error_origin import FollowingOrigin
 from unicycle_tracking.core.feedforward import FEEDFORWARD_MODES
+from unicycle_tracking.core.limits import CommandLimits
 from unicycle_tracking.core.paper import PAPER_CASES, PAPER_DURATION, PAPER_RATE_HZ
+from unicycle_tracking.core.path_timing import MotionLimits, time_path
 from unicycle_tracking.core.plotting import four_panel_figure, rate_map_figure
 from unicycle_tracking.core.report import write_tables
-from unicycle_tracking.core.error_origin import FollowingOrigin
-from unicycle_tracking.core.limits import CommandLimits
-from unicycle_tracking.core.path_timing import MotionLimits, time_path
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
 from unicycle_tracking.core.simulation import run_node_loop, simulate, Trajectory
 from unicycle_tracking.core.tracking import TrackingLoop

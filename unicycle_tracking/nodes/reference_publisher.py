@@ -86,8 +86,9 @@ SPECS = (
     AUTOSTART,
     ParameterSpec('trajectory', 'ellipse', 'shape of the reference curve; file: the timed poses '
                   'of trajectory_file; waypoints: the x,y[,theta] points of trajectory_file; '
-                  'bag: a recorded run in trajectory_file; path: each nav_msgs/Path on plan (waypoints and path are driven straight '
-                  'with turns in place, under path_limits)',
+                  'bag: a recorded run in trajectory_file; path: each nav_msgs/Path on plan '
+                  '(waypoints and path are driven straight with turns in place, under '
+                  'path_limits)',
                   validation.one_of((*REFERENCES, *FILE_TRAJECTORIES, 'path'))),
     ParameterSpec('trajectory_file', '', 'with trajectory file: a CSV (t,x,y,theta) or YAML file '
                   'of timed poses of a unicycle motion (t = 0 is its first row); with waypoints: '
