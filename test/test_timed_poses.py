@@ -95,3 +95,31 @@ def test_a_robot_tracks_a_file_of_timed_poses_in_lockstep(tmp_path):
         ['-p', 'use_sim_time:=true', '-p', 'controller:=kanayama'], int(duration * 100))
     want = poses.pose(stamps[-1])
     assert math.hypot(ros.x[-1] - want.x, ros.y[-1] - want.y) < 0.01
+
+
+@pytest.mark.parametrize('name', ['spatial', 'kanayama', 'ramsete', 'panteley'])
+def test_every_law_retraces_a_recorded_run_within_2_cm(name):
+    """
+    A 50 Hz run's poses as timed poses, retraced by the node's loop offline from 0.22 m off.
+
+    Measured (max after 20 s): spatial 4 mm, Kanayama 0.1 mm, RAMSETE < 0.1 mm, Panteley
+    12 mm; the lockstep DDS test (test_retrace_dds.py) shows the node does the same.
+    """
+    from unicycle_tracking.core.controllers import make_controller
+    from unicycle_tracking.core.error_origin import FollowingOrigin
+    from unicycle_tracking.core.references import Ellipse
+    from unicycle_tracking.core.se2 import Pose
+    from unicycle_tracking.core.simulation import run_node_loop, simulate
+    from unicycle_tracking.core.tracking import TrackingLoop
+    from unicycle_tracking.core.unicycle_model import UnicycleModel
+    reference = Ellipse((1.0, 1.5), 0.3)
+    recorded = simulate(make_controller('kanayama'), reference,
+                        se2.plus(reference.pose(0.0), (0.3, -0.2, 0.3)), 40.0, 0.02)
+    poses = TimedPoses.from_rows(list(zip(recorded.t, *recorded.state)))
+    first = poses.pose(0.0)
+    loop = TrackingLoop(make_controller(name), 'discrete', origin=FollowingOrigin())
+    robot = UnicycleModel(Pose(first.x + 0.2, first.y - 0.1, first.theta + 0.2), 1.0)
+    run = run_node_loop(loop, robot, poses, 40.0, 0.02)
+    errors = np.hypot(run.state.x - run.reference.x, run.state.y - run.reference.y)
+    assert errors[0] == pytest.approx(math.hypot(0.2, 0.1))
+    assert np.max(errors[run.t > 20.0]) < 0.02
