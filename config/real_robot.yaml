@@ -32,5 +32,9 @@ tracking_controller:
     max_linear_acceleration: 1.0  # m/s^2; NaN (.nan) = none
     max_linear_deceleration: 2.0  # m/s^2
     max_angular_acceleration: 4.0  # rad/s^2
+    # A skid-steer base turns less than commanded: estimate and command through it
+    # (README, "A controller that copes"); base_delay = its latency + lag time constant.
+    compensate_mismatch: false
+    base_delay: 0.0  # s
     odom_timeout: 0.25  # s
     reference_timeout: 0.25  # s

@@ -85,8 +85,8 @@ def test_the_robustness_study_finds_turning_loss_the_impairment_that_matters():
     On the exact base Kanayama tracks the real-robot ellipse to micrometres
     and the spatial law to millimetres; 40 ms latency or 0.1 s lag cost them
     millimetres; a 30 % turning loss leaves 0.1 m and more of steady error for
-    both, and no run on the typical base settles: that is what a controller
-    that copes must correct (not done yet).
+    both, and no run on the typical base settles: what ``compensate_mismatch``
+    corrects (test_mismatch.py).
     """
     from unicycle_tracking.core import robustness
     bases = {name: robustness.BASES[name]

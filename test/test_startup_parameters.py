@@ -45,7 +45,7 @@ CASES = [
      "parameter 'lockstep': got True, allowed: only with publish_clock: true"),
     ('reference_publisher', None, ['trajectory:=spiral'],
      "parameter 'trajectory': got 'spiral', allowed: ellipse, circle, figure_eight, file, "
-     'waypoints, path'),
+     'waypoints, bag, path'),
     ('reference_publisher', None, ['semi_axes:=[3.0, .inf]'],
      "parameter 'semi_axes': got [3.0, inf], allowed: an array of 2 numbers in (0, 10000]"),
     ('tracking_controller', None, ['max_linear_acceleration:=0.0'],

@@ -13,7 +13,8 @@ around the paper's ellipse (the paper's open question, issue 12), and
 ``--robustness`` it runs the robustness study instead
 (:mod:`unicycle_tracking.core.robustness`: every controller on the real-robot
 ellipse, on bases with each impairment alone and all of them, judged on the
-truth) into ``DIR/robustness.md`` / ``.csv``.
+truth) into ``DIR/robustness.md`` / ``.csv``, and again with the turning and
+speed-scale estimate (``compensate_mismatch``) into ``robustness_compensated``.
 """
 
 from __future__ import annotations
@@ -61,9 +62,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.robustness:
-        md_path, _ = write_tables(robustness.study(tuple(args.controllers)),
-                                  args.output / 'robustness')
-        print(md_path.read_text(), end='')
+        for compensate, name in ((False, 'robustness'), (True, 'robustness_compensated')):
+            md_path, _ = write_tables(robustness.study(tuple(args.controllers),
+                                                       compensate=compensate),
+                                      args.output / name)
+            print(f'{name}:\n{md_path.read_text()}', end='')
         return 0
     rows = []
     for case in PAPER_CASES:

@@ -27,6 +27,7 @@ from unicycle_tracking.core.controllers import make_controller
 from unicycle_tracking.core.error_origin import FollowingOrigin
 from unicycle_tracking.core.errors import heading_error, position_error
 from unicycle_tracking.core.limits import CommandLimits
+from unicycle_tracking.core.mismatch import ScaleEstimator
 from unicycle_tracking.core.references import CurveReference, Ellipse
 from unicycle_tracking.core.se2 import Pose
 from unicycle_tracking.core.simulation import run_node_loop
@@ -83,8 +84,15 @@ def real_robot_ellipse() -> CurveReference:
 
 
 def run(controller: str, base: Base, reference: CurveReference | None = None,
-        duration: float = 40.0, steady: float = 10.0, seed: int = 0) -> Outcome:
-    """Run one controller on one base; judge it on the truth."""
+        duration: float = 40.0, steady: float = 10.0, seed: int = 0,
+        compensate: bool = False) -> Outcome:
+    """
+    Run one controller on one base; judge it on the truth.
+
+    With ``compensate`` the loop estimates the base's turning and speed scale
+    and commands through it (:mod:`core.mismatch`), told the base's delay
+    (latency + lag time constant) as a user would set ``base_delay``.
+    """
     reference = reference or real_robot_ellipse()
     dt = 1.0 / REAL_ROBOT_RATE_HZ
     start = reference.pose(0.0)
@@ -92,8 +100,10 @@ def run(controller: str, base: Base, reference: CurveReference | None = None,
                                float(start.theta) + START_OFFSET[2]), cmd_timeout=0.5,
                           limits=base.limits, noise_std=base.pose_noise, seed=seed,
                           impairments=base.impairments)
+    delay = base.impairments.latency + base.impairments.lag
     loop = TrackingLoop(make_controller(controller), 'discrete', REAL_ROBOT_LIMITS,
-                        origin=FollowingOrigin())
+                        origin=FollowingOrigin(),
+                        mismatch=ScaleEstimator(delay=delay) if compensate else None)
     run = run_node_loop(loop, model, reference, duration, dt)
     t, state, want, applied = run.t, run.state, run.reference, run.command
     metrics = tracking_metrics(t, state, want, applied)
@@ -105,12 +115,13 @@ def run(controller: str, base: Base, reference: CurveReference | None = None,
                    metrics.peak_linear_speed, metrics.peak_angular_speed)
 
 
-def study(controllers: tuple[str, ...], bases: dict[str, Base] = BASES) -> list[dict]:
+def study(controllers: tuple[str, ...], bases: dict[str, Base] = BASES,
+          compensate: bool = False) -> list[dict]:
     """Return one table row per controller x base."""
     rows = []
     for name, base in bases.items():
         for controller in controllers:
-            outcome = run(controller, base)
+            outcome = run(controller, base, compensate=compensate)
             rows.append({'base': name, 'controller': controller,
                          'settling (s)': outcome.settling_time,
                          'RMS pos (m)': outcome.rms_position, 'max pos (m)': outcome.max_position,

@@ -40,6 +40,7 @@ from unicycle_tracking.core.errors import (
     heading_error, lyapunov_pose, position_error, spatial_error_pose)
 from unicycle_tracking.core.feedforward import discrete_input_from_poses, FEEDFORWARD_MODES
 from unicycle_tracking.core.limits import CommandLimits, is_finite, limit_command, ZERO
+from unicycle_tracking.core.mismatch import ScaleEstimator
 from unicycle_tracking.core.reference_buffer import Continuity, ReferenceBuffer, ReferenceSample
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
 
@@ -78,7 +79,8 @@ class TrackingLoop:
     def __init__(self, controller: Controller, feedforward: str = 'continuous',
                  limits: CommandLimits = CommandLimits(), reference_timeout: float = 0.5,
                  continuity: Continuity = Continuity(),
-                 origin: FollowingOrigin | None = None) -> None:
+                 origin: FollowingOrigin | None = None,
+                 mismatch: ScaleEstimator | None = None) -> None:
         if feedforward not in FEEDFORWARD_MODES:
             raise ValueError(f'feedforward: got {feedforward!r}, allowed: '
                              f'{", ".join(FEEDFORWARD_MODES)}')
@@ -88,6 +90,7 @@ class TrackingLoop:
         self.reference_timeout = reference_timeout
         self.references = ReferenceBuffer(continuity=continuity)
         self.origin = origin
+        self.mismatch = mismatch  # the base's turning / speed scale, commanded through
         self._last_odometry_time: float | None = None
         self._last_step = math.nan
         self._previous = ZERO  # the last command returned: the rate limits start from it
@@ -100,6 +103,8 @@ class TrackingLoop:
         self._last_odometry_time = None
         self._last_step = math.nan
         self._previous = ZERO
+        if self.mismatch is not None:
+            self.mismatch.reset()
 
     def add_reference(self, sample: ReferenceSample) -> bool:
         """Store a reference sample; False if it is older than every stored one."""
@@ -143,8 +148,13 @@ class TrackingLoop:
         rate-limited (the base's own limiter applies); the next command
         ramps from it within the acceleration limits.
         """
+        if self.mismatch is not None and (self._last_odometry_time is None
+                                          or t > self._last_odometry_time):
+            self.mismatch.observe(t, state)
         output = self._compute(t, state)
         self._previous = output.command
+        if self.mismatch is not None:
+            self.mismatch.sent(t, output.command)
         return output
 
     def _compute(self, t: float, state: Pose) -> TrackingOutput:
@@ -172,6 +182,8 @@ class TrackingLoop:
             u_d = discrete_input_from_poses(reference.pose, references.at(t + dt).pose, dt)
             u_d = UnicycleInput(float(u_d.omega), float(u_d.v))
         wanted = self.controller.command(state, reference.pose, u_d)
+        if self.mismatch is not None:
+            wanted = self.mismatch.compensate(wanted)
         command = limit_command(wanted, self._previous, dt, self.limits)
         if not is_finite(command):
             return TrackingOutput(Status.NON_FINITE, ZERO, reference, reference_offset=offset)

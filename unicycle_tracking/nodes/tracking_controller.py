@@ -75,6 +75,7 @@ from unicycle_tracking.core.feedforward import FEEDFORWARD_MODES
 from unicycle_tracking.core.gate import CommandGate, Event, GateConfig, Notice, Publish
 from unicycle_tracking.core.health import GraphFacts, TrackingHealth
 from unicycle_tracking.core.limits import CommandLimits, from_optional, from_parameter
+from unicycle_tracking.core.mismatch import ScaleEstimator
 from unicycle_tracking.core.plausibility import MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION
 from unicycle_tracking.core.reference_buffer import Continuity
 from unicycle_tracking.core.tracking import Status, TrackingLoop, TrackingOutput
@@ -140,6 +141,17 @@ SPECS = (
                   '= none', validation.optional_bounded(MAX_ACCELERATION), live=True),
     ParameterSpec('keep_curvature', False, 'saturate by one factor on (Omega, v), keeping Omega/v '
                   '(the commanded arc), instead of clipping each', validation.boolean, live=True),
+    ParameterSpec('compensate_mismatch', False, "estimate the base's turning and speed scale "
+                  '(realised / commanded, e.g. a skid-steer base that turns less) from odometry '
+                  'and command through it; off: the law as written', validation.boolean),
+    ParameterSpec('base_delay', 0.0, 'with compensate_mismatch: how late the base acts on a '
+                  'command (s): its latency plus its lag time constant',
+                  validation.bounded(0.0, 2.0)),
+    ParameterSpec('mismatch_window', 1.0, 'with compensate_mismatch: odometry window (s) over '
+                  'which realised and commanded motion are compared',
+                  validation.bounded(0.1, 10.0)),
+    ParameterSpec('mismatch_time_constant', 3.0, 'with compensate_mismatch: time constant (s) '
+                  'of the estimate', validation.bounded(0.1, 100.0)),
     ParameterSpec('odom_timeout', 0.5, 'odometry older than this (s, wall) stops the robot',
                   validation.bounded(0.0, MAX_TIMEOUT, low_open=True), live=True),
     ParameterSpec('reference_timeout', 0.5, 'a reference sample further than this (s) from the '
@@ -190,8 +202,11 @@ def build_loop(values: dict[str, Any]) -> TrackingLoop:
     continuity = Continuity(position, heading, values['reference_timeout'])
     origin = (FollowingOrigin(values['error_origin_radius'])
               if values['error_origin_mode'] == 'follow' else None)
+    mismatch = (ScaleEstimator(values['mismatch_window'], values['mismatch_time_constant'],
+                               values['base_delay'])
+                if values['compensate_mismatch'] else None)
     return TrackingLoop(chosen, values['feedforward'], limits, values['reference_timeout'],
-                        continuity, origin)
+                        continuity, origin, mismatch)
 
 
 def gate_config(values: dict[str, Any], sim_time: bool) -> GateConfig:

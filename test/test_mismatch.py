@@ -1,0 +1,74 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""The base's turning and speed scale, estimated from odometry and commanded through."""
+
+import math
+
+import pytest
+
+from unicycle_tracking.core.mismatch import MAX_SCALE, ScaleEstimator
+from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.unicycle_model import Impairments, UnicycleModel
+
+
+def drive(estimator, model, command, seconds, dt=0.02, start=0.0):
+    """Send ``command`` through the estimator to the model; it observes the model's poses."""
+    for k in range(int(round(seconds / dt))):
+        t = start + k * dt
+        estimator.observe(t, model.measured_pose())
+        sent = estimator.compensate(command)
+        estimator.sent(t, sent)
+        model.set_command(sent, t)
+        model.step(t, dt)
+
+
+def test_a_skidding_slow_base_is_measured_and_then_does_what_was_asked():
+    base = Impairments(track_scale=1.0 / 0.7, speed_scale=0.9)
+    estimator = ScaleEstimator(window=1.0, time_constant=1.0)
+    model = UnicycleModel(Pose(0.0, 0.0, 0.0), cmd_timeout=1.0, impairments=base)
+    drive(estimator, model, UnicycleInput(0.5, 0.4), 15.0)
+    # noise-free: the window ratios are exact, and the estimate approaches them as
+    # exp(-t / time_constant); after 15 time constants less than 1e-6 is left
+    assert estimator.scale == pytest.approx((0.7, 0.9), abs=1e-6)
+    assert model.applied == pytest.approx((0.5, 0.4), abs=1e-6)  # realised = asked
+
+
+def test_with_the_base_delay_known_latency_does_not_bias_it():
+    base = Impairments(latency=0.1, track_scale=1.0 / 0.7)
+    estimator = ScaleEstimator(window=1.0, time_constant=1.0, delay=0.1)
+    model = UnicycleModel(Pose(0.0, 0.0, 0.0), cmd_timeout=1.0, impairments=base)
+    # the windows straddling the start see commands still in the pipe: a slower approach
+    drive(estimator, model, UnicycleInput(0.5, 0.4), 30.0)
+    assert estimator.scale == pytest.approx((0.7, 1.0), abs=1e-6)
+
+
+def test_an_exact_base_leaves_it_neutral_and_standing_still_teaches_nothing():
+    estimator = ScaleEstimator()
+    model = UnicycleModel(Pose(1.0, 2.0, 0.3), cmd_timeout=1.0)
+    drive(estimator, model, UnicycleInput(0.0, 0.0), 5.0)
+    assert estimator.scale == (1.0, 1.0)
+    drive(estimator, model, UnicycleInput(0.4, 0.3), 10.0, start=5.0)
+    assert estimator.scale == pytest.approx((1.0, 1.0), abs=1e-12)
+
+
+def test_the_estimate_is_bounded():
+    estimator = ScaleEstimator(time_constant=0.1)
+    # the robot was moved by hand a long way while commanded slowly
+    for k in range(100):
+        t = k * 0.02
+        estimator.observe(t, Pose(10.0 * t, 0.0, 5.0 * t))
+        estimator.sent(t, UnicycleInput(0.1, 0.1))
+    assert estimator.scale.v == MAX_SCALE
+    assert math.isfinite(estimator.scale.omega)
+
+
+def test_compensation_on_the_typical_base_meets_issue_10s_goal():
+    """RMS < 3 cm, max < 6 cm, heading < 0.05 rad for the spatial and Kanayama laws."""
+    from unicycle_tracking.core import robustness
+    for controller in ('spatial', 'kanayama'):
+        plain = robustness.run(controller, robustness.TYPICAL_BASE)
+        outcome = robustness.run(controller, robustness.TYPICAL_BASE, compensate=True)
+        assert plain.rms_position > 0.05  # what the 30 % turning loss does without it
+        assert outcome.rms_position < 0.03 and outcome.max_position < 0.06, controller
+        assert outcome.max_heading < 0.05, controller
+        assert outcome.peak_linear_speed <= 0.6 and outcome.peak_angular_speed <= 1.5
