@@ -332,3 +332,30 @@ def test_stop_and_start_services_hold_and_run_the_reference_and_a_lost_robot_hol
             step_to(k, robot_reports=False)
         assert speeds[449][1] == 0.0 and speeds[449][0] == speeds[440][0]
         assert node.stop() == 0
+
+
+@pytest.mark.parametrize('trajectory', ['ellipse', 'waypoints'])
+def test_error_origin_auto_finds_the_fastest_origin_of_a_lap_or_keeps_following(
+        trajectory, tmp_path):
+    """The controller learns the lap from reference_path; /diagnostics says what it chose."""
+    from unicycle_tracking.core.analysis import best_error_origin
+    from unicycle_tracking.core.references import Ellipse
+    points = tmp_path / 'points.csv'
+    points.write_text('0,0\n2,0\n2,1\n')
+    reference_args = (['-p', 'trajectory:=waypoints', '-p', f'trajectory_file:={points}']
+                      if trajectory == 'waypoints' else [])
+    with Probe() as probe, NodeProcess('reference_publisher', *reference_args), \
+            NodeProcess('tracking_controller', '-p', 'error_origin_mode:=auto'):
+        received = diagnostics(probe)
+        probe.wait_for(lambda: received and 'searching' not in latest_status(received)[1].get(
+            'error origin (auto)', 'searching'), 60, 'the auto origin search to finish')
+        outcome = latest_status(received)[1]['error origin (auto)']
+    if trajectory == 'waypoints':  # a path from rest to rest is no lap
+        assert outcome.startswith('keeping follow: not one closed lap')
+        return
+    (x, y), rate = best_error_origin(Ellipse())  # the analytic curve the publisher samples
+    found = [float(c) for c in outcome.split(' (')[0].split(', ')]
+    # 400 geodesic segments stand in for the curve: the same origin to the search's own
+    # resolution (its last grid spacing on the paper ellipse is about 3 mm)
+    assert math.hypot(found[0] - x, found[1] - y) < 0.01
+    assert float(outcome.split('rate ')[1].split(' ')[0]) == pytest.approx(rate, rel=1e-3)

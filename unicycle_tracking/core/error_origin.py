@@ -23,7 +23,12 @@ Modes (the ``error_origin_mode`` parameter):
   origin is fixed, so the error dynamics stay synchronous and L never rises
   (Theorem 5.1 holds for any fixed frame); a move conjugates E by a
   translation, which leaves E = I at I -- a robot on its reference sees no
-  jump in its command.
+  jump in its command;
+* ``auto`` (issue 12): ``follow`` until one lap of the reference is known
+  (its ``reference_path`` with a time on every pose), then fixed at the
+  origin that maximises the linearised decay rate for that lap and the
+  law's gains (:func:`auto_error_origin`). A reference that is not one
+  closed lap keeps ``follow``.
 """
 
 from __future__ import annotations
@@ -31,9 +36,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 
-from unicycle_tracking.core.se2 import Pose
+import numpy as np
 
-ERROR_ORIGIN_MODES = ('follow', 'fixed')
+from unicycle_tracking.core.analysis import best_error_origin
+from unicycle_tracking.core.se2 import Pose, wrap_angle
+from unicycle_tracking.core.timed_poses import TimedPoses
+
+ERROR_ORIGIN_MODES = ('follow', 'fixed', 'auto')
+CLOSURE = (0.01, 0.01)  # m, rad: a lap's last pose this close to its first closes it
 DEFAULT_RADIUS = 10.0  # m: a lap of the paper's ellipse (and of the real-robot one) stays within
 
 
@@ -54,3 +64,39 @@ class FollowingOrigin:
     def reset(self) -> None:
         """Forget the origin (time went backwards: a new reference)."""
         self.origin = None
+
+
+@dataclass
+class AutoOrigin(FollowingOrigin):
+    """The ``auto`` rule: follow until ``chosen`` is set, then that fixed origin."""
+
+    chosen: tuple[float, float] | None = None
+    outcome: str = 'searching: following meanwhile'  # what the search found, for diagnostics
+
+    def update(self, reference: Pose) -> tuple[float, float]:
+        """Return the chosen origin once there is one, else follow."""
+        return self.chosen if self.chosen is not None else super().update(reference)
+
+
+def auto_error_origin(t: np.ndarray, lap: Pose, gains: tuple[float, float] = (1.0, 1.0)
+                      ) -> tuple[tuple[float, float], float]:
+    """
+    Return the fastest error origin for one lap of a periodic reference, and its rate.
+
+    ``t`` (increasing) and ``lap`` sample one period, its last pose back at
+    its first (within ``CLOSURE``); between samples the reference is the SE(2)
+    geodesic (:class:`TimedPoses`). The search is :func:`best_error_origin`'s:
+    within 5 % of a fine grid's best on the paper's ellipse (test_error_origin).
+    ValueError (one line) when the samples are not one closed lap.
+    """
+    t = np.asarray(t, dtype=float)
+    x, y, theta = (np.asarray(f, dtype=float) for f in lap)
+    if len(t) < 8:
+        raise ValueError(f'a lap needs at least 8 timed poses, got {len(t)}')
+    gap = math.hypot(x[-1] - x[0], y[-1] - y[0])
+    turn = abs(float(wrap_angle(theta[-1] - theta[0])))
+    if gap > CLOSURE[0] or turn > CLOSURE[1]:
+        raise ValueError(f'not one closed lap: it ends {gap:.3g} m and {turn:.3g} rad from '
+                         'where it starts')
+    reference = TimedPoses.from_rows(np.column_stack((t - t[0], x, y, theta)))
+    return best_error_origin(reference, gains)

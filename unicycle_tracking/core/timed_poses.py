@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import csv
 from dataclasses import dataclass
+import functools
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -68,6 +69,11 @@ class TimedPoses:
         return poses
 
     def _twists(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self._segment_twists
+
+    @functools.cached_property
+    def _segment_twists(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return each segment's log(X_k^-1 X_{k+1}), computed once."""
         start = Pose(self.x[:-1], self.y[:-1], self.theta[:-1])
         end = Pose(self.x[1:], self.y[1:], self.theta[1:])
         return se2.minus(end, start, np)
@@ -86,9 +92,12 @@ class TimedPoses:
         """Return X_d(t) (the last pose after the end)."""
         k, s = self._segment(t)
         omega, v_x, v_y = (c[k] for c in self._twists())
-        pose = se2.plus(Pose(self.x[k], self.y[k], self.theta[k]),
-                        (s * omega, s * v_x, s * v_y), np)
-        return pose if np.ndim(t) else Pose(*(float(c) for c in pose))
+        if np.ndim(t):
+            return se2.plus(Pose(self.x[k], self.y[k], self.theta[k]),
+                            (s * omega, s * v_x, s * v_y), np)
+        s = float(s)  # one time (a node, the Floquet integration): Python floats
+        return se2.plus(Pose(float(self.x[k]), float(self.y[k]), float(self.theta[k])),
+                        (s * float(omega), s * float(v_x), s * float(v_y)))
 
     def control_input(self, t: Any) -> UnicycleInput:
         """Return u_d(t): the segment's twist over its duration (zero after the end)."""

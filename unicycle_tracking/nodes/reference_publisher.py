@@ -8,7 +8,7 @@ Topics (relative names; remap or push into a namespace with ``-r __ns:=/robot1``
 * ``reference`` (nav_msgs/Odometry): pose X_d(t) in ``frame_id``, body twist
   (v_d, 0, Omega_d) in ``child_frame_id``, stamped with the time it describes;
 * ``reference_path`` (nav_msgs/Path, transient local): one whole lap, for
-  RViz and Foxglove.
+  RViz and Foxglove, each pose stamped with its time along the lap.
 
 A managed (lifecycle) node: configure reads and checks the parameters and
 builds the curve; activate starts the reference's clock (t = 0 at the first
@@ -360,15 +360,21 @@ class ReferencePublisher(ManagedLifecycleNode):
                 self.publish_at(stamp_ns)
 
     def publish_path(self, now_ns: int) -> None:
-        """Publish one lap as a latched nav_msgs/Path."""
+        """
+        Publish one lap as a latched nav_msgs/Path, each pose stamped with its time.
+
+        Pose i is stamped now + t_i, t_i its time along the lap: the path
+        carries the reference's timing and period, which is what a
+        controller with ``error_origin_mode: auto`` needs.
+        """
         t = np.linspace(0.0, self.reference.period, PATH_SAMPLES + 1)
         poses = self.reference.pose(t)
         path = Path()
         path.header.frame_id = self.params['frame_id']
         path.header.stamp = to_stamp(now_ns)
-        path.poses = [pose_stamped_msg(Pose(x, y, theta), now_ns,
+        path.poses = [pose_stamped_msg(Pose(x, y, theta), now_ns + round(t_i * 1e9),
                                        self.params['frame_id'])
-                      for x, y, theta in zip(*(f.tolist() for f in poses))]
+                      for t_i, x, y, theta in zip(t.tolist(), *(f.tolist() for f in poses))]
         self.path_publisher.publish(path)
         self.path_published = True
 

@@ -56,6 +56,7 @@ spatial L never rises by more than 1e-8 in a step (``test_closed_loop_dds``).
 
 from __future__ import annotations
 
+import concurrent.futures
 import math
 import sys
 import time
@@ -63,14 +64,17 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped, Vector3Stamped
-from nav_msgs.msg import Odometry
+from nav_msgs.msg import Odometry, Path
+import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import TransitionCallbackReturn
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from unicycle_tracking.core import validation
 from unicycle_tracking.core.controllers import CONTROLLERS, make_controller
 from unicycle_tracking.core.controllers.base import gain_fields
-from unicycle_tracking.core.error_origin import DEFAULT_RADIUS, ERROR_ORIGIN_MODES, FollowingOrigin
+from unicycle_tracking.core.error_origin import (
+    auto_error_origin, AutoOrigin, DEFAULT_RADIUS, ERROR_ORIGIN_MODES, FollowingOrigin)
 from unicycle_tracking.core.feedforward import FEEDFORWARD_MODES
 from unicycle_tracking.core.gate import CommandGate, Event, GateConfig, Notice, Publish
 from unicycle_tracking.core.health import GraphFacts, TrackingHealth
@@ -78,10 +82,11 @@ from unicycle_tracking.core.limits import CommandLimits, from_optional, from_par
 from unicycle_tracking.core.mismatch import ScaleEstimator
 from unicycle_tracking.core.plausibility import MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION
 from unicycle_tracking.core.reference_buffer import Continuity
+from unicycle_tracking.core.se2 import Pose
 from unicycle_tracking.core.tracking import Status, TrackingLoop, TrackingOutput
 from unicycle_tracking.ros.conversions import (
-    BadMessage, pose_stamped_msg, read_odometry, read_reference, to_nanoseconds, to_stamp,
-    twist_msg, twist_stamped_msg)
+    BadMessage, pose_from_msg, pose_stamped_msg, read_odometry, read_reference, to_nanoseconds,
+    to_stamp, twist_msg, twist_stamped_msg)
 from unicycle_tracking.ros.messages import ODOMETRY_QOS
 from unicycle_tracking.ros.parameters import (
     declare_only, live_update_callback, ParameterError, ParameterSpec, read_declared)
@@ -120,7 +125,10 @@ SPECS = (
                   validation.one_of(FEEDFORWARD_MODES), live=True),
     ParameterSpec('error_origin_mode', 'follow', 'where the spatial error is computed: follow = '
                   'at the reference (its first sample, moved when it is error_origin_radius '
-                  'away); fixed = at error_origin (the paper: the odometry origin)',
+                  'away); fixed = at error_origin (the paper: the odometry origin); auto = '
+                  'follow until one lap of reference_path (timed poses) is known, then the '
+                  'origin with the fastest linearised decay for it (a reference that is not '
+                  'one closed lap keeps follow, with a warning)',
                   validation.one_of(ERROR_ORIGIN_MODES), live=True),
     ParameterSpec('error_origin', [0.0, 0.0], 'origin [x, y] (m) of the frame of the spatial '
                   'error with error_origin_mode fixed',
@@ -200,8 +208,8 @@ def build_loop(values: dict[str, Any]) -> TrackingLoop:
         keep_curvature=values['keep_curvature'])
     position, heading = values['reference_jump_tolerance']
     continuity = Continuity(position, heading, values['reference_timeout'])
-    origin = (FollowingOrigin(values['error_origin_radius'])
-              if values['error_origin_mode'] == 'follow' else None)
+    rule = {'follow': FollowingOrigin, 'auto': AutoOrigin}.get(values['error_origin_mode'])
+    origin = rule(values['error_origin_radius']) if rule is not None else None
     mismatch = (ScaleEstimator(values['mismatch_window'], values['mismatch_time_constant'],
                                values['base_delay'])
                 if values['compensate_mismatch'] else None)
@@ -258,6 +266,12 @@ class TrackingController(ManagedLifecycleNode):
                          self.create_timer(WATCHDOG_PERIOD, self.watchdog, clock=steady)]
         if values['rate_hz'] > 0.0:
             self.entities.append(self.create_timer(1.0 / values['rate_hz'], self.on_rate_timer))
+        self.origin_search: concurrent.futures.Future | None = None
+        if values['error_origin_mode'] == 'auto':
+            latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                                 reliability=ReliabilityPolicy.RELIABLE)
+            self.entities.append(self.create_subscription(Path, 'reference_path',
+                                                          self.on_reference_path, latched))
         self.get_logger().info(f"controller {values['controller']} ({loop.controller}), "
                                f"feedforward {values['feedforward']}")
 
@@ -294,7 +308,7 @@ class TrackingController(ManagedLifecycleNode):
         current.controller, current.limits = loop.controller, loop.limits
         current.feedforward, current.reference_timeout = loop.feedforward, loop.reference_timeout
         current.references.continuity = loop.references.continuity
-        if current.origin is not None and loop.origin is not None:
+        if current.origin is not None and type(loop.origin) is type(current.origin):
             current.origin.radius = loop.origin.radius  # keep the origin it follows
         else:
             current.origin = loop.origin
@@ -304,6 +318,53 @@ class TrackingController(ManagedLifecycleNode):
     def sim_time(self) -> bool:
         """Return True when the node runs on /clock (use_sim_time)."""
         return bool(self.get_parameter('use_sim_time').value)
+
+    # --- error origin: auto -------------------------------------------------
+    def on_reference_path(self, msg: Path) -> None:
+        """
+        Search the fastest error origin for the lap ``msg`` describes, off the control loop.
+
+        The search (under a second) runs in a worker thread; the loop keeps
+        the follow rule meanwhile, and the watchdog takes the result.
+        """
+        stamps = np.array([to_nanoseconds(p.header.stamp) for p in msg.poses], dtype=float)
+        try:
+            lap = Pose(*(np.array(f) for f in zip(*(
+                pose_from_msg(p.pose) for p in msg.poses)))) if msg.poses else None
+        except BadMessage as error:
+            self.keep_following(f'reference_path unusable ({error})')
+            return
+        controller = self.gate.loop.controller
+        gains = (getattr(controller, 'k_omega', 1.0), getattr(controller, 'k_v', 1.0))
+        if lap is None or np.any(np.diff(stamps) <= 0.0):
+            self.keep_following('reference_path has no time on its poses (stamps must '
+                                'increase along it)')
+            return
+        worker = concurrent.futures.ThreadPoolExecutor(max_workers=1)
+        self.origin_search = worker.submit(auto_error_origin, (stamps - stamps[0]) * 1e-9, lap,
+                                           gains)
+        worker.shutdown(wait=False)
+
+    def take_origin_search(self) -> None:
+        """Apply a finished origin search (auto): fixed from now on, or keep follow."""
+        search, self.origin_search = self.origin_search, None
+        try:
+            origin, rate = search.result()
+        except ValueError as error:
+            self.keep_following(str(error))
+            return
+        if isinstance(self.gate.loop.origin, AutoOrigin):
+            self.gate.loop.origin.chosen = origin
+            self.gate.loop.origin.outcome = (f'{origin[0]:.6g}, {origin[1]:.6g} (decay rate '
+                                             f'{rate:.4g} /s)')
+            self.get_logger().info(f'error origin auto: ({origin[0]:.3f}, {origin[1]:.3f}), '
+                                   f'linearised decay rate {rate:.3f} /s')
+
+    def keep_following(self, reason: str) -> None:
+        """Auto found no lap to optimise for: say so once, keep the follow rule."""
+        if isinstance(self.gate.loop.origin, AutoOrigin):
+            self.gate.loop.origin.outcome = f'keeping follow: {reason}'
+        self.get_logger().warn(f'error origin auto: {reason}; keeping follow')
 
     # --- input ------------------------------------------------------------
     def on_reference(self, msg: Odometry) -> None:
@@ -332,6 +393,8 @@ class TrackingController(ManagedLifecycleNode):
 
     def watchdog(self) -> None:
         """Read the graph (publishers on reference and cmd_vel), then the gate's watchdog."""
+        if self.origin_search is not None and self.origin_search.done():
+            self.take_origin_search()
         self.gate.reference_publishers = self.count_publishers(
             self.reference_subscription.topic_name)
         self.gate.cmd_vel_publishers = self.count_publishers(self.cmd_publisher.topic_name)
@@ -370,6 +433,21 @@ class TrackingController(ManagedLifecycleNode):
         metrics.vector.z = float(output.heading_error)
         self.metrics_publisher.publish(metrics)
 
+    def loop_values(self) -> dict[str, str]:
+        """Return the loop's adaptive state for /diagnostics: error origin, base scale."""
+        if self.gate is None:
+            return {}
+        loop, values = self.gate.loop, {}
+        origin = getattr(loop.controller, 'error_origin', None)
+        if origin is not None:
+            values['error origin'] = f'{origin[0]:.6g}, {origin[1]:.6g}'
+        if isinstance(loop.origin, AutoOrigin):
+            values['error origin (auto)'] = loop.origin.outcome
+        if loop.mismatch is not None:
+            values['base scale (Omega, v)'] = (f'{loop.mismatch.scale.omega:.4g}, '
+                                               f'{loop.mismatch.scale.v:.4g}')
+        return values
+
     def publish_health(self) -> None:
         """Publish /diagnostics: the health of the last period."""
         wall, gate = time.monotonic(), self.gate
@@ -385,7 +463,8 @@ class TrackingController(ManagedLifecycleNode):
             level=bytes([int(report.level)]),
             name=f'{self.get_fully_qualified_name()}: tracking',
             message=report.message, hardware_id=self.get_fully_qualified_name(),
-            values=[KeyValue(key=k, value=v) for k, v in report.values.items()])
+            values=[KeyValue(key=k, value=v) for k, v in {
+                **report.values, **self.loop_values()}.items()])
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
         self.diagnostics_publisher.publish(array)
