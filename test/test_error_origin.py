@@ -186,3 +186,29 @@ def test_the_best_origin_is_found_and_tracks_at_least_as_fast_as_the_centre():
                                            run.command).settling_time
     assert settling['best'] <= settling['centre']
     assert settling['best'] < 10.0 < 25.0 < settling['centre']
+
+
+def test_auto_converges_at_least_as_fast_as_the_centre_from_the_papers_start():
+    """
+    Issue 12: the paper's ellipse and initial error, the spatial law at three origins.
+
+    Measured (30 s at 100 Hz): the centre settles in 27.7 s (IAE 38.2), the paper's (3, 3)
+    geometry in 8.0 s (12.4), the auto origin in 7.8 s (13.2): the linear rate (0.16,
+    0.33, 0.80 /s) orders them near E = I, not from the large initial error.
+    """
+    import numpy as np
+    from unicycle_tracking.core.analysis import tracking_metrics
+    from unicycle_tracking.core.error_origin import auto_error_origin
+    from unicycle_tracking.core.paper import PAPER_CASES
+    from unicycle_tracking.core.simulation import simulate
+    case = PAPER_CASES[0]
+    t = np.linspace(0.0, case.reference.period, 401)
+    chosen, _ = auto_error_origin(t, case.reference.pose(t))
+    metrics = {}
+    for label, origin in (('centre', (0.0, 0.0)), ('auto', chosen)):
+        run = simulate(make_controller('spatial', error_origin=origin), case.reference,
+                       case.initial_pose, 30.0, 0.01)
+        metrics[label] = tracking_metrics(run.t, run.state, run.reference, run.command)
+    assert metrics['auto'].settling_time <= metrics['centre'].settling_time
+    assert metrics['auto'].iae_position <= metrics['centre'].iae_position
+    assert metrics['auto'].final_position_error <= metrics['centre'].final_position_error
