@@ -15,6 +15,9 @@ around the paper's ellipse (the paper's open question, issue 12), and
 ellipse, on bases with each impairment alone and all of them, judged on the
 truth) into ``DIR/robustness.md`` / ``.csv``, and again with the turning and
 speed-scale estimate (``compensate_mismatch``) into ``robustness_compensated``.
+With ``--reading NAME`` it reproduces one reading of the paper's Figure 6
+claim (:mod:`unicycle_tracking.core.paper_readings`) into
+``DIR/reading_<NAME>_<run>.png`` and ``DIR/reading_<NAME>.md`` / ``.csv``.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ from unicycle_tracking.core.error_origin import FollowingOrigin
 from unicycle_tracking.core.feedforward import FEEDFORWARD_MODES
 from unicycle_tracking.core.limits import CommandLimits
 from unicycle_tracking.core.paper import PAPER_CASES, PAPER_DURATION, PAPER_RATE_HZ
+from unicycle_tracking.core.paper_readings import reading, READINGS
 from unicycle_tracking.core.path_timing import MotionLimits, time_path
 from unicycle_tracking.core.plotting import four_panel_figure, rate_map_figure
 from unicycle_tracking.core.report import write_tables
@@ -56,11 +60,18 @@ def build_parser() -> argparse.ArgumentParser:
                         help='feed-forward of the reference input')
     parser.add_argument('--robustness', action='store_true',
                         help='run the robustness study (real-robot ellipse, impaired bases)')
+    parser.add_argument('--reading', choices=READINGS,
+                        help="reproduce one reading of the paper's Figure 6 claim (the (3, 3) "
+                        'ellipse converging slower) instead: the printed inputs integrated, or '
+                        'high gains at a small step')
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.reading:
+        write_reading(args.reading, args.controllers, args.output)
+        return 0
     if args.robustness:
         for compensate, name in ((False, 'robustness'), (True, 'robustness_compensated')):
             md_path, _ = write_tables(robustness.study(tuple(args.controllers),
@@ -85,6 +96,36 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f'wrote {write_rate_map(args.output / "rate_map.png")}')
     print(f'wrote {write_planner_path(args.output / "planner_path.png", args.controllers)}')
     return 0
+
+
+READING_DURATION = {'printed-inputs': 60.0, 'high-gains': 30.0}
+
+
+def write_reading(name: str, controllers: Sequence[str], output: Path) -> None:
+    """
+    Simulate a reading's runs; write a figure per run and ``reading_<name>.md`` / ``.csv``.
+
+    The spatial law gets the reading's gain (k_omega = k_v = k); the
+    body-fixed laws keep theirs (they do not depend on the centre).
+    """
+    rows = []
+    for run in reading(name):
+        runs = {}
+        for controller in controllers:
+            gains = {'k_omega': run.gain, 'k_v': run.gain} if controller == 'spatial' else {}
+            result = simulate(make_controller(controller, **gains), run.reference,
+                              run.initial_pose, READING_DURATION[name], run.dt)
+            runs[controller] = result
+            metrics = tracking_metrics(result.t, result.state, result.reference,
+                                       result.command)
+            rows.append({'run': run.label, 'controller': controller,
+                         'gain': run.gain if controller == 'spatial' else 'own', 'dt': run.dt,
+                         **metrics.as_dict()})
+        figure = four_panel_figure(runs, f'Reading {name}: {run.label}',
+                                   output / f'reading_{name}_{run.label}.png')
+        print(f'wrote {figure}')
+    md_path, _ = write_tables(rows, output / f'reading_{name}')
+    print(md_path.read_text(), end='')
 
 
 PLANNER_PATH = ((0.0, 0.0), (6.0, 0.0), (6.0, 4.0), (0.0, 4.0), (0.0, 0.0))
