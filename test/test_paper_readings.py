@@ -43,8 +43,11 @@ def test_printed_inputs_reading_makes_the_3_3_run_slower():
 
 
 def test_high_gains_reading_makes_the_3_3_run_slower_and_needs_a_small_step():
-    """Measured with k = 4: at 1 kHz (0, 0) settles in 10.7 s, (3, 3) in 12.3 s; at 100 Hz
-    (3, 3) does not converge (2.6 m left after 30 s)."""
+    """
+    Measured with k = 4: at 1 kHz (0, 0) settles in 10.7 s, (3, 3) in 12.3 s.
+
+    At 100 Hz (3, 3) does not converge (2.6 m left after 30 s).
+    """
     runs = {run.label: run for run in reading('high-gains')}
     fine = {c: spatial_metrics(runs[f'origin_{c}_dt_0.001'], 30.0) for c in ('0_0', '3_3')}
     assert fine['3_3'].settling_time > fine['0_0'].settling_time

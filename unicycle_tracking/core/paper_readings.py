@@ -44,7 +44,7 @@ INTEGRATION_STEP = 1e-4  # s: the printed inputs integrated on this grid (pose e
 
 @dataclass(frozen=True)
 class PrintedInputs:
-    """X_d(t) from Omega_d = h and v_d = sqrt(a^2 cos^2 ht + b^2 sin^2 ht), X_d(0) = (0, c + (a, 0))."""
+    """X_d(t) from Omega_d = h, v_d = sqrt((a cos ht)^2 + (b sin ht)^2), from (0, c + (a, 0))."""
 
     centre: tuple[float, float] = (0.0, 0.0)
     semi_axes: tuple[float, float] = PAPER_SEMI_AXES
