@@ -279,3 +279,23 @@ def test_bad_durations_are_refused():
                               capture_output=True, text=True, timeout=60)
         assert done.returncode == 2, bad
         assert 'argument --duration' in done.stderr.splitlines()[-1], done.stderr
+
+
+def test_a_robustness_run_over_ros_equals_the_offline_study(tmp_path):
+    """
+    Issue 10's study as a lockstep ROS run: turning loss, Kanayama, compensate_mismatch.
+
+    Without noise the simulator, controller and reference over DDS are the offline
+    study's loop step for step, so the judged figures agree to rounding.
+    """
+    import dataclasses
+
+    from unicycle_tracking.core import robustness
+    from unicycle_tracking.experiment import judge_robustness_run
+    spec = RunSpec('', 'kanayama', 20.0, 'turning loss 30 %', compensate=True)
+    bag = run_one(spec, tmp_path / 'run', lambda total: None, one_process=True)
+    ros = judge_robustness_run(bag)
+    offline = robustness.run('kanayama', robustness.BASES['turning loss 30 %'], duration=20.0,
+                             compensate=True)
+    for name, value in dataclasses.asdict(offline).items():
+        assert getattr(ros, name) == pytest.approx(value, rel=1e-6, abs=1e-9), name

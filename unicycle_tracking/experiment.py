@@ -38,6 +38,7 @@ ignored (a background job of a non-interactive shell) stays ignored.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from dataclasses import dataclass
 import math
 from pathlib import Path
@@ -52,8 +53,9 @@ from unicycle_tracking.bag.trajectory import trajectory_from_bag
 from unicycle_tracking.core.analysis import tracking_metrics
 from unicycle_tracking.core.controllers import CONTROLLERS
 from unicycle_tracking.core.paper import PAPER_CASES, PAPER_DURATION
-from unicycle_tracking.core.plotting import four_panel_figure
+from unicycle_tracking.core.plotting import four_panel_figure, robustness_figure
 from unicycle_tracking.core.report import markdown_table, write_tables
+from unicycle_tracking.core.robustness import BASES, judge
 from unicycle_tracking.processes import NodeProcess, share_file
 
 ORIGINS = {case.label.removeprefix('origin_'): case for case in PAPER_CASES}
@@ -63,6 +65,8 @@ CONTROLLER_TOPICS = ('cmd_vel=geometry_msgs/msg/TwistStamped',
 START_TIMEOUT = 30.0  # s of wall time for the recorder to come up
 SUBSCRIBERS = 2  # on odom and reference: the recorder and the controller
 MAX_DURATION = 3600.0  # simulated s per run
+ROBUSTNESS_DURATION = 40.0  # s, as the offline study (core.robustness.run)
+ROBUSTNESS_STEADY = 10.0  # s: the steady state is the last this many seconds
 INTERRUPTED_EXIT = 130  # 128 + SIGINT, what a shell reports for Ctrl-C
 
 
@@ -101,16 +105,58 @@ class StopRequest:
 
 @dataclass(frozen=True)
 class RunSpec:
-    """One configuration: ellipse origin and controller."""
+    """One configuration: a paper ellipse origin, or a robustness study base; a controller."""
 
     origin: str
     controller: str
     duration: float
+    base: str = ''  # a core.robustness base: the real-robot ellipse on it, not the paper's
+    compensate: bool = False  # with a base: compensate_mismatch on
 
     @property
     def label(self) -> str:
         """Return the run's directory name."""
+        if self.base:
+            slug = ''.join(c if c.isalnum() else '_' for c in self.base).strip('_')
+            return f'{slug}_{self.controller}' + ('_compensated' if self.compensate else '')
         return f'origin_{self.origin}_{self.controller}'
+
+
+def robustness_parameters(spec: RunSpec) -> dict:
+    """
+    Return the parameter file of a robustness run: the offline study's configuration.
+
+    The real-robot ellipse at 50 Hz in lockstep, the robot started off it by
+    the study's offset, the simulator's base from :data:`core.robustness.BASES`,
+    the controller with the real-robot speed limits and, with ``compensate``,
+    ``compensate_mismatch`` told the base's delay (latency + lag).
+    """
+    from unicycle_tracking.core import robustness
+    base = robustness.BASES[spec.base]
+    reference = robustness.real_robot_ellipse()
+    start = reference.pose(0.0)
+    offset = robustness.START_OFFSET
+    limits = robustness.REAL_ROBOT_LIMITS
+    rate = robustness.REAL_ROBOT_RATE_HZ
+    return {
+        '/**': {'ros__parameters': {'use_sim_time': True, 'controller': spec.controller,
+                                    'duration': spec.duration}},
+        'reference_publisher': {'ros__parameters': {
+            'trajectory': 'ellipse', 'semi_axes': list(reference.semi_axes),
+            'angular_frequency': reference.angular_frequency, 'rate_hz': rate,
+            'start_time': 0.0}},
+        'unicycle_simulator': {'ros__parameters': {
+            'use_sim_time': False, 'rate_hz': rate, 'publish_clock': True, 'lockstep': True,
+            'stamped_cmd_vel': True,
+            'initial_pose': [float(start.x) + offset[0], float(start.y) + offset[1],
+                             float(start.theta) + offset[2]],
+            **robustness.simulator_parameters(base)}},
+        'tracking_controller': {'ros__parameters': {
+            'stamped_cmd_vel': True, 'max_linear_speed': limits.max_linear_speed,
+            'max_angular_speed': limits.max_angular_speed,
+            'compensate_mismatch': spec.compensate,
+            'base_delay': base.impairments.latency + base.impairments.lag}},
+    }
 
 
 def clock_watcher() -> object:
@@ -175,9 +221,17 @@ def run_one(spec: RunSpec, directory: Path, report: Callable[[float], None],
         shutil.rmtree(directory)
     logs = directory / 'logs'
     bag = directory / 'bag'
-    params = str(share_file('config', f'paper_origin_{spec.origin}.yaml'))
-    duration = ['-p', f'duration:={spec.duration}']
     recording = ['-p', f'output:={bag}', '-p', f'topic_types:=[{",".join(CONTROLLER_TOPICS)}]']
+    if spec.base:
+        import yaml
+        directory.mkdir(parents=True)
+        params = str(directory / 'params.yaml')
+        Path(params).write_text(yaml.safe_dump(robustness_parameters(spec), sort_keys=False))
+        from unicycle_tracking.nodes.recorder import DEFAULT_TOPICS
+        recording += ['-p', f'topics:=[{",".join((*DEFAULT_TOPICS, "ground_truth"))}]']
+    else:
+        params = str(share_file('config', f'paper_origin_{spec.origin}.yaml'))
+    duration = ['-p', f'duration:={spec.duration}']
     # The recorder and the controller both subscribe to odom and reference:
     # their publishers start once both are matched (a graph condition), so
     # the bag has t = 0 whatever order the nodes come up in.
@@ -229,6 +283,21 @@ def run_one(spec: RunSpec, directory: Path, report: Callable[[float], None],
     return bag
 
 
+def judge_robustness_run(bag: Path) -> object:
+    """
+    Judge a robustness run from its bag as the offline study does.
+
+    Errors on ``/ground_truth`` against the reference; the peaks are those of
+    the commands sent (``/cmd_vel``), not of what the base realised.
+    """
+    from unicycle_tracking.bag.reader import read_topics
+    outcome = judge(trajectory_from_bag(bag, '/ground_truth'), ROBUSTNESS_STEADY)
+    twists = [msg.twist for _, msg in read_topics(bag, ['/cmd_vel'])['/cmd_vel']]
+    return dataclasses.replace(
+        outcome, peak_linear_speed=max((abs(t.linear.x) for t in twists), default=0.0),
+        peak_angular_speed=max((abs(t.angular.z) for t in twists), default=0.0))
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog='experiment', description=__doc__.strip().split('\n')[0],
@@ -247,8 +316,15 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--domain-id', type=domain_id, default=None,
                         help='ROS_DOMAIN_ID to run in (to watch the runs, e.g. with Foxglove); '
                         'default: a free one claimed for this invocation')
-    parser.add_argument('--duration', type=duration_seconds, default=PAPER_DURATION,
-                        help=f'simulated seconds per run, in (0, {MAX_DURATION:g}]')
+    parser.add_argument('--duration', type=duration_seconds, default=None,
+                        help=f'simulated seconds per run, in (0, {MAX_DURATION:g}] (default: '
+                        f'{PAPER_DURATION:g}, with --robustness {ROBUSTNESS_DURATION:g})')
+    parser.add_argument('--robustness', action='store_true',
+                        help="instead of the paper's runs, the robustness study as lockstep ROS "
+                        'runs: the real-robot ellipse on each simulated base, every controller '
+                        'without and with compensate_mismatch, judged on ground_truth')
+    parser.add_argument('--bases', nargs='+', default=None, choices=list(BASES),
+                        help='with --robustness: the bases (default: all)')
     return parser
 
 
@@ -278,7 +354,8 @@ def domain_id(text: str) -> int:
 def clear_previous_results(output: Path) -> None:
     """Remove what an earlier invocation wrote into ``output`` (only our own outputs)."""
     shutil.rmtree(output / 'runs', ignore_errors=True)
-    for path in [*output.glob('origin_*.png'), output / 'summary.md', output / 'summary.csv']:
+    for path in [*output.glob('origin_*.png'), output / 'summary.md', output / 'summary.csv',
+                 output / 'robustness.png']:
         path.unlink(missing_ok=True)
 
 
@@ -289,7 +366,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     clear_previous_results(args.output)
     from unicycle_tracking.ros.domain import isolate
     domain = isolate(args.domain_id)
-    specs = [RunSpec(o, c, args.duration) for o in args.origins for c in args.controllers]
+    if args.robustness:
+        args.duration = args.duration or ROBUSTNESS_DURATION
+        specs = [RunSpec('', c, args.duration, base, compensate)
+                 for base in args.bases or list(BASES) for compensate in (False, True)
+                 for c in args.controllers]
+    else:
+        args.duration = args.duration or PAPER_DURATION
+        specs = [RunSpec(o, c, args.duration) for o in args.origins for c in args.controllers]
     print(f'{len(specs)} runs, {args.duration:g} s each, ROS_DOMAIN_ID={domain} (localhost)',
           flush=True)
     watcher = clock_watcher()
@@ -313,7 +397,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                           end='', flush=True)
             try:
                 bag = run_one(spec, directory, report, stop, watcher, args.one_process)
-                run = trajectory_from_bag(bag)
+                # robustness runs are judged on the truth, the paper's on the odometry
+                run = trajectory_from_bag(bag, '/ground_truth' if spec.base else '/odom')
             except Interrupted as error:
                 interrupted = (error, spec)
                 break
@@ -322,12 +407,17 @@ def main(argv: Sequence[str] | None = None) -> int:
                 failures.append(spec.label)
                 continue
             wall = time.monotonic() - started
-            finished.setdefault(spec.origin, {})[spec.controller] = run
             four_panel_figure({spec.controller: run}, f'{spec.label} (from its bag)',
                               directory / 'figure.png')
             metrics = tracking_metrics(run.t, run.state, run.reference, run.command)
-            rows.append({'origin': spec.origin, 'controller': spec.controller,
-                         **metrics.as_dict()})
+            if spec.base:
+                rows.append({'base': spec.base, 'controller': spec.controller,
+                             'compensated': spec.compensate,
+                             **dataclasses.asdict(judge_robustness_run(bag))})
+            else:
+                finished.setdefault(spec.origin, {})[spec.controller] = run
+                rows.append({'origin': spec.origin, 'controller': spec.controller,
+                             **metrics.as_dict()})
             print(f'\r[{index}/{len(specs)}] {spec.label}: done, {run.t[-1]:g} s simulated in '
                   f'{wall:.1f} s ({run.t[-1] / wall:.1f}x real time), final position error '
                   f'{metrics.final_position_error:.4g} m', flush=True)
@@ -342,6 +432,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         md_path, csv_path = write_tables(rows, args.output / 'summary')
         print(markdown_table(rows), end='')
         print(f'tables: {md_path}, {csv_path}')
+    if rows and args.robustness:
+        print(f'figure: {robustness_figure(rows, args.output / "robustness.png")}')
     if interrupted is not None:
         error, spec = interrupted
         where = 'between runs' if spec is None else (

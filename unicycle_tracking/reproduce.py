@@ -38,7 +38,8 @@ from unicycle_tracking.core.limits import CommandLimits
 from unicycle_tracking.core.paper import PAPER_CASES, PAPER_DURATION, PAPER_RATE_HZ
 from unicycle_tracking.core.paper_readings import reading, READINGS
 from unicycle_tracking.core.path_timing import MotionLimits, time_path
-from unicycle_tracking.core.plotting import four_panel_figure, rate_map_figure
+from unicycle_tracking.core.plotting import (
+    four_panel_figure, rate_map_figure, robustness_figure)
 from unicycle_tracking.core.report import write_tables
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
 from unicycle_tracking.core.simulation import run_node_loop, simulate, Trajectory
@@ -73,11 +74,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         write_reading(args.reading, args.controllers, args.output)
         return 0
     if args.robustness:
+        bars = []
         for compensate, name in ((False, 'robustness'), (True, 'robustness_compensated')):
-            md_path, _ = write_tables(robustness.study(tuple(args.controllers),
-                                                       compensate=compensate),
-                                      args.output / name)
+            rows = robustness.study(tuple(args.controllers), compensate=compensate)
+            md_path, _ = write_tables(rows, args.output / name)
             print(f'{name}:\n{md_path.read_text()}', end='')
+            bars += [{'base': r['base'], 'controller': r['controller'],
+                      'compensated': compensate, 'rms_position': r['RMS pos (m)']}
+                     for r in rows]
+        print(f'wrote {robustness_figure(bars, args.output / "robustness.png")}')
         return 0
     rows = []
     for case in PAPER_CASES:

@@ -83,3 +83,36 @@ def rate_map_figure(reference_path: tuple[np.ndarray, np.ndarray], xs: np.ndarra
     fig.savefig(path, dpi=110, bbox_inches='tight')
     plt.close(fig)
     return path
+
+
+def robustness_figure(rows: list[dict], path: Path) -> Path:
+    """
+    Draw the robustness study: steady RMS position error per base and controller.
+
+    ``rows`` carry ``base``, ``controller``, ``compensated`` and ``rms_position``
+    (m); bars without and with the mismatch compensation side by side, on a
+    log scale, the goal of issue 10 (3 cm) marked.
+    """
+    bases = list(dict.fromkeys(r['base'] for r in rows))
+    controllers = sorted({r['controller'] for r in rows})
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.8), sharey=True)
+    width = 0.8 / len(controllers)
+    for ax, compensated in zip(axes, (False, True)):
+        for i, controller in enumerate(controllers):
+            values = [next((r['rms_position'] for r in rows if r['base'] == b
+                            and r['controller'] == controller
+                            and r['compensated'] == compensated), np.nan) for b in bases]
+            ax.bar(np.arange(len(bases)) + (i - (len(controllers) - 1) / 2) * width,
+                   np.maximum(values, 1e-7), width, label=controller)
+        ax.axhline(0.03, color='black', linestyle='--', linewidth=1, label='goal: 3 cm')
+        ax.set_yscale('log')
+        ax.set_xticks(np.arange(len(bases)), bases, rotation=30, ha='right', fontsize=8)
+        ax.set_title('with compensate_mismatch' if compensated else 'the laws as written')
+        ax.grid(True, axis='y', alpha=0.3)
+    axes[0].set_ylabel('steady-state RMS position error (m), on the truth')
+    axes[1].legend(fontsize=8)
+    fig.suptitle('Robustness on simulated bases (real-robot ellipse, 50 Hz)')
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110, bbox_inches='tight')
+    plt.close(fig)
+    return path

@@ -19,6 +19,7 @@ rad/s, 50 Hz), the robot starting off it by (0.3, -0.2, 0.3).
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
@@ -30,7 +31,7 @@ from unicycle_tracking.core.limits import CommandLimits
 from unicycle_tracking.core.mismatch import ScaleEstimator
 from unicycle_tracking.core.references import CurveReference, Ellipse
 from unicycle_tracking.core.se2 import Pose
-from unicycle_tracking.core.simulation import run_node_loop
+from unicycle_tracking.core.simulation import run_node_loop, Trajectory
 from unicycle_tracking.core.tracking import TrackingLoop
 from unicycle_tracking.core.unicycle_model import Impairments, UnicycleModel
 
@@ -104,15 +105,33 @@ def run(controller: str, base: Base, reference: CurveReference | None = None,
     loop = TrackingLoop(make_controller(controller), 'discrete', REAL_ROBOT_LIMITS,
                         origin=FollowingOrigin(),
                         mismatch=ScaleEstimator(delay=delay) if compensate else None)
-    run = run_node_loop(loop, model, reference, duration, dt)
-    t, state, want, applied = run.t, run.state, run.reference, run.command
-    metrics = tracking_metrics(t, state, want, applied)
-    last = t >= duration - steady
+    return judge(run_node_loop(loop, model, reference, duration, dt), steady)
+
+
+def judge(run: Trajectory, steady: float = 10.0) -> Outcome:
+    """Judge a run (its state the truth) over its last ``steady`` seconds."""
+    t, state, want = run.t, run.state, run.reference
+    metrics = tracking_metrics(t, state, want, run.command)
+    last = t >= t[-1] - steady
     pos = position_error(state, want, np)[last]
     head = np.abs(heading_error(state, want))[last]
     return Outcome(metrics.settling_time, float(np.sqrt(np.mean(pos ** 2))), float(pos.max()),
                    float(np.sqrt(np.mean(head ** 2))), float(head.max()),
                    metrics.peak_linear_speed, metrics.peak_angular_speed)
+
+
+def simulator_parameters(base: Base) -> dict[str, object]:
+    """Return the unicycle_simulator parameters that make its base ``base``."""
+    imp, limits = base.impairments, base.limits
+    off = (lambda bound: 0.0 if math.isinf(bound) else bound)  # the simulator's 0 = none
+    return {'latency': imp.latency, 'actuator_lag': imp.lag, 'track_scale': imp.track_scale,
+            'speed_scale': imp.speed_scale, 'twist_noise_std': list(imp.twist_noise_std),
+            'odom_noise_std': list(base.pose_noise), 'wheel_radius': imp.wheel_radius,
+            'track': imp.track, 'max_wheel_speed': off(imp.max_wheel_speed),
+            'max_wheel_acceleration': off(imp.max_wheel_acceleration),
+            'odometry_drift': imp.odometry_drift,
+            'max_linear_acceleration': off(limits.max_linear_acceleration),
+            'max_angular_acceleration': off(limits.max_angular_acceleration)}
 
 
 def study(controllers: tuple[str, ...], bases: dict[str, Base] = BASES,
