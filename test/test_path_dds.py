@@ -86,3 +86,44 @@ def test_a_plan_is_driven_within_the_limits_and_a_new_one_taken_over_smoothly():
     assert len(error) > 100 and np.max(error) < 0.05, np.max(error)
     twist = np.array([[m.twist.twist.angular.z, m.twist.twist.linear.x] for m in odom])
     assert np.max(np.abs(twist[:, 1])) <= 0.5 and np.max(np.abs(twist[:, 0])) <= 1.0
+
+
+def test_a_plan_is_driven_in_real_time():
+    """The same plan on the wall clock: unaligned stamps, real timers, the same 5 cm bound."""
+    with Probe() as probe:
+        odometry = probe.record(Odometry, 'odom')
+        reference = probe.record(Odometry, 'reference')
+        plan = probe.publisher(Path, 'plan')
+        with NodeProcess('reference_publisher', '-p', 'trajectory:=path',
+                         '-p', f'path_limits:={LIMITS}') as publisher, \
+                NodeProcess('unicycle_simulator') as simulator, \
+                NodeProcess('tracking_controller', '-p', 'controller:=kanayama', *BASE):
+            probe.wait_for(lambda: plan.get_subscription_count() > 0, 30, 'the plan subscriber')
+            probe.wait_for(lambda: len(odometry) > 0, 30, 'odometry')
+            plan.publish(plan_msg(PLAN))
+
+            def at_goal_and_stopped():
+                samples = list(reference)
+                if not samples:
+                    return False
+                last = samples[-1]
+                p = last.pose.pose.position
+                return (math.hypot(p.x - 2.0, p.y - 1.0) < 1e-9
+                        and last.twist.twist.linear.x == 0.0
+                        and last.twist.twist.angular.z == 0.0)
+            probe.wait_for(at_goal_and_stopped, 120, 'the reference to reach the goal')
+            assert publisher.stop() == 0 and simulator.stop() == 0
+        with probe.lock:
+            odom, ref = list(odometry), list(reference)
+    t_odom, robot = poses_from(odom)
+    t_ref, want = poses_from(ref)
+    t_ref, first = np.unique(t_ref, return_index=True)
+    # the reference at each odometry stamp (100 Hz samples, 0.4 m/s: linear interpolation
+    # is off by at most v^2 dt^2 kappa / 8, far below a millimetre; on a line, exact)
+    moving = (t_odom > t_ref[0] + 2.0) & (t_odom < t_ref[-1])
+    x = np.interp(t_odom[moving], t_ref, want.x[first])
+    y = np.interp(t_odom[moving], t_ref, want.y[first])
+    error = np.hypot(robot.x[moving] - x, robot.y[moving] - y)
+    assert len(error) > 100 and np.max(error) < 0.05, np.max(error)
+    twist = np.array([[m.twist.twist.angular.z, m.twist.twist.linear.x] for m in odom])
+    assert np.max(np.abs(twist[:, 1])) <= 0.5 and np.max(np.abs(twist[:, 0])) <= 1.0

@@ -24,6 +24,13 @@ A run that fails (a node dies, a time-out) is reported with that node's log
 and makes the exit code 1; the runs that finished are kept. Runs are
 deterministic: the same configuration gives the same numbers.
 
+With ``--robustness`` the runs are issue 10's robustness study instead
+(:mod:`unicycle_tracking.core.robustness`): the real-robot ellipse on each
+simulated base, every controller as written and with ``compensate_mismatch``,
+judged on ``/ground_truth``; each run's generated ``params.yaml`` is kept
+beside its bag, and ``robustness.png`` compares them. ``--one-process`` runs
+each configuration as one ``stack`` process (the main job does).
+
 The output directory holds one invocation's results: what an earlier one left
 there (``runs/``, the figures, the tables) is removed first.
 
