@@ -95,7 +95,16 @@ def best_origin() -> list[Row]:
     single = per_call(lambda: floquet_decay_rates(reference, [[0.0, 0.0]], steps=400), 3, 3)
     search = per_call(lambda: best_error_origin(reference), 1, 3)
     origin, rate = best_error_origin(reference)
+    # what error_origin_mode auto does: the lap as reference_path's 400 timed poses
+    from unicycle_tracking.core.error_origin import auto_error_origin
+    t = np.linspace(0.0, reference.period, 401)
+    lap = reference.pose(t)
+    auto = per_call(lambda: auto_error_origin(t, lap), 1, 3)
+    (ax, ay), auto_rate = auto_error_origin(t, lap)
     return [Row('8. error_origin search, paper ellipse', f'{search:.2f} s -> origin '
                 f'({origin[0]:.2f}, {origin[1]:.2f}), {rate:.3f} /s', f'{single * 1e3:.0f} ms one '
                 'origin', f"{search / single:.0f} origins' worth", '< 1 s',
-                verdict(search < 1.0))]
+                verdict(search < 1.0)),
+            Row('8. error_origin auto, from the 400-pose reference_path lap', f'{auto:.2f} s -> '
+                f'({ax:.2f}, {ay:.2f}), {auto_rate:.3f} /s', f'{search:.2f} s on the analytic '
+                'curve', f'{auto / search:.2f}x', '< 1 s', verdict(auto < 1.0))]
