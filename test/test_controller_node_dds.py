@@ -187,10 +187,10 @@ def test_bad_reference_is_dropped(rig):
     rig.step(80 * SECOND)
     rig.send_reference(81 * SECOND, Pose(math.nan, 0.0, 0.0))
     rig.send_reference(81 * SECOND, frame='map')
-    time.sleep(0.3)
-    assert rig.node.log().count('dropped reference') >= 1
-    # the bad samples were not used: the law still sees the good reference
+    # one writer's samples arrive in order: once the good step is answered, the bad
+    # samples before it were taken -- and not used: the law still sees the good reference
     command = rig.step(81 * SECOND)
+    assert rig.node.log().count('dropped reference') >= 1
     assert command == pytest.approx(node_law('spatial').command(
         STATE, REFERENCE, REFERENCE_INPUT), abs=1e-12)
 

@@ -19,7 +19,9 @@ import signal
 import subprocess
 import time
 
+from nav_msgs.msg import Odometry
 import pytest
+from ros_harness import Probe
 from rosgraph_msgs.msg import Clock
 from test_bag_format import assert_bag_readable
 
@@ -89,15 +91,22 @@ def test_a_node_that_dies_fails_the_run_with_its_log(tmp_path):
         run_one(RunSpec('3_3', 'pid', 1.0), tmp_path / 'run', lambda total: None)
 
 
+def recorder_subscribed(probe, topic, timeout=30):
+    """Wait until the recorder node subscribes to ``topic`` (a graph condition)."""
+    probe.wait_for(lambda: any(info.node_name == 'recorder' for info in
+                               probe.node.get_subscriptions_info_by_topic(topic)),
+                   timeout, f'the recorder on {topic}')
+
+
 def test_record_replay_record_gives_the_same_messages(experiment_runs, tmp_path):
     source = experiment_runs[0] / 'runs' / 'origin_3_3_ramsete' / 'bag'
     with NodeProcess('recorder', '-p', f'output:={tmp_path / "again"}') as recorder:
-        time.sleep(1.0)  # the recorder subscribes as the replay's publishers appear
+        # replay waits (--start-delay) until its publishers have subscribers, which the
+        # recorder creates as it discovers them, and for every acknowledgement at exit
         replay = subprocess.run([executable('replay'), str(source), '--rate', '5',
                                  '--start-delay', '20'],
                                 capture_output=True, text=True, timeout=120)
         assert replay.returncode == 0, replay.stderr
-        time.sleep(0.5)
         assert recorder.stop() == 0, recorder.log()
     with Bag(source) as a, Bag(tmp_path / 'again') as b:
         assert set(a.topics) == set(b.topics), recorder.log()
@@ -108,9 +117,11 @@ def test_record_replay_record_gives_the_same_messages(experiment_runs, tmp_path)
 
 
 def test_sigterm_finishes_the_bag_and_existing_output_is_refused(tmp_path):
-    with NodeProcess('reference_publisher') as publisher, \
+    with Probe() as probe, NodeProcess('reference_publisher') as publisher, \
             NodeProcess('recorder', '-p', f'output:={tmp_path / "bag"}') as recorder:
-        time.sleep(2.0)
+        recorder_subscribed(probe, '/reference')
+        seen = probe.record(Odometry, 'reference')
+        probe.wait_for(lambda: len(seen) > 100, 30, '100 reference samples recorded')
         assert recorder.stop(signal.SIGTERM) == 0, recorder.log()
         publisher.stop()
     via_rosbags, _ = assert_bag_readable(tmp_path / 'bag')
@@ -125,8 +136,13 @@ def test_sigterm_finishes_the_bag_and_existing_output_is_refused(tmp_path):
 def test_sigkill_leaves_a_bag_that_recover_bag_repairs(tmp_path):
     with NodeProcess('reference_publisher') as publisher, \
             NodeProcess('recorder', '-p', f'output:={tmp_path / "bag"}', '-p',
-                        'chunk_size:=4096', '-p', 'flush_period:=0.2') as recorder:
-        time.sleep(3.0)
+                        'chunk_size:=4096', '-p', 'flush_period:=0.2') as recorder, \
+            Probe() as probe:
+        recorder_subscribed(probe, '/reference')
+        seen = probe.record(Odometry, 'reference')
+        # 3 s of samples, then a flush period for complete chunks to reach the disk
+        probe.wait_for(lambda: len(seen) > 300, 30, '300 reference samples recorded')
+        probe.wait_for(lambda: len(seen) > 320, 30, 'a flush period more')
         recorder.process.kill()
         recorder.process.wait()
         publisher.stop()
@@ -145,7 +161,6 @@ def test_replay_topic_selection_clock_and_loop(experiment_runs, tmp_path):
         recorded_odometry = bag.topics['/odom'].message_count
     with NodeProcess('recorder', '-p', f'output:={tmp_path / "selected"}',
                      '-p', 'topics:=[odom, /clock]') as recorder:
-        time.sleep(1.0)
         done = subprocess.run([executable('replay'), str(source), '--rate', '5', '--topics',
                                '/odom', '--clock', '--start-delay', '20'],
                               capture_output=True, text=True, timeout=120)
@@ -156,15 +171,17 @@ def test_replay_topic_selection_clock_and_loop(experiment_runs, tmp_path):
         assert bag.topics['/odom'].message_count == recorded_odometry
         # one /clock per replayed message, from the recorded receive times
         assert bag.topics['/clock'].message_count == recorded_odometry
-    looped = subprocess.Popen([executable('replay'), str(source), '--rate', '10', '--topics',
-                               '/odom', '--loop', '--start-delay', '20'],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     with NodeProcess('recorder', '-p', f'output:={tmp_path / "looped2"}',
-                     '-p', 'topics:=[odom]') as recorder:
-        time.sleep(3.0)  # a 3 s bag at 10x plays about ten times
+                     '-p', 'topics:=[odom]', '-p', 'topic_types:=[odom=nav_msgs/msg/Odometry]'
+                     ) as recorder, Probe() as probe:
+        recorder_subscribed(probe, '/odom')  # subscribed before the replay starts
+        seen = probe.record(Odometry, 'odom')
+        looped = subprocess.Popen([executable('replay'), str(source), '--rate', '10',
+                                   '--topics', '/odom', '--loop', '--start-delay', '20'],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        probe.wait_for(lambda: len(seen) > 3 * recorded_odometry, 60, 'three loops')
         looped.send_signal(signal.SIGINT)
         assert looped.wait(timeout=30) == 0, looped.stderr.read()
-        time.sleep(0.5)
         assert recorder.stop() == 0, recorder.log()
     with Bag(tmp_path / 'looped2') as bag:
         assert bag.topics['/odom'].message_count > 2 * recorded_odometry
