@@ -47,7 +47,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from unicycle_tracking.core.se2 import Pose, UnicycleInput, wrap_angle
-from unicycle_tracking.core.timed_poses import read_rows
+from unicycle_tracking.core.timed_poses import read_rows, require_finite
 
 LINE, TURN, BRAKE = 0, 1, 2  # BRAKE: a line from speed ``peak`` down to rest
 MIN_TURN = 1e-9  # rad: a smaller heading change needs no turn
@@ -181,9 +181,7 @@ def time_path(points: Sequence[Sequence[float]], limits: MotionLimits,
     table = np.asarray(points, dtype=float)
     if table.ndim != 2 or table.shape[1] != 2:
         raise ValueError('a path is a list of [x, y] points')
-    if not np.all(np.isfinite(table)):
-        row = int(np.flatnonzero(~np.all(np.isfinite(table), axis=1))[0])
-        raise ValueError(f'point {row + 1} is not finite: {table[row].tolist()}')
+    require_finite(table, 'point')
     if not (math.isfinite(tolerance) and tolerance >= 0.0):
         raise ValueError(f'tolerance: got {tolerance!r}, allowed: a finite number >= 0')
     for heading in (start_heading, end_heading):
@@ -276,9 +274,10 @@ def load_waypoints(path: Any) -> Waypoints:
     if not rows or not widths <= {2, 3} or len(widths) != 1:
         raise ValueError(f'{path}: every row needs x, y or x, y, theta (all rows alike)')
     table = np.asarray(rows, dtype=float)
-    if not np.all(np.isfinite(table)):
-        row = int(np.flatnonzero(~np.all(np.isfinite(table), axis=1))[0])
-        raise ValueError(f'{path}: row {row + 1} is not finite: {table[row].tolist()}')
+    try:
+        require_finite(table, 'row')
+    except ValueError as error:
+        raise ValueError(f'{path}: {error}') from None
     if table.shape[1] == 3:
         return Waypoints(table[:, :2], float(table[0, 2]), float(table[-1, 2]))
     return Waypoints(table)

@@ -52,9 +52,7 @@ class TimedPoses:
         table = np.asarray(rows, dtype=float)
         if table.ndim != 2 or table.shape[1] != 4:
             raise ValueError('each row needs t, x, y, theta')
-        if not np.all(np.isfinite(table)):
-            row = int(np.flatnonzero(~np.all(np.isfinite(table), axis=1))[0])
-            raise ValueError(f'row {row + 1} is not finite: {table[row].tolist()}')
+        require_finite(table, 'row')
         steps = np.diff(table[:, 0])
         if np.any(steps <= 0.0):
             row = int(np.flatnonzero(steps <= 0.0)[0])
@@ -108,6 +106,13 @@ class TimedPoses:
         u = UnicycleInput(np.where(moving, omega[k] / duration, 0.0),
                           np.where(moving, v_x[k] / duration, 0.0))
         return u if np.ndim(t) else UnicycleInput(float(u.omega), float(u.v))
+
+
+def require_finite(table: np.ndarray, noun: str) -> None:
+    """Raise ValueError naming the first row of ``table`` (``noun`` n) that is not finite."""
+    if not np.all(np.isfinite(table)):
+        row = int(np.flatnonzero(~np.all(np.isfinite(table), axis=1))[0])
+        raise ValueError(f'{noun} {row + 1} is not finite: {table[row].tolist()}')
 
 
 def load_timed_poses(path: Path) -> TimedPoses:
