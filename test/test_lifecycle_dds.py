@@ -356,6 +356,8 @@ def test_error_origin_auto_finds_the_fastest_origin_of_a_lap_or_keeps_following(
     (x, y), rate = best_error_origin(Ellipse())  # the analytic curve the publisher samples
     found = [float(c) for c in outcome.split(' (')[0].split(', ')]
     # 400 geodesic segments stand in for the curve: the same origin to the search's own
-    # resolution (its last grid spacing on the paper ellipse is about 3 mm)
-    assert math.hypot(found[0] - x, found[1] - y) < 0.01
+    # resolution (its last grid spacing on the paper ellipse is about 3 mm), or its mirror
+    # image: the rate map has the ellipse's symmetries, and rounding picks between equals
+    assert min(math.hypot(found[0] - sx * x, found[1] - sy * y)
+               for sx in (1, -1) for sy in (1, -1)) < 0.01
     assert float(outcome.split('rate ')[1].split(' ')[0]) == pytest.approx(rate, rel=1e-3)

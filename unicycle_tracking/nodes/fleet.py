@@ -36,7 +36,8 @@ from unicycle_tracking.core.se2 import Pose
 from unicycle_tracking.core.unicycle_model import UnicycleModel
 from unicycle_tracking.nodes.reference_publisher import ReferencePublisher
 from unicycle_tracking.nodes.tracking_controller import TrackingController
-from unicycle_tracking.ros.conversions import BadMessage, odometry_msg, read_twist
+from unicycle_tracking.ros.cdr import encode_odometry
+from unicycle_tracking.ros.conversions import BadMessage, read_twist
 from unicycle_tracking.ros.parameters import declare, ParameterSpec
 from unicycle_tracking.ros.runner import Managed, ManagedNode, run
 
@@ -89,8 +90,8 @@ class FleetSimulator(ManagedNode):
         stamp = self.get_clock().now().nanoseconds
         for model, publisher in zip(self.models, self.odom_publishers):
             model.step(now - dt, dt)
-            publisher.publish(odometry_msg(stamp, 'odom', 'base_link', model.pose,
-                                           model.applied))
+            publisher.publish(encode_odometry(stamp, 'odom', 'base_link', model.pose,
+                                              model.applied))
 
 
 class Fleet(ManagedNode):

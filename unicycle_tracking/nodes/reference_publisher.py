@@ -67,8 +67,9 @@ from unicycle_tracking.core.references import (
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
 from unicycle_tracking.core.time_scaling import TimeScaling
 from unicycle_tracking.core.timed_poses import load_timed_poses
+from unicycle_tracking.ros.cdr import encode_odometry
 from unicycle_tracking.ros.conversions import (
-    BadMessage, odometry_msg, pose_stamped_msg, read_odometry, read_path, to_nanoseconds,
+    BadMessage, pose_stamped_msg, read_odometry, read_path, to_nanoseconds,
     to_stamp)
 from unicycle_tracking.ros.graph import SubscriberWait, WAIT_FOR_SUBSCRIBERS
 from unicycle_tracking.ros.messages import ODOMETRY_QOS
@@ -346,7 +347,7 @@ class ReferencePublisher(ManagedLifecycleNode):
         self.last_publication = time.monotonic()
         tau, rate = self.scaling.at(self.grid.time_of(stamp_ns))
         pose, u = self.reference.pose(tau), self.reference.control_input(tau)
-        self.publisher.publish(odometry_msg(
+        self.publisher.publish(encode_odometry(  # CDR bytes: 6x cheaper than a message
             stamp_ns, self.params['frame_id'], self.params['child_frame_id'],
             Pose(float(pose.x), float(pose.y), float(pose.theta)),
             UnicycleInput(rate * float(u.omega), rate * float(u.v))))

@@ -85,8 +85,8 @@ from unicycle_tracking.core.reference_buffer import Continuity
 from unicycle_tracking.core.se2 import Pose
 from unicycle_tracking.core.tracking import Status, TrackingLoop, TrackingOutput
 from unicycle_tracking.ros.conversions import (
-    BadMessage, pose_from_msg, pose_stamped_msg, read_odometry, read_reference, to_nanoseconds,
-    to_stamp, twist_msg, twist_stamped_msg)
+    BadMessage, odometry_from_cdr, pose_from_msg, pose_stamped_msg, read_odometry,
+    read_reference, to_nanoseconds, to_stamp, twist_msg, twist_stamped_msg)
 from unicycle_tracking.ros.messages import ODOMETRY_QOS
 from unicycle_tracking.ros.parameters import (
     declare_only, live_update_callback, ParameterError, ParameterSpec, read_declared)
@@ -256,10 +256,11 @@ class TrackingController(ManagedLifecycleNode):
         self.error_publisher = self.create_publisher(PoseStamped, 'tracking_error', 10)
         self.metrics_publisher = self.create_publisher(Vector3Stamped,
                                                        'tracking_error_metrics', 10)
+        # raw: an rclpy Odometry object costs about 40 us to build, ros.cdr reads it in 4
         self.odom_subscription = self.create_subscription(Odometry, 'odom', self.on_odometry,
-                                                          ODOMETRY_QOS)
+                                                          ODOMETRY_QOS, raw=True)
         self.reference_subscription = self.create_subscription(Odometry, 'reference',
-                                                               self.on_reference, 10)
+                                                               self.on_reference, 10, raw=True)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.entities = [self.cmd_publisher, self.error_publisher, self.metrics_publisher,
                          self.odom_subscription, self.reference_subscription,
@@ -367,18 +368,19 @@ class TrackingController(ManagedLifecycleNode):
         self.get_logger().warn(f'error origin auto: {reason}; keeping follow')
 
     # --- input ------------------------------------------------------------
-    def on_reference(self, msg: Odometry) -> None:
-        """Hand a reference sample to the gate."""
+    def on_reference(self, data: bytes) -> None:
+        """Hand a reference sample (taken raw, decoded by ros.cdr) to the gate."""
         try:
-            sample = read_reference(msg, self.values['odom_frame_id'])
+            sample = read_reference(odometry_from_cdr(data), self.values['odom_frame_id'])
         except BadMessage as error:
             self.get_logger().error(f'dropped reference: {error}', throttle_duration_sec=THROTTLE)
             return
         self.perform(self.gate.on_reference(sample, time.monotonic()))
 
-    def on_odometry(self, msg: Odometry) -> None:
-        """Hand an odometry message to the gate."""
+    def on_odometry(self, data: bytes) -> None:
+        """Hand an odometry message (taken raw, decoded by ros.cdr) to the gate."""
         try:
+            msg = odometry_from_cdr(data)
             t, pose, _ = read_odometry(msg, self.values['odom_frame_id'],
                                        self.values['base_frame_id'])
         except BadMessage as error:

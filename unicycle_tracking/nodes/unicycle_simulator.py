@@ -67,8 +67,9 @@ from unicycle_tracking.core.plausibility import MAX_ANGULAR_SPEED, MAX_LINEAR_SP
 from unicycle_tracking.core.se2 import Pose
 from unicycle_tracking.core.sim_clock import LockstepClock, RealTimeClock, SimulatedClock
 from unicycle_tracking.core.unicycle_model import Impairments, UnicycleModel
+from unicycle_tracking.ros.cdr import encode_odometry
 from unicycle_tracking.ros.conversions import (
-    BadMessage, odometry_msg, read_twist, to_nanoseconds, to_stamp)
+    BadMessage, read_twist, to_nanoseconds, to_stamp)
 from unicycle_tracking.ros.graph import SubscriberWait, WAIT_FOR_SUBSCRIBERS
 from unicycle_tracking.ros.messages import ODOMETRY_QOS
 from unicycle_tracking.ros.parameters import declare, ParameterError, ParameterSpec
@@ -201,10 +202,11 @@ class UnicycleSimulator(ManagedNode):
             self.clock.sent(time.monotonic())
         frame, child = self.params['frame_id'], self.params['child_frame_id']
         self.steps_since_odometry = 0
-        self.odom_publisher.publish(odometry_msg(stamp, frame, child, self.model.measured_pose(),
-                                                 self.model.reported))
-        self.truth_publisher.publish(odometry_msg(stamp, frame, child, self.model.pose,
-                                                  self.model.applied))
+        self.odom_publisher.publish(encode_odometry(stamp, frame, child,
+                                                    self.model.measured_pose(),
+                                                    self.model.reported))
+        self.truth_publisher.publish(encode_odometry(stamp, frame, child, self.model.pose,
+                                                     self.model.applied))
 
     def step_and_publish(self, t: float, dt: float) -> None:
         """Integrate one step; publish the odometry when its rate says so (/clock always)."""

@@ -11,6 +11,7 @@ angular.z = Omega.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Pose as PoseMsg, PoseStamped, Twist, TwistStamped
@@ -21,6 +22,7 @@ from unicycle_tracking.core import plausibility, se2
 from unicycle_tracking.core.path_timing import Waypoints
 from unicycle_tracking.core.reference_buffer import ReferenceSample
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.ros.cdr import decode_odometry
 
 
 class BadMessage(ValueError):
@@ -96,6 +98,14 @@ def read_odometry(msg: Odometry, frame_id: str, child_frame_id: str | None
     except ValueError as error:
         raise BadMessage(str(error)) from None
     return to_seconds(msg.header.stamp), pose, UnicycleInput(twist.angular.z, twist.linear.x)
+
+
+def odometry_from_cdr(data: bytes) -> Any:
+    """Return a raw-taken Odometry as a message-like object (:mod:`ros.cdr`); BadMessage."""
+    try:
+        return decode_odometry(data)
+    except ValueError as error:
+        raise BadMessage(str(error)) from None
 
 
 def read_reference(msg: Odometry, frame_id: str) -> ReferenceSample:
