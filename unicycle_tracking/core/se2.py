@@ -228,7 +228,10 @@ def minus(end: Pose, start: Pose, m: Any = math) -> tuple[Any, Any, Any]:
 
 
 def quaternion_from_yaw(theta: Any) -> tuple[Any, Any, Any, Any]:
-    """Planar rotation by theta about z as a unit quaternion (x, y, z, w)."""
+    """Planar rotation by theta about z as a unit quaternion (x, y, z, w); floats for a float."""
+    if np.ndim(theta) == 0:  # one pose a message: Python floats, no arrays
+        half = float(theta) / 2.0
+        return 0.0, 0.0, math.sin(half), math.cos(half)
     half = np.asarray(theta, dtype=float) / 2.0
     zero = np.zeros_like(half)
     return zero, zero, np.sin(half), np.cos(half)
