@@ -64,14 +64,35 @@ def lockstep_run(reference_args, simulator_args, controller_args, steps):
     return stamps[first], se2.Pose(*(f[first] for f in ros))
 
 
+def stack_run(params, controller, steps):
+    """
+    Run a parameter file's three nodes as one ``stack`` process; return one pose per step.
+
+    The probe subscribes to odom and reference, and the stack's publishers wait
+    for two subscribers each (the controller and the probe), so the probe has
+    every step from t = 0 on.
+    """
+    with Probe() as probe:
+        odometry = probe.record(Odometry, 'odom')
+        probe.record(Odometry, 'reference')
+        with NodeProcess('stack', '--params-file', params, '-p', f'controller:={controller}',
+                         '-p', 'wait_for_subscribers:=2') as stack:
+            assert stack.wait(timeout=120) == 0, stack.log()
+            probe.wait_for(lambda: len(odometry) >= steps + 1, 10, 'all odometry')
+        with probe.lock:
+            messages = list(odometry)
+    stamps, ros = poses_from(messages)
+    _, first = np.unique(stamps, return_index=True)
+    return stamps[first], se2.Pose(*(f[first] for f in ros))
+
+
 @pytest.mark.parametrize('controller', sorted(CONTROLLERS))
 @pytest.mark.parametrize('case', PAPER_CASES, ids=lambda c: c.label)
 def test_lockstep_run_matches_offline_simulation_and_converges(case, controller):
+    """The paper's runs in one stack process (the four-process path: test_recording_dds)."""
     params = str(CONFIG / f'paper_{case.label}.yaml')
     steps = int(PAPER_DURATION * PAPER_RATE_HZ)
-    stamps, ros = lockstep_run(['--params-file', params], ['--params-file', params],
-                               ['--params-file', params, '-p', f'controller:={controller}'],
-                               steps)
+    stamps, ros = stack_run(params, controller, steps)
     np.testing.assert_allclose(stamps, np.arange(steps + 1) / PAPER_RATE_HZ, atol=1e-9)
     offline = simulate(make_controller(controller), case.reference, case.initial_pose,
                        PAPER_DURATION, 1.0 / PAPER_RATE_HZ)

@@ -23,6 +23,7 @@ pytestmark = pytest.mark.dds
 
 PLAN = [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0]]
 SECOND = [[3.0, 2.0], [4.0, 2.0]]
+SHORT = [[0.0, 0.0], [1.2, 0.0], [1.2, 0.6]]  # the wall-clock run: a corner in 8 s
 LIMITS = [0.4, 0.4, 0.8, 0.8]
 BASE = ['-p', 'max_linear_speed:=0.5', '-p', 'max_angular_speed:=1.0',
         '-p', 'max_linear_acceleration:=0.5', '-p', 'max_linear_deceleration:=0.5',
@@ -100,7 +101,7 @@ def test_a_plan_is_driven_in_real_time():
                 NodeProcess('tracking_controller', '-p', 'controller:=kanayama', *BASE):
             probe.wait_for(lambda: plan.get_subscription_count() > 0, 30, 'the plan subscriber')
             probe.wait_for(lambda: len(odometry) > 0, 30, 'odometry')
-            plan.publish(plan_msg(PLAN))
+            plan.publish(plan_msg(SHORT))
 
             def at_goal_and_stopped():
                 samples = list(reference)
@@ -108,7 +109,7 @@ def test_a_plan_is_driven_in_real_time():
                     return False
                 last = samples[-1]
                 p = last.pose.pose.position
-                return (math.hypot(p.x - 2.0, p.y - 1.0) < 1e-9
+                return (math.hypot(p.x - SHORT[-1][0], p.y - SHORT[-1][1]) < 1e-9
                         and last.twist.twist.linear.x == 0.0
                         and last.twist.twist.angular.z == 0.0)
             probe.wait_for(at_goal_and_stopped, 120, 'the reference to reach the goal')

@@ -243,7 +243,7 @@ def _experiment_interrupted(tmp_path, send):
                                                       and msg.clock.sec >= 1), 10)
         process = subprocess.Popen(
             [executable('experiment'), '--output', str(output), '--origins', '3_3',
-             '--controllers', 'kanayama', 'ramsete', '--duration', '20',
+             '--controllers', 'kanayama', 'ramsete', '--duration', '8',
              '--domain-id', os.environ['ROS_DOMAIN_ID']],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
         try:

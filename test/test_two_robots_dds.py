@@ -9,7 +9,6 @@ simulators); each must converge onto its own ellipse, never the other's.
 """
 
 import math
-import time
 
 from nav_msgs.msg import Odometry
 import numpy as np
@@ -18,7 +17,7 @@ from ros_harness import NodeProcess, Probe
 
 from unicycle_tracking.core.reference_buffer import ReferenceBuffer
 from unicycle_tracking.core.references import Ellipse
-from unicycle_tracking.ros.conversions import read_odometry, read_reference
+from unicycle_tracking.ros.conversions import read_odometry, read_reference, to_seconds
 
 pytestmark = pytest.mark.dds
 
@@ -40,8 +39,20 @@ def test_two_namespaced_robots_track_their_own_references():
         odometry = {ns: probe.record(Odometry, f'/{ns}/odom') for ns in ROBOTS}
         references = {ns: probe.record(Odometry, f'/{ns}/reference') for ns in ROBOTS}
         processes = [p for ns, origin in ROBOTS.items() for p in stack(ns, origin)]
+
+        def tracked_long_enough():
+            for ns in ROBOTS:
+                with probe.lock:
+                    if not (references[ns] and odometry[ns]):
+                        return False
+                    span = (to_seconds(odometry[ns][-1].header.stamp)
+                            - to_seconds(references[ns][0].header.stamp))
+                if span < RUN_SECONDS:
+                    return False
+            return True
         try:
-            time.sleep(RUN_SECONDS)
+            probe.wait_for(tracked_long_enough, 60 + RUN_SECONDS,
+                           f'{RUN_SECONDS:g} s of tracking by both robots')
             for process in processes:
                 assert process.process.poll() is None, process.log()
         finally:

@@ -189,7 +189,10 @@ class ReferencePublisher(ManagedLifecycleNode):
         self.scaling = TimeScaling(p['pause_ramp'])
         self.watching_lag = not math.isnan(p['max_lag'])
         self.last_odometry_ns: int | None = None
-        self.publisher = self.create_publisher(Odometry, 'reference', 10)
+        # keep a whole lookahead burst (11 samples by default) until acknowledged: with the
+        # default depth of 10 a fast burst overwrote its own first sample
+        burst = int(p['lookahead'] * p['rate_hz']) + 1
+        self.publisher = self.create_publisher(Odometry, 'reference', max(10, 2 * burst))
         self.subscribers = SubscriberWait(self.publisher, p['wait_for_subscribers'])
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                              reliability=ReliabilityPolicy.RELIABLE)

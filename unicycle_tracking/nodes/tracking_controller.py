@@ -96,6 +96,7 @@ THROTTLE = 2.0  # s between repeats of the same complaint about a dropped messag
 WATCHDOG_PERIOD = 0.05  # s of wall time
 DIAGNOSTICS_PERIOD = 1.0  # s of wall time
 MAX_TIMEOUT = 5.0  # s: longer would let a robot run blind for longer than it can stop
+REFERENCE_DEPTH = 100  # samples queued: a second of a 100 Hz reference, many bursts
 MAX_ACCELERATION = 1000.0  # m/s^2 or rad/s^2: beyond any wheeled base
 
 
@@ -259,8 +260,9 @@ class TrackingController(ManagedLifecycleNode):
         # raw: an rclpy Odometry object costs about 40 us to build, ros.cdr reads it in 4
         self.odom_subscription = self.create_subscription(Odometry, 'odom', self.on_odometry,
                                                           ODOMETRY_QOS, raw=True)
-        self.reference_subscription = self.create_subscription(Odometry, 'reference',
-                                                               self.on_reference, 10, raw=True)
+        # deep enough for a publisher's lookahead burst (reference_publisher: 11 samples)
+        self.reference_subscription = self.create_subscription(
+            Odometry, 'reference', self.on_reference, REFERENCE_DEPTH, raw=True)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.entities = [self.cmd_publisher, self.error_publisher, self.metrics_publisher,
                          self.odom_subscription, self.reference_subscription,
