@@ -322,12 +322,14 @@ def fleet(sizes: tuple[int, ...] = (1, 5, 10), window: float = 10.0) -> list[Row
 
 
 def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: float = 10.0,
-                         error_topics: bool = True) -> list[Row]:
+                         error_topics: bool = True, processes: int = 1) -> list[Row]:
     """
     Run ``fleet`` with N robots at 100 Hz in real time; judge it by /diagnostics.
 
     ``error_topics`` false turns off the controllers' per-step tracking_error
-    topics (two of the five messages each robot publishes a step).
+    topics (two of the five messages each robot publishes a step). With
+    ``processes`` > 1 the robots are shared among that many fleet processes
+    (``first_robot``), one core each; the CPU is their sum.
     """
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
     rows = []
@@ -339,18 +341,22 @@ def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: f
             for status in array.status:
                 reports.append((time.monotonic(), status))
         probe.node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 100)
-        process = NodeProcess('fleet', '-p', f'robots:={n}', '-p', 'controller:=kanayama', '-p',
-                              f'publish_tracking_error:={str(error_topics).lower()}')
+        shares = [n // processes + (1 if i < n % processes else 0) for i in range(processes)]
+        fleets = [NodeProcess('fleet', '-p', f'robots:={share}', '-p',
+                              f'first_robot:={sum(shares[:i])}', '-p', 'controller:=kanayama',
+                              '-p', f'publish_tracking_error:={str(error_topics).lower()}')
+                  for i, share in enumerate(shares)]
         names = {f'/robot{i}/tracking_controller: tracking' for i in range(n)}
         deadline = time.monotonic() + 60.0
         while {s.name for _, s in reports} < names and time.monotonic() < deadline:
             time.sleep(0.1)
         time.sleep(8.0)  # convergence from the initial offset
-        cpu0, start = _cpu_seconds(process.process.pid), time.monotonic()
+        cpu0, start = sum(_cpu_seconds(f.process.pid) for f in fleets), time.monotonic()
         time.sleep(window)
-        cpu = (_cpu_seconds(process.process.pid) - cpu0) / window
+        cpu = (sum(_cpu_seconds(f.process.pid) for f in fleets) - cpu0) / window
         end = time.monotonic()
-        process.stop()
+        for fleet_process in fleets:
+            fleet_process.stop()
         probe.close()
         inside = [s for t, s in reports if start <= t <= end and s.name in names]
         per_robot: dict[str, list] = {}
@@ -367,7 +373,8 @@ def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: f
         rate = float(np.mean(rates)) if rates else 0.0
         missed = max(0.0, 1.0 - rate / 100.0)
         topics = '' if error_topics else ', error topics off'
-        rows.append(Row(f'7. fleet of {n} robot(s) in one process{topics}, real time, 100 Hz',
+        where = 'one process' if processes == 1 else f'{processes} processes'
+        rows.append(Row(f'7. fleet of {n} robot(s) in {where}{topics}, real time, 100 Hz',
                         f'{converged}/{n} converged (< 5 cm, all OK), {rate:.1f} commands/s per '
                         f'robot, CPU {100 * cpu:.0f}% of a core', '100 commands/s per robot',
                         f'{missed:.1%} missed', 'all converge, none missed',

@@ -30,7 +30,8 @@ def main(argv: list[str] | None = None) -> int:
             3: lambda: bench_ros.loop_latency(cycles), 4: bench_ros.lockstep_speed,
             5: bench_ros.recorder_throughput, 6: bench_ros.fleet,
             7: lambda: bench_ros.fleet_in_one_process() + bench_ros.fleet_in_one_process(
-                (10, 20, 30), error_topics=False),
+                (10, 20, 30), error_topics=False) + bench_ros.fleet_in_one_process(
+                (40, 50), processes=2),
             8: bench_core.best_origin}
     rows = []
     for number in args.only:
