@@ -30,6 +30,7 @@ class Probe(BackgroundNode):
     def __init__(self, name: str = 'probe') -> None:
         super().__init__(name)
         self.received: dict[str, list[Any]] = {}
+        self.clients: dict[str, Any] = {}
 
     def record(self, msg_type: Any, topic: str, qos: Any = KEEP_ALL) -> list[Any]:
         """Subscribe to ``topic``; return the (growing) list of received messages."""
@@ -40,6 +41,12 @@ class Probe(BackgroundNode):
                 store.append(msg)
         self.node.create_subscription(msg_type, topic, callback, qos)
         return store
+
+    def client(self, service_type: Any, name: str) -> Any:
+        """Return the probe's client of service ``name`` (one for the probe's life)."""
+        if name not in self.clients:
+            self.clients[name] = self.node.create_client(service_type, name)
+        return self.clients[name]
 
     def publisher(self, msg_type: Any, topic: str, qos: Any = 10) -> Any:
         """Create a publisher on ``topic``."""

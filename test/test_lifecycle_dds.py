@@ -38,22 +38,48 @@ STATE = Pose(1.6, 1.7, 1.0)
 SECOND = 1_000_000_000
 
 
-def call(probe, service_type, name, request, timeout=10.0):
-    client = probe.node.create_client(service_type, name)
+def call(probe, service_type, name, request, timeout=10.0, resend_every=None):
+    """
+    Call a service from the probe, one client per service for the probe's life.
+
+    A service's first response can be lost while the server has not yet
+    matched the client's response reader (DDS discovery is not symmetric);
+    an idempotent request (``resend_every`` seconds) is sent again until
+    answered. A reused client's response path is matched from then on.
+    """
+    client = probe.client(service_type, name)
     assert client.wait_for_service(timeout_sec=timeout), name
-    future = client.call_async(request)
-    probe.wait_for(future.done, timeout, name)
-    return future.result()
+    deadline = time.monotonic() + timeout
+    while True:
+        future = client.call_async(request)
+        wait = (deadline - time.monotonic() if resend_every is None
+                else min(resend_every, deadline - time.monotonic()))
+        try:
+            probe.wait_for(future.done, max(wait, 0.0), name)
+            return future.result()
+        except AssertionError:
+            if resend_every is None or time.monotonic() >= deadline:
+                raise
 
 
 def transition(probe, node, transition_id):
+    """
+    Ask for a lifecycle change; the request is not idempotent, so it is never re-sent.
+
+    The change_state client is made first and a get_state round trip (re-sent
+    until answered) done after it, so the server has matched the client's
+    response reader by the time the one request goes out.
+    """
+    probe.client(ChangeState, f'/{node}/change_state')
+    state(probe, node)
     response = call(probe, ChangeState, f'/{node}/change_state',
                     ChangeState.Request(transition=Transition(id=transition_id)))
     return response.success
 
 
 def state(probe, node):
-    return call(probe, GetState, f'/{node}/get_state', GetState.Request()).current_state.id
+    return call(probe, GetState, f'/{node}/get_state', GetState.Request(),
+                resend_every=1.0).current_state.id
 
 
 class Driver:
@@ -315,7 +341,8 @@ def test_stop_and_start_services_hold_and_run_the_reference_and_a_lost_robot_hol
             step_to(k)
         running = speeds[99][1]
         assert running > 1.0  # the default ellipse at full speed
-        stop = call(probe, Trigger, '/stop', Trigger.Request())
+        # stop and start are idempotent: re-sent until answered
+        stop = call(probe, Trigger, '/stop', Trigger.Request(), resend_every=1.0)
         assert stop.success and 'stop service' in stop.message
         for k in range(100, 200):
             step_to(k)
@@ -324,7 +351,7 @@ def test_stop_and_start_services_hold_and_run_the_reference_and_a_lost_robot_hol
         # slowed within the ramp: the rate falls 0.01 / 0.5 a step, so v by at most
         # about v x 0.02 plus the plan's own change along the curve
         assert max(abs(b - a) for a, b in zip(held, held[1:])) < 0.03 * running + 0.05
-        assert call(probe, Trigger, '/start', Trigger.Request()).success
+        assert call(probe, Trigger, '/start', Trigger.Request(), resend_every=1.0).success
         for k in range(200, 300):
             step_to(k)
         assert speeds[299][1] > 1.0  # running again after the ramp
