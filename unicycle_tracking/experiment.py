@@ -47,7 +47,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 from dataclasses import dataclass
-import math
 from pathlib import Path
 import shutil
 import signal
@@ -57,6 +56,7 @@ from typing import Callable, Sequence
 
 from unicycle_tracking.bag.reader import BagError
 from unicycle_tracking.bag.trajectory import trajectory_from_bag
+from unicycle_tracking.core import validation
 from unicycle_tracking.core.analysis import tracking_metrics
 from unicycle_tracking.core.controllers import CONTROLLERS
 from unicycle_tracking.core.paper import PAPER_CASES, PAPER_DURATION
@@ -335,27 +335,25 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def duration_seconds(text: str) -> float:
-    """Parse --duration: a finite number of seconds in (0, MAX_DURATION]."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'not a number: {text!r}') from None
-    if not (math.isfinite(value) and 0.0 < value <= MAX_DURATION):
-        raise argparse.ArgumentTypeError(f'got {text}, allowed: a number in (0, '
-                                         f'{MAX_DURATION:g}]')
-    return value
+def checked(parse: Callable[[str], float], check: Callable[[float], float]
+            ) -> Callable[[str], float]:
+    """Return an argparse type: ``parse`` the text, then a core.validation ``check``."""
+    def argument(text: str) -> float:
+        try:
+            value = parse(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'not a number: {text!r}') from None
+        try:
+            return check(value)
+        except ValueError as error:
+            raise argparse.ArgumentTypeError(f'got {text}, {error}') from None
+    return argument
 
 
-def domain_id(text: str) -> int:
-    """Parse --domain-id: an integer in [0, 232] (REP 2005's usable range on Linux)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'not an integer: {text!r}') from None
-    if not 0 <= value <= 232:
-        raise argparse.ArgumentTypeError(f'got {text}, allowed: an integer in [0, 232]')
-    return value
+#: --duration: a finite number of seconds in (0, MAX_DURATION].
+duration_seconds = checked(float, validation.bounded(0.0, MAX_DURATION, low_open=True))
+#: --domain-id: an integer in [0, 232] (REP 2005's usable range on Linux).
+domain_id = checked(int, validation.bounded_integer(0, 232))
 
 
 def clear_previous_results(output: Path) -> None:

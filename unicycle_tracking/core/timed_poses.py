@@ -59,15 +59,12 @@ class TimedPoses:
             raise ValueError(f'times must increase: row {row + 2} (t = {table[row + 1, 0]:g}) '
                              f'does not come after row {row + 1}')
         poses = cls(table[:, 0] - table[0, 0], table[:, 1], table[:, 2], table[:, 3])
-        lateral = np.abs(poses._twists()[2]) / steps
+        lateral = np.abs(poses._segment_twists[2]) / steps
         if np.any(lateral > LATERAL_TOLERANCE):
             row = int(np.flatnonzero(lateral > LATERAL_TOLERANCE)[0])
             raise ValueError(f'rows {row + 1}-{row + 2} ask for {lateral[row]:.3g} m/s sideways: '
                              'not a unicycle motion (give theta along the direction of travel)')
         return poses
-
-    def _twists(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        return self._segment_twists
 
     @functools.cached_property
     def _segment_twists(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -89,7 +86,7 @@ class TimedPoses:
     def pose(self, t: Any) -> Pose:
         """Return X_d(t) (the last pose after the end)."""
         k, s = self._segment(t)
-        omega, v_x, v_y = (c[k] for c in self._twists())
+        omega, v_x, v_y = (c[k] for c in self._segment_twists)
         if np.ndim(t):
             return se2.plus(Pose(self.x[k], self.y[k], self.theta[k]),
                             (s * omega, s * v_x, s * v_y), np)
@@ -100,7 +97,7 @@ class TimedPoses:
     def control_input(self, t: Any) -> UnicycleInput:
         """Return u_d(t): the segment's twist over its duration (zero after the end)."""
         k, _ = self._segment(t)
-        omega, v_x, _ = self._twists()
+        omega, v_x, _ = self._segment_twists
         duration = self.t[k + 1] - self.t[k]
         moving = np.asarray(t, dtype=float) < self.t[-1]
         u = UnicycleInput(np.where(moving, omega[k] / duration, 0.0),

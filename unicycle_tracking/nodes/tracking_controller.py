@@ -65,7 +65,6 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
-import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -82,11 +81,10 @@ from unicycle_tracking.core.limits import CommandLimits, from_optional, from_par
 from unicycle_tracking.core.mismatch import ScaleEstimator
 from unicycle_tracking.core.plausibility import MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION
 from unicycle_tracking.core.reference_buffer import Continuity
-from unicycle_tracking.core.se2 import Pose
 from unicycle_tracking.core.tracking import Status, TrackingLoop, TrackingOutput
 from unicycle_tracking.ros.conversions import (
-    BadMessage, odometry_from_cdr, pose_from_msg, pose_stamped_msg, read_odometry,
-    read_reference, to_nanoseconds, to_stamp, twist_msg, twist_stamped_msg)
+    BadMessage, odometry_from_cdr, pose_stamped_msg, read_odometry, read_reference,
+    read_timed_lap, to_nanoseconds, to_stamp, twist_msg, twist_stamped_msg)
 from unicycle_tracking.ros.messages import ODOMETRY_QOS
 from unicycle_tracking.ros.parameters import (
     declare_only, live_update_callback, ParameterError, ParameterSpec, read_declared)
@@ -330,22 +328,15 @@ class TrackingController(ManagedLifecycleNode):
         The search (under a second) runs in a worker thread; the loop keeps
         the follow rule meanwhile, and the watchdog takes the result.
         """
-        stamps = np.array([to_nanoseconds(p.header.stamp) for p in msg.poses], dtype=float)
         try:
-            lap = Pose(*(np.array(f) for f in zip(*(
-                pose_from_msg(p.pose) for p in msg.poses)))) if msg.poses else None
+            t, lap = read_timed_lap(msg)
         except BadMessage as error:
-            self.keep_following(f'reference_path unusable ({error})')
+            self.keep_following(f'reference_path unusable: {error}')
             return
         controller = self.gate.loop.controller
         gains = (getattr(controller, 'k_omega', 1.0), getattr(controller, 'k_v', 1.0))
-        if lap is None or np.any(np.diff(stamps) <= 0.0):
-            self.keep_following('reference_path has no time on its poses (stamps must '
-                                'increase along it)')
-            return
         worker = concurrent.futures.ThreadPoolExecutor(max_workers=1)
-        self.origin_search = worker.submit(auto_error_origin, (stamps - stamps[0]) * 1e-9, lap,
-                                           gains)
+        self.origin_search = worker.submit(auto_error_origin, t, lap, gains)
         worker.shutdown(wait=False)
 
     def take_origin_search(self) -> None:

@@ -176,3 +176,18 @@ def _heading(pose: PoseMsg) -> float | None:
         return se2.yaw_from_quaternion(q.x, q.y, q.z, q.w)
     except ValueError:
         return None
+
+
+def read_timed_lap(msg: Path) -> tuple[np.ndarray, Pose]:
+    """
+    Return a Path's pose times (s from its first pose) and poses, or raise BadMessage.
+
+    For a path whose poses are stamped with their time along it (what
+    ``reference_publisher`` publishes on ``reference_path``): the stamps must
+    increase, and every pose be plausible.
+    """
+    stamps = np.array([to_nanoseconds(p.header.stamp) for p in msg.poses], dtype=float)
+    if len(stamps) < 2 or np.any(np.diff(stamps) <= 0.0):
+        raise BadMessage('no time on its poses (stamps must increase along it)')
+    lap = Pose(*(np.array(f) for f in zip(*(pose_from_msg(p.pose) for p in msg.poses))))
+    return (stamps - stamps[0]) * 1e-9, lap
