@@ -171,17 +171,17 @@ def test_replay_topic_selection_clock_and_loop(experiment_runs, tmp_path):
         assert bag.topics['/odom'].message_count == recorded_odometry
         # one /clock per replayed message, from the recorded receive times
         assert bag.topics['/clock'].message_count == recorded_odometry
+    looped = subprocess.Popen([executable('replay'), str(source), '--rate', '10', '--topics',
+                               '/odom', '--loop', '--start-delay', '20'],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     with NodeProcess('recorder', '-p', f'output:={tmp_path / "looped2"}',
-                     '-p', 'topics:=[odom]', '-p', 'topic_types:=[odom=nav_msgs/msg/Odometry]'
-                     ) as recorder, Probe() as probe:
-        recorder_subscribed(probe, '/odom')  # subscribed before the replay starts
-        seen = probe.record(Odometry, 'odom')
-        looped = subprocess.Popen([executable('replay'), str(source), '--rate', '10',
-                                   '--topics', '/odom', '--loop', '--start-delay', '20'],
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        probe.wait_for(lambda: len(seen) > 3 * recorded_odometry, 60, 'three loops')
+                     '-p', 'topics:=[odom]') as recorder:
+        # round 2's fixed wait, restored: the graph condition tried in round 3 (the probe
+        # and the recorder both subscribed) let one CI run in six record nothing (NOTES)
+        time.sleep(3.0)  # a 3 s bag at 10x plays about ten times
         looped.send_signal(signal.SIGINT)
         assert looped.wait(timeout=30) == 0, looped.stderr.read()
+        time.sleep(0.5)
         assert recorder.stop() == 0, recorder.log()
     with Bag(tmp_path / 'looped2') as bag:
         assert bag.topics['/odom'].message_count > 2 * recorded_odometry
