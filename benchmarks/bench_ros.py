@@ -322,14 +322,14 @@ def fleet(sizes: tuple[int, ...] = (1, 5, 10), window: float = 10.0) -> list[Row
 
 
 def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: float = 10.0,
-                         error_topics: bool = True, processes: int = 1) -> list[Row]:
+                         processes: int = 1) -> list[Row]:
     """
     Run ``fleet`` with N robots at 100 Hz in real time; judge it by /diagnostics.
 
-    ``error_topics`` false turns off the controllers' per-step tracking_error
-    topics (two of the five messages each robot publishes a step). With
-    ``processes`` > 1 the robots are shared among that many fleet processes
-    (``first_robot``), one core each; the CPU is their sum.
+    With ``processes`` > 1 the robots are shared among that many fleet
+    processes (``first_robot``), one core each; the CPU is their sum. Nothing
+    subscribes to the robots' topics but the fleet itself (the tracking_error
+    topics are then not built).
     """
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
     rows = []
@@ -343,8 +343,7 @@ def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: f
         probe.node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 100)
         shares = [n // processes + (1 if i < n % processes else 0) for i in range(processes)]
         fleets = [NodeProcess('fleet', '-p', f'robots:={share}', '-p',
-                              f'first_robot:={sum(shares[:i])}', '-p', 'controller:=kanayama',
-                              '-p', f'publish_tracking_error:={str(error_topics).lower()}')
+                              f'first_robot:={sum(shares[:i])}', '-p', 'controller:=kanayama')
                   for i, share in enumerate(shares)]
         names = {f'/robot{i}/tracking_controller: tracking' for i in range(n)}
         deadline = time.monotonic() + 60.0
@@ -372,9 +371,8 @@ def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: f
                 converged += 1
         rate = float(np.mean(rates)) if rates else 0.0
         missed = max(0.0, 1.0 - rate / 100.0)
-        topics = '' if error_topics else ', error topics off'
         where = 'one process' if processes == 1 else f'{processes} processes'
-        rows.append(Row(f'7. fleet of {n} robot(s) in {where}{topics}, real time, 100 Hz',
+        rows.append(Row(f'7. fleet of {n} robot(s) in {where}, real time, 100 Hz',
                         f'{converged}/{n} converged (< 5 cm, all OK), {rate:.1f} commands/s per '
                         f'robot, CPU {100 * cpu:.0f}% of a core', '100 commands/s per robot',
                         f'{missed:.1%} missed', 'all converge, none missed',

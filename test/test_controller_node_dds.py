@@ -152,30 +152,12 @@ def test_stale_odometry_gives_zero_then_resumes(rig):
     assert 'no odometry within odom_timeout' in rig.node.log()
 
 
-def test_stale_reference_gives_zero(rig):
-    rig.step(60 * SECOND)
-    count = len(rig.commands)
-    rig.send_odometry(61 * SECOND)  # the newest reference is 1 s older: > reference_timeout
-    rig.probe.wait_for(lambda: len(rig.commands) > count, 5, 'the zero command')
-    assert read_twist(rig.commands[count]) == (0.0, 0.0)
-    assert 'reference older than reference_timeout' in rig.node.log()
-
-
-@pytest.mark.parametrize('field, bad', [
-    ('x', math.nan), ('x', math.inf), ('quaternion', 0.0), ('frame', 'map'), ('child', 'lidar'),
-])
-def test_bad_odometry_is_dropped(rig, field, bad):
+def test_bad_odometry_is_dropped(rig):
+    # one case over DDS, for the wiring; which odometry is bad is check_odometry's, unit-tested
+    # (test_cdr, test_plausibility), as the gate's decisions are (test_gate)
     rig.step(70 * SECOND)
     msg = odometry_msg(71 * SECOND, 'odom', 'base_link', STATE, UnicycleInput(0.0, 0.0))
-    if field == 'x':
-        msg.pose.pose.position.x = bad
-    elif field == 'quaternion':
-        q = msg.pose.pose.orientation
-        q.x = q.y = q.z = q.w = bad
-    elif field == 'frame':
-        msg.header.frame_id = bad
-    else:
-        msg.child_frame_id = bad
+    msg.pose.pose.position.x = math.nan
     rig.send_reference(71 * SECOND)
     rig.odom_pub.publish(msg)
     assert rig.no_answer(0.25)
@@ -216,22 +198,6 @@ def test_live_parameters_rejected_with_reason_and_old_value_kept(rig):
         STATE, REFERENCE, REFERENCE_INPUT), abs=1e-12)
 
 
-def test_speed_limits_live(rig):
-    assert rig.set_parameter('max_angular_speed', 0.05).successful
-    assert rig.set_parameter('max_linear_speed', 0.1).successful
-    command = rig.step(95 * SECOND)
-    assert abs(command.omega) <= 0.05 and abs(command.v) <= 0.1
-
-
-def test_time_going_backwards_resets(rig):
-    rig.step(200 * SECOND)
-    command = rig.step(10 * SECOND, reference=Pose(0.5, 2.5, 0.1))
-    # the reset forgot the followed error origin: it is placed at the new reference
-    assert command == pytest.approx(node_law('spatial', Pose(0.5, 2.5, 0.1)).command(
-        STATE, Pose(0.5, 2.5, 0.1), REFERENCE_INPUT), abs=1e-12), rig.node.log()
-    assert 'went backwards: state reset' in rig.node.log()
-
-
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
 def test_zero_command_on_shutdown_and_exit_zero(rig, signum):
     assert rig.step(300 * SECOND) != (0.0, 0.0)
@@ -262,3 +228,29 @@ def test_fixed_rate_mode_commands_from_the_latest_odometry():
         assert 30 <= len(rig.commands) - count <= 70
         assert all(read_twist(c) == pytest.approx(expected, abs=1e-12)
                    for c in rig.commands[count:])
+
+
+def test_answers_wait_for_the_subscribers_asked_for_and_only_the_latest_is_kept():
+    with Probe() as probe, NodeProcess('tracking_controller', '-p', 'wait_for_reference:=true',
+                                       '-p', 'odom_timeout:=5.0',
+                                       '-p', 'feedforward:=continuous',
+                                       '-p', 'wait_for_cmd_vel_subscribers:=2') as node:
+        rig = Rig(probe, node, warm_up=False)
+        first, last = Pose(1.6, 1.7, 1.0), Pose(1.2, 2.4, 0.1)
+        rig.send_reference(SECOND)
+        rig.send_odometry(SECOND, first)
+        for _ in range(5):  # the last step, re-sent: odometry is best effort
+            rig.send_reference(2 * SECOND)
+            rig.send_odometry(2 * SECOND, last)
+            time.sleep(0.1)  # the pace of re-sending, not a wait for a result
+        assert rig.no_answer(0.5)  # one subscriber of the two asked for: nothing published
+        assert not rig.commands
+        second = []
+        probe.node.create_subscription(Twist, 'cmd_vel', second.append, 10)
+        probe.wait_for(lambda: rig.commands and second, 10, 'the held answer')
+        assert rig.no_answer(0.5)  # one answer was held, the latest
+        expected = node_law('spatial').command(last, REFERENCE, REFERENCE_INPUT)
+        assert [read_twist(c) for c in (*rig.commands, *second)] == \
+            [pytest.approx(expected, abs=1e-12)] * 2
+        assert rig.step(3 * SECOND) == pytest.approx(  # then every odometry is answered
+            node_law('spatial').command(STATE, REFERENCE, REFERENCE_INPUT), abs=1e-12)

@@ -179,6 +179,19 @@ def test_watchdog_zero_on_stale_odometry_never_before_the_first():
     assert notices(gate.on_watchdog(0.7, 9)) == []  # the warning is throttled
 
 
+def test_on_a_clock_that_stands_still_odometry_is_never_stale():
+    # lockstep: the simulator's clock waits for this controller's answer; a zero sent on a
+    # stalled machine would be taken for that answer (seen once in CI: the run diverged)
+    gate = make_gate(odom_timeout=0.5, sim_time=True)
+    gate.on_reference(reference_at(10.0), 0.0)
+    gate.on_odometry(10.0, 10 * NS, STATE, 0.0)
+    assert gate.on_watchdog(3.0, 10 * NS) == []  # 3 s of wall time, the clock still at 10 s
+    assert not gate.odometry_stale(3.0, 10 * NS + NS // 2)  # moved by exactly odom_timeout
+    events = gate.on_watchdog(3.05, 10 * NS + 600_000_000)  # the clock ran on without odometry
+    assert commands(events) == [Publish(ZERO, 10 * NS + 600_000_000, None)]
+    assert gate.odometry_stale(3.05)  # without the clock's time: wall time alone
+
+
 def test_fixed_rate_commands_from_the_latest_odometry_while_fresh():
     gate = make_gate(fixed_rate=True, odom_timeout=0.5)
     gate.on_reference(reference_at(10.0), 0.0)

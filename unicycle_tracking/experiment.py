@@ -70,7 +70,7 @@ CONTROLLER_TOPICS = ('cmd_vel=geometry_msgs/msg/TwistStamped',
                      'tracking_error=geometry_msgs/msg/PoseStamped',
                      'tracking_error_metrics=geometry_msgs/msg/Vector3Stamped')
 START_TIMEOUT = 30.0  # s of wall time for the recorder to come up
-SUBSCRIBERS = 2  # on odom and reference: the recorder and the controller
+SUBSCRIBERS = 2  # the recorder, and the controller (odom, reference) or simulator (cmd_vel)
 MAX_DURATION = 3600.0  # simulated s per run
 ROBUSTNESS_DURATION = 40.0  # s, as the offline study (core.robustness.run)
 ROBUSTNESS_STEADY = 10.0  # s: the steady state is the last this many seconds
@@ -239,9 +239,11 @@ def run_one(spec: RunSpec, directory: Path, report: Callable[[float], None],
     else:
         params = str(share_file('config', f'paper_origin_{spec.origin}.yaml'))
     duration = ['-p', f'duration:={spec.duration}']
-    # The recorder and the controller both subscribe to odom and reference:
-    # their publishers start once both are matched (a graph condition), so
-    # the bag has t = 0 whatever order the nodes come up in.
+    # The recorder and the controller both subscribe to odom and reference,
+    # the recorder and the simulator to cmd_vel: each publisher starts once
+    # both are matched (a graph condition), so the bag has t = 0 and every
+    # command whatever order the nodes come up in and discovery matches them
+    # (in one process, matching is immediate).
     wait = ['-p', f'wait_for_subscribers:={SUBSCRIBERS}']
     controller = ['-p', f'controller:={spec.controller}']
     if one_process:
@@ -260,7 +262,9 @@ def run_one(spec: RunSpec, directory: Path, report: Callable[[float], None],
                                     *wait, log_dir=logs)
             processes.append(simulator)
             processes.append(NodeProcess('tracking_controller', '--params-file', params,
-                                         *controller, log_dir=logs))
+                                         *controller, '-p',
+                                         f'wait_for_cmd_vel_subscribers:={SUBSCRIBERS}',
+                                         log_dir=logs))
         timeout = max(120.0, 20.0 * spec.duration)
         deadline = time.monotonic() + timeout
         while simulator.running():

@@ -54,6 +54,7 @@ class GateConfig:
     wait_for_reference: bool = False
     reference_wait: float = 0.2
     fixed_rate: bool = False
+    sim_time: bool = False  # the node runs on /clock: staleness needs the clock to move too
 
 
 @dataclass(frozen=True)
@@ -173,7 +174,7 @@ class CommandGate:
             events += self._notice('cmd_vel', f'{self.cmd_vel_publishers} publishers on cmd_vel: '
                                    'another node commands this robot too', wall)
         idle_wait = self.pending_since is not None and not self.moving
-        if self.odometry_stale(wall) and not idle_wait:
+        if self.odometry_stale(wall, now_ns) and not idle_wait:
             return [*events, *self._notice('watchdog', 'zero command: no odometry within '
                                            'odom_timeout', wall), self._publish(ZERO, now_ns)]
         if (self.pending_since is not None
@@ -206,10 +207,20 @@ class CommandGate:
         self.pending_since = None
         self.first_reference_at = None
 
-    def odometry_stale(self, wall: float) -> bool:
-        """Return True when odometry came once but not within odom_timeout."""
-        return (self.latest is not None
-                and wall - self.last_odometry_wall > self.config.odom_timeout)
+    def odometry_stale(self, wall: float, now_ns: int | None = None) -> bool:
+        """
+        Return True when odometry came once but not within odom_timeout.
+
+        On /clock (``sim_time``, given the clock's ``now_ns``) the clock must
+        also have moved odom_timeout past the odometry's stamp: a simulation
+        whose clock stands still (lockstep, waiting for this controller's
+        answer, or a stalled machine) has no stale odometry, and a zero sent
+        then would be taken for the answer to the pending step.
+        """
+        if self.latest is None or wall - self.last_odometry_wall <= self.config.odom_timeout:
+            return False
+        return (not self.config.sim_time or now_ns is None
+                or (now_ns - self.latest.stamp_ns) * 1e-9 > self.config.odom_timeout)
 
     def reference_caught_up(self) -> bool:
         """Return True when the reference reaches what the latest odometry needs."""

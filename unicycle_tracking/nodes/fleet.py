@@ -37,7 +37,7 @@ from unicycle_tracking.core.unicycle_model import UnicycleModel
 from unicycle_tracking.nodes.reference_publisher import ReferencePublisher
 from unicycle_tracking.nodes.tracking_controller import TrackingController
 from unicycle_tracking.ros.cdr import encode_odometry
-from unicycle_tracking.ros.conversions import BadMessage, read_twist
+from unicycle_tracking.ros.conversions import BadMessage, command_from_cdr
 from unicycle_tracking.ros.parameters import declare, ParameterSpec
 from unicycle_tracking.ros.runner import Managed, ManagedNode, run
 
@@ -72,14 +72,15 @@ class FleetSimulator(ManagedNode):
                                 for ns in namespaces]
         for model, ns in zip(self.models, namespaces):
             self.create_subscription(Twist, f'/{ns}/cmd_vel',
-                                     lambda msg, model=model: self.on_command(model, msg), 10)
+                                     lambda data, model=model: self.on_command(model, data), 10,
+                                     raw=True)
         self.last_tick = time.monotonic()
         self.create_timer(1.0 / rate_hz, self.tick)
 
-    def on_command(self, model: UnicycleModel, msg: Twist) -> None:
-        """Hold a robot's new command."""
+    def on_command(self, model: UnicycleModel, data: bytes) -> None:
+        """Hold a robot's new command (taken raw)."""
         try:
-            model.set_command(read_twist(msg), time.monotonic())
+            model.set_command(command_from_cdr(data, stamped=False)[0], time.monotonic())
         except BadMessage as error:
             self.get_logger().error(f'dropped cmd_vel: {error}', throttle_duration_sec=2.0)
 

@@ -27,7 +27,9 @@ Diagnostics (stamped like the odometry): ``tracking_error``
 L(E), y = position error |p - p_d| in m, z = heading error theta - theta_d in rad).
 
 Safety (the timing rules are :mod:`unicycle_tracking.core.gate`'s): never a
-non-finite command. Odometry that stops for ``odom_timeout`` (wall time):
+non-finite command. Odometry that stops for ``odom_timeout`` (wall time; on
+/clock the clock must have moved that far past it too, so a lockstep
+simulation waiting for an answer never gets a zero for one):
 zero velocity at 20 Hz and a throttled warning until it returns; before the
 first odometry nothing is published (a base that was never commanded is
 standing still). No reference sample within ``reference_timeout`` of an
@@ -43,6 +45,12 @@ throttled error. Time going backwards: state reset. A second publisher on
 exit 0. Gains, limits and the controller itself can be changed live with
 ``ros2 param set``; an invalid value is refused with its reason and the old
 one stays.
+
+With ``wait_for_cmd_vel_subscribers`` = n (default 0) the answers wait
+until ``cmd_vel`` has n matched subscriptions (a simulator and a recorder):
+only the latest is kept meanwhile, so a lockstep run's recorder gets every
+command and the simulator the answer to the instant it waits on, however
+late discovery matches them.
 
 With ``wait_for_reference`` (by default: under ``use_sim_time``) an odometry
 message newer than what the reference reaches waits for the reference to
@@ -82,9 +90,11 @@ from unicycle_tracking.core.mismatch import ScaleEstimator
 from unicycle_tracking.core.plausibility import MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION
 from unicycle_tracking.core.reference_buffer import Continuity
 from unicycle_tracking.core.tracking import Status, TrackingLoop, TrackingOutput
+from unicycle_tracking.ros.cdr import (
+    encode_pose_stamped, encode_twist, encode_twist_stamped, encode_vector3_stamped)
 from unicycle_tracking.ros.conversions import (
-    BadMessage, odometry_from_cdr, pose_stamped_msg, read_odometry, read_reference,
-    read_timed_lap, to_nanoseconds, to_stamp, twist_msg, twist_stamped_msg)
+    BadMessage, check_odometry, check_reference, odometry_from_cdr, read_timed_lap)
+from unicycle_tracking.ros.graph import SubscriberWait
 from unicycle_tracking.ros.messages import ODOMETRY_QOS
 from unicycle_tracking.ros.parameters import (
     declare_only, live_update_callback, ParameterError, ParameterSpec, read_declared)
@@ -93,6 +103,7 @@ from unicycle_tracking.ros.runner import AUTOSTART, ManagedLifecycleNode, run
 THROTTLE = 2.0  # s between repeats of the same complaint about a dropped message
 WATCHDOG_PERIOD = 0.05  # s of wall time
 DIAGNOSTICS_PERIOD = 1.0  # s of wall time
+GRAPH_PERIOD = 5.0  # s of wall time between two counts of cmd_vel's publishers
 MAX_TIMEOUT = 5.0  # s: longer would let a robot run blind for longer than it can stop
 REFERENCE_DEPTH = 100  # samples queued: a second of a 100 Hz reference, many bursts
 MAX_ACCELERATION = 1000.0  # m/s^2 or rad/s^2: beyond any wheeled base
@@ -184,6 +195,9 @@ SPECS = (
                   'clock waits for the controller, so waiting costs nothing)', wait_mode),
     ParameterSpec('reference_wait', 0.2, 'longest wait for the reference (s, wall)',
                   validation.bounded(0.0, MAX_TIMEOUT, low_open=True)),
+    ParameterSpec('wait_for_cmd_vel_subscribers', 0, 'hold the answers until cmd_vel has this '
+                  'many matched subscriptions (e.g. 2: a simulator and a recorder), keeping only '
+                  'the latest; 0 = publish at once', validation.bounded_integer(0, 1000)),
 )
 CONFIGURED = tuple(spec for spec in SPECS if spec is not AUTOSTART)
 
@@ -220,7 +234,7 @@ def gate_config(values: dict[str, Any], sim_time: bool) -> GateConfig:
     """Return the gate's timing parameters (``sim_time``: the node runs on /clock)."""
     wait = values['wait_for_reference']
     return GateConfig(values['odom_timeout'], sim_time if wait == 'auto' else wait,
-                      values['reference_wait'], values['rate_hz'] > 0.0)
+                      values['reference_wait'], values['rate_hz'] > 0.0, sim_time)
 
 
 class TrackingController(ManagedLifecycleNode):
@@ -252,6 +266,9 @@ class TrackingController(ManagedLifecycleNode):
         self.health = TrackingHealth(values['controller'], time.monotonic())
         command_type = TwistStamped if values['stamped_cmd_vel'] else Twist
         self.cmd_publisher = self.create_publisher(command_type, 'cmd_vel', 10)
+        self.subscribers = SubscriberWait(self.cmd_publisher,
+                                          values['wait_for_cmd_vel_subscribers'])
+        self.held: Publish | None = None  # the latest answer, while cmd_vel's subscribers wait
         self.error_publisher = self.create_publisher(PoseStamped, 'tracking_error', 10)
         self.metrics_publisher = self.create_publisher(Vector3Stamped,
                                                        'tracking_error_metrics', 10)
@@ -264,7 +281,9 @@ class TrackingController(ManagedLifecycleNode):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.entities = [self.cmd_publisher, self.error_publisher, self.metrics_publisher,
                          self.odom_subscription, self.reference_subscription,
-                         self.create_timer(WATCHDOG_PERIOD, self.watchdog, clock=steady)]
+                         self.create_timer(WATCHDOG_PERIOD, self.watchdog, clock=steady),
+                         self.create_timer(GRAPH_PERIOD, self.count_cmd_vel_publishers,
+                                           clock=steady)]
         if values['rate_hz'] > 0.0:
             self.entities.append(self.create_timer(1.0 / values['rate_hz'], self.on_rate_timer))
         self.origin_search: concurrent.futures.Future | None = None
@@ -364,7 +383,7 @@ class TrackingController(ManagedLifecycleNode):
     def on_reference(self, data: bytes) -> None:
         """Hand a reference sample (taken raw, decoded by ros.cdr) to the gate."""
         try:
-            sample = read_reference(odometry_from_cdr(data), self.values['odom_frame_id'])
+            sample = check_reference(odometry_from_cdr(data), self.values['odom_frame_id'])
         except BadMessage as error:
             self.get_logger().error(f'dropped reference: {error}', throttle_duration_sec=THROTTLE)
             return
@@ -373,60 +392,78 @@ class TrackingController(ManagedLifecycleNode):
     def on_odometry(self, data: bytes) -> None:
         """Hand an odometry message (taken raw, decoded by ros.cdr) to the gate."""
         try:
-            msg = odometry_from_cdr(data)
-            t, pose, _ = read_odometry(msg, self.values['odom_frame_id'],
-                                       self.values['base_frame_id'])
+            fields = odometry_from_cdr(data)
+            t, pose, _ = check_odometry(fields, self.values['odom_frame_id'],
+                                        self.values['base_frame_id'])
         except BadMessage as error:
             self.get_logger().error(f'dropped odometry: {error}', throttle_duration_sec=THROTTLE)
             return
-        self.perform(self.gate.on_odometry(t, to_nanoseconds(msg.header.stamp), pose,
-                                           time.monotonic()))
+        self.perform(self.gate.on_odometry(t, fields.stamp_ns, pose, time.monotonic()))
 
     def on_rate_timer(self) -> None:
         """Fixed-rate mode: command from the latest odometry."""
         self.perform(self.gate.on_rate_tick(time.monotonic()))
 
     def watchdog(self) -> None:
-        """Read the graph (publishers on reference and cmd_vel), then the gate's watchdog."""
+        """
+        Read the publishers matched on reference, then run the gate's watchdog.
+
+        The matched count is a counter in the DDS reader (about 1 us); the
+        graph query behind ``count_publishers`` walks the whole graph (0.7
+        ms in a fleet of 30 robots), which at the watchdog's rate made it a
+        tenth of a fleet's process. Other publishers on cmd_vel (a warning,
+        not a stop) are counted from the graph every GRAPH_PERIOD instead.
+        """
         if self.origin_search is not None and self.origin_search.done():
             self.take_origin_search()
-        self.gate.reference_publishers = self.count_publishers(
-            self.reference_subscription.topic_name)
-        self.gate.cmd_vel_publishers = self.count_publishers(self.cmd_publisher.topic_name)
+        if self.held is not None and self.subscribers.check():
+            held, self.held = self.held, None
+            self.carry_out(held)
+        self.gate.reference_publishers = self.reference_subscription.get_publisher_count()
         self.perform(self.gate.on_watchdog(time.monotonic(), self.get_clock().now().nanoseconds))
 
     # --- output -----------------------------------------------------------
     def perform(self, events: list[Event]) -> None:
-        """Carry out the gate's events: log notices, publish commands and diagnostics."""
+        """Carry out the gate's events: log notices; publish, or hold until subscribed."""
         for event in events:
             if isinstance(event, Notice):
                 self.get_logger().warn(event.text)
-                continue
-            self.publish_command(event)
-            self.health.record(event.output)
-            if (event.output is not None and event.output.status is Status.OK
-                    and self.values['publish_tracking_error']):
-                self.publish_errors(event.output, event.stamp_ns)
+            elif self.subscribers.check():
+                self.carry_out(event)
+            elif event.output is not None:  # wait_for_cmd_vel_subscribers: the latest answer
+                self.held = event  # waits; a stop is moot, as nothing was published yet
+
+    def carry_out(self, event: Publish) -> None:
+        """Publish a command and its tracking errors; record it for the diagnostics."""
+        self.publish_command(event)
+        self.health.record(event.output)
+        if (event.output is not None and event.output.status is Status.OK
+                and self.values['publish_tracking_error']):
+            self.publish_errors(event.output, event.stamp_ns)
 
     def publish_command(self, event: Publish) -> None:
-        """Publish a (finite) command on cmd_vel."""
+        """Publish a (finite) command on cmd_vel (as CDR bytes: no message objects)."""
         if self.values['stamped_cmd_vel']:
-            self.cmd_publisher.publish(twist_stamped_msg(event.command, event.stamp_ns,
-                                                         self.values['base_frame_id']))
+            self.cmd_publisher.publish(encode_twist_stamped(event.command, event.stamp_ns,
+                                                            self.values['base_frame_id']))
         else:
-            self.cmd_publisher.publish(twist_msg(event.command))
+            self.cmd_publisher.publish(encode_twist(event.command))
 
     def publish_errors(self, output: TrackingOutput, stamp_ns: int) -> None:
-        """Publish the spatial error and L, |p - p_d|, theta - theta_d."""
+        """
+        Publish the spatial error and L, |p - p_d|, theta - theta_d, to whoever listens.
+
+        Nothing is built for a topic nobody subscribes to (a fleet's robots
+        unobserved): with volatile QoS a subscriber that comes later gets
+        only later messages either way.
+        """
         frame = self.values['odom_frame_id']
-        self.error_publisher.publish(pose_stamped_msg(output.spatial_error, stamp_ns, frame))
-        metrics = Vector3Stamped()
-        metrics.header.stamp = to_stamp(stamp_ns)
-        metrics.header.frame_id = frame
-        metrics.vector.x = float(output.lyapunov)
-        metrics.vector.y = float(output.position_error)
-        metrics.vector.z = float(output.heading_error)
-        self.metrics_publisher.publish(metrics)
+        if self.error_publisher.get_subscription_count():
+            self.error_publisher.publish(encode_pose_stamped(output.spatial_error, stamp_ns,
+                                                             frame))
+        if self.metrics_publisher.get_subscription_count():
+            self.metrics_publisher.publish(encode_vector3_stamped(
+                (output.lyapunov, output.position_error, output.heading_error), stamp_ns, frame))
 
     def loop_values(self) -> dict[str, str]:
         """Return the loop's adaptive state for /diagnostics: error origin, base scale."""
@@ -443,6 +480,10 @@ class TrackingController(ManagedLifecycleNode):
                                                f'{loop.mismatch.scale.v:.4g}')
         return values
 
+    def count_cmd_vel_publishers(self) -> None:
+        """Count the publishers on cmd_vel (ours included) from the ROS graph."""
+        self.gate.cmd_vel_publishers = self.count_publishers(self.cmd_publisher.topic_name)
+
     def publish_health(self) -> None:
         """Publish /diagnostics: the health of the last period."""
         wall, gate = time.monotonic(), self.gate
@@ -452,7 +493,8 @@ class TrackingController(ManagedLifecycleNode):
         report = self.health.report(
             wall, active=gate is not None and gate.active,
             odometry_seen=gate is not None and gate.latest is not None,
-            odometry_stale=gate is not None and gate.active and gate.odometry_stale(wall),
+            odometry_stale=gate is not None and gate.active and gate.odometry_stale(
+                wall, self.get_clock().now().nanoseconds),
             graph=graph)
         status = DiagnosticStatus(
             level=bytes([int(report.level)]),

@@ -68,8 +68,7 @@ from unicycle_tracking.core.se2 import Pose
 from unicycle_tracking.core.sim_clock import LockstepClock, RealTimeClock, SimulatedClock
 from unicycle_tracking.core.unicycle_model import Impairments, UnicycleModel
 from unicycle_tracking.ros.cdr import encode_odometry
-from unicycle_tracking.ros.conversions import (
-    BadMessage, read_twist, to_nanoseconds, to_stamp)
+from unicycle_tracking.ros.conversions import BadMessage, command_from_cdr, to_stamp
 from unicycle_tracking.ros.graph import SubscriberWait, WAIT_FOR_SUBSCRIBERS
 from unicycle_tracking.ros.messages import ODOMETRY_QOS
 from unicycle_tracking.ros.parameters import declare, ParameterError, ParameterSpec
@@ -167,7 +166,7 @@ class UnicycleSimulator(ManagedNode):
         self.truth_publisher = self.create_publisher(Odometry, 'ground_truth', 10)
         self.subscribers = SubscriberWait(self.odom_publisher, p['wait_for_subscribers'])
         command_type = TwistStamped if p['stamped_cmd_vel'] else Twist
-        self.create_subscription(command_type, 'cmd_vel', self.on_command, 10)
+        self.create_subscription(command_type, 'cmd_vel', self.on_command, 10, raw=True)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if p['lockstep']:
             self.clock = LockstepClock(step_ns, duration_ns, RESEND_AFTER)
@@ -235,18 +234,16 @@ class UnicycleSimulator(ManagedNode):
         self.step_and_publish(self.now_ns() * 1e-9, self.clock.tick(time.monotonic()))
 
     # --- commands ---------------------------------------------------------
-    def on_command(self, msg: Twist | TwistStamped) -> None:
-        """Hold a new command; in lockstep, step once it answers the current instant."""
-        twist = msg.twist if self.params['stamped_cmd_vel'] else msg
+    def on_command(self, data: bytes) -> None:
+        """Hold a new command (taken raw); in lockstep, step once it answers the instant."""
         try:
-            command = read_twist(twist)
+            command, stamp = command_from_cdr(data, self.params['stamped_cmd_vel'])
         except BadMessage as error:
             self.get_logger().error(f'dropped cmd_vel: {error}', throttle_duration_sec=2.0)
             return
         if isinstance(self.clock, LockstepClock):
             if not self.subscribers.ready:
                 return  # nothing sent yet, so nothing to answer
-            stamp = to_nanoseconds(msg.header.stamp) if self.params['stamped_cmd_vel'] else None
             if not self.clock.answers(stamp):
                 return  # answers another step
             if self.clock.finished:  # the answer to the last instant: done

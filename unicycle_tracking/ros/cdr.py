@@ -1,30 +1,37 @@
 # Copyright 2026 The unicycle_tracking authors
 # Licensed under the Apache License, Version 2.0 (see LICENSE)
 """
-nav_msgs/Odometry as CDR bytes, without building rclpy message objects.
+The per-step messages as CDR bytes, without building rclpy message objects.
 
 rclpy builds a Python object tree for every Odometry it takes or is given
 (eleven nested messages, each constructor importing its field types): about
 45 us a message here, the largest per-robot cost of a fleet in one process.
 The layout is fixed but for the two frame strings, so this module reads and
 writes it with :mod:`struct` directly -- the same bytes as rclpy's
-``serialize_message`` (tested), published and taken raw. Decoded messages
-are light objects with the attribute paths of an Odometry
-(``msg.header.stamp.sec``, ``msg.pose.pose.position.x``, ...), so
-:func:`unicycle_tracking.ros.conversions.read_odometry` checks them
-unchanged; the covariances are not read (nothing here uses them).
+``serialize_message`` (tested), published and taken raw. A decoded Odometry
+is an :class:`OdometryFields` tuple of what the nodes read of it (one tuple,
+not eleven nested objects), which
+:func:`unicycle_tracking.ros.conversions.check_odometry` checks as it
+checks a message's; z, roll, pitch, the lateral twist and the covariances
+are not read (nothing here uses them).
 
 Layout (plain CDR, little endian, alignment counted from after the 4-byte
 encapsulation header): stamp (int32 sec, uint32 nanosec), frame_id and
 child_frame_id (uint32 length with the NUL, bytes), then 8-aligned doubles:
 pose (x, y, z, qx, qy, qz, qw), 36 covariance, twist (linear x, y, z,
 angular x, y, z), 36 covariance.
+
+The controller's other per-step messages are written the same way, as
+what :mod:`ros.conversions` would build: geometry_msgs/Twist (six
+doubles), TwistStamped, PoseStamped and Vector3Stamped (a header, then
+8-aligned doubles); Twist and TwistStamped are also read back
+(:func:`decode_twist`), for the simulators' raw ``cmd_vel``.
 """
 
 from __future__ import annotations
 
 import struct
-from types import SimpleNamespace
+from typing import NamedTuple
 
 from unicycle_tracking.core import se2
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
@@ -34,6 +41,7 @@ _STAMP = struct.Struct('<iI')
 _LENGTH = struct.Struct('<I')
 _POSE = struct.Struct('<7d')
 _TWIST = struct.Struct('<6d')
+_VECTOR3 = struct.Struct('<3d')
 _COVARIANCE = bytes(36 * 8)
 
 
@@ -44,27 +52,97 @@ def _string(text: str, offset: int) -> tuple[bytes, int]:
     return bytes(pad) + _LENGTH.pack(len(data)) + data, offset + pad + 4 + len(data)
 
 
-def encode_odometry(stamp_ns: int, frame_id: str, child_frame_id: str, pose: Pose,
-                    control_input: UnicycleInput) -> bytes:
-    """Return the CDR bytes of the Odometry :func:`conversions.odometry_msg` would build."""
+def _stamped(stamp_ns: int, *frames: str) -> list[bytes]:
+    """Return the encapsulation, stamp and frame strings, padded for the doubles after them."""
     sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
     parts = [HEADER, _STAMP.pack(sec, nanosec)]
     offset = 8
-    for text in (frame_id, child_frame_id):
+    for text in frames:
         data, offset = _string(text, offset)
         parts.append(data)
     parts.append(bytes(-offset % 8))
+    return parts
+
+
+def _pose(pose: Pose) -> bytes:
+    """Return geometry_msgs/Pose's seven doubles for a planar pose (z = 0)."""
     qx, qy, qz, qw = se2.quaternion_from_yaw(pose.theta)
-    parts += [_POSE.pack(float(pose.x), float(pose.y), 0.0, float(qx), float(qy), float(qz),
-                         float(qw)), _COVARIANCE,
-              _TWIST.pack(float(control_input.v), 0.0, 0.0, 0.0, 0.0,
-                          float(control_input.omega)), _COVARIANCE]
-    return b''.join(parts)
+    return _POSE.pack(float(pose.x), float(pose.y), 0.0, float(qx), float(qy), float(qz),
+                      float(qw))
 
 
-def decode_odometry(data: bytes) -> SimpleNamespace:
+def _twist(command: UnicycleInput) -> bytes:
+    """Return geometry_msgs/Twist's six doubles for a unicycle input."""
+    return _TWIST.pack(float(command.v), 0.0, 0.0, 0.0, 0.0, float(command.omega))
+
+
+def encode_odometry(stamp_ns: int, frame_id: str, child_frame_id: str, pose: Pose,
+                    control_input: UnicycleInput) -> bytes:
+    """Return the CDR bytes of the Odometry :func:`conversions.odometry_msg` would build."""
+    return b''.join([*_stamped(stamp_ns, frame_id, child_frame_id), _pose(pose), _COVARIANCE,
+                     _twist(control_input), _COVARIANCE])
+
+
+def encode_twist(command: UnicycleInput) -> bytes:
+    """Return the CDR bytes of the Twist :func:`conversions.twist_msg` would build."""
+    return HEADER + _twist(command)
+
+
+def encode_twist_stamped(command: UnicycleInput, stamp_ns: int, frame_id: str) -> bytes:
+    """Return the CDR bytes of :func:`conversions.twist_stamped_msg`'s TwistStamped."""
+    return b''.join([*_stamped(stamp_ns, frame_id), _twist(command)])
+
+
+def encode_pose_stamped(pose: Pose, stamp_ns: int, frame_id: str) -> bytes:
+    """Return the CDR bytes of :func:`conversions.pose_stamped_msg`'s PoseStamped."""
+    return b''.join([*_stamped(stamp_ns, frame_id), _pose(pose)])
+
+
+def encode_vector3_stamped(vector: tuple[float, float, float], stamp_ns: int,
+                           frame_id: str) -> bytes:
+    """Return the CDR bytes of a geometry_msgs/Vector3Stamped."""
+    return b''.join([*_stamped(stamp_ns, frame_id), _VECTOR3.pack(*map(float, vector))])
+
+
+def decode_twist(data: bytes, stamped: bool) -> tuple[int | None, float, float]:
     """
-    Return an Odometry's fields from its CDR bytes, as attributes like the message's.
+    Return a Twist's (or TwistStamped's) stamp in ns (None: unstamped), v and Omega.
+
+    v is linear.x and Omega angular.z. ValueError (one line) on bytes that
+    are not a little-endian CDR message of that type.
+    """
+    if len(data) < 4 or data[:4] != HEADER:
+        raise ValueError('not a little-endian CDR message')
+    try:
+        stamp_ns, offset = None, 0
+        if stamped:
+            sec, nanosec = _STAMP.unpack_from(data, 4)
+            stamp_ns = sec * 1_000_000_000 + nanosec
+            (length,) = _LENGTH.unpack_from(data, 4 + 8)
+            offset = 8 + 4 + length
+            offset += -offset % 8
+        v, _, _, _, _, omega = _TWIST.unpack_from(data, 4 + offset)
+    except struct.error as error:
+        raise ValueError(f'truncated or malformed Twist: {error}') from None
+    return stamp_ns, v, omega
+
+
+class OdometryFields(NamedTuple):
+    """What the nodes read of a nav_msgs/Odometry: stamp, frames, planar pose, body twist."""
+
+    stamp_ns: int
+    frame_id: str
+    child_frame_id: str
+    x: float
+    y: float
+    orientation: tuple[float, float, float, float]  # quaternion (x, y, z, w)
+    v: float  # twist.linear.x
+    omega: float  # twist.angular.z
+
+
+def decode_odometry(data: bytes) -> OdometryFields:
+    """
+    Return the fields the nodes read of an Odometry, from its CDR bytes.
 
     ValueError (one line) on bytes that are not a little-endian CDR Odometry.
     """
@@ -81,13 +159,9 @@ def decode_odometry(data: bytes) -> SimpleNamespace:
             frames.append(data[start:start + length - 1].decode())
             offset += 4 + length
         offset += -offset % 8
-        x, y, z, qx, qy, qz, qw = _POSE.unpack_from(data, 4 + offset)
-        lx, ly, lz, ax, ay, az = _TWIST.unpack_from(data, 4 + offset + 7 * 8 + 36 * 8)
+        x, y, _, qx, qy, qz, qw = _POSE.unpack_from(data, 4 + offset)
+        v, _, _, _, _, omega = _TWIST.unpack_from(data, 4 + offset + 7 * 8 + 36 * 8)
     except (struct.error, UnicodeDecodeError) as error:
         raise ValueError(f'truncated or malformed Odometry: {error}') from None
-    ns = SimpleNamespace
-    return ns(header=ns(stamp=ns(sec=sec, nanosec=nanosec), frame_id=frames[0]),
-              child_frame_id=frames[1],
-              pose=ns(pose=ns(position=ns(x=x, y=y, z=z),
-                              orientation=ns(x=qx, y=qy, z=qz, w=qw))),
-              twist=ns(twist=ns(linear=ns(x=lx, y=ly, z=lz), angular=ns(x=ax, y=ay, z=az))))
+    return OdometryFields(sec * 1_000_000_000 + nanosec, frames[0], frames[1], x, y,
+                          (qx, qy, qz, qw), v, omega)

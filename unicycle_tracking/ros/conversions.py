@@ -11,10 +11,9 @@ angular.z = Omega.
 from __future__ import annotations
 
 import math
-from typing import Any
 
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Pose as PoseMsg, PoseStamped, Twist, TwistStamped
+from geometry_msgs.msg import Pose as PoseMsg, PoseStamped, Twist
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 
@@ -22,7 +21,7 @@ from unicycle_tracking.core import plausibility, se2
 from unicycle_tracking.core.path_timing import Waypoints
 from unicycle_tracking.core.reference_buffer import ReferenceSample
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
-from unicycle_tracking.ros.cdr import decode_odometry
+from unicycle_tracking.ros.cdr import decode_odometry, decode_twist, OdometryFields
 
 
 class BadMessage(ValueError):
@@ -57,13 +56,18 @@ def pose_to_msg(pose: Pose) -> PoseMsg:
 def pose_from_msg(msg: PoseMsg) -> Pose:
     """Read a planar pose; BadMessage unless it is plausible (:mod:`core.plausibility`)."""
     q = msg.orientation
+    return _planar_pose(msg.position.x, msg.position.y, (q.x, q.y, q.z, q.w))
+
+
+def _planar_pose(x: float, y: float, quaternion: tuple[float, float, float, float]) -> Pose:
+    """Return (x, y, yaw); BadMessage unless position and quaternion are plausible."""
     try:
-        plausibility.check_position(msg.position.x, msg.position.y)
-        plausibility.check_quaternion(q.x, q.y, q.z, q.w)
-        theta = se2.yaw_from_quaternion(q.x, q.y, q.z, q.w)
+        plausibility.check_position(x, y)
+        plausibility.check_quaternion(*quaternion)
+        theta = se2.yaw_from_quaternion(*quaternion)
     except ValueError as error:
         raise BadMessage(str(error)) from None
-    return Pose(msg.position.x, msg.position.y, theta)
+    return Pose(x, y, theta)
 
 
 def odometry_msg(stamp_ns: int, frame_id: str, child_frame_id: str, pose: Pose,
@@ -79,8 +83,24 @@ def odometry_msg(stamp_ns: int, frame_id: str, child_frame_id: str, pose: Pose,
     return msg
 
 
-def read_odometry(msg: Odometry, frame_id: str, child_frame_id: str | None
-                  ) -> tuple[float, Pose, UnicycleInput]:
+def odometry_fields(msg: Odometry) -> OdometryFields:
+    """Return what the nodes read of an Odometry message (as :mod:`ros.cdr` decodes it)."""
+    position, q, twist = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
+    return OdometryFields(to_nanoseconds(msg.header.stamp), msg.header.frame_id,
+                          msg.child_frame_id, position.x, position.y, (q.x, q.y, q.z, q.w),
+                          twist.linear.x, twist.angular.z)
+
+
+def odometry_from_cdr(data: bytes) -> OdometryFields:
+    """Return what the nodes read of a raw-taken Odometry (:mod:`ros.cdr`); BadMessage."""
+    try:
+        return decode_odometry(data)
+    except ValueError as error:
+        raise BadMessage(str(error)) from None
+
+
+def check_odometry(fields: OdometryFields, frame_id: str, child_frame_id: str | None
+                   ) -> tuple[float, Pose, UnicycleInput]:
     """
     Return (stamp in s, pose, body input) or raise BadMessage.
 
@@ -88,54 +108,58 @@ def read_odometry(msg: Odometry, frame_id: str, child_frame_id: str | None
     pose or twist that is not physically plausible (NaN/Inf, beyond the
     bounds of :mod:`core.plausibility`, a quaternion far from unit norm).
     """
-    if msg.header.frame_id != frame_id or child_frame_id not in (None, msg.child_frame_id):
-        raise BadMessage(f"frames '{msg.header.frame_id}'/'{msg.child_frame_id}', expected "
+    if fields.frame_id != frame_id or child_frame_id not in (None, fields.child_frame_id):
+        raise BadMessage(f"frames '{fields.frame_id}'/'{fields.child_frame_id}', expected "
                          f"'{frame_id}'/'{child_frame_id}'")
-    pose = pose_from_msg(msg.pose.pose)
-    twist = msg.twist.twist
+    pose = _planar_pose(fields.x, fields.y, fields.orientation)
     try:
-        plausibility.check_twist(twist.linear.x, twist.angular.z)
+        plausibility.check_twist(fields.v, fields.omega)
     except ValueError as error:
         raise BadMessage(str(error)) from None
-    return to_seconds(msg.header.stamp), pose, UnicycleInput(twist.angular.z, twist.linear.x)
+    sec, nanosec = divmod(fields.stamp_ns, 1_000_000_000)  # as to_seconds reads a stamp
+    return sec + nanosec * 1e-9, pose, UnicycleInput(fields.omega, fields.v)
 
 
-def odometry_from_cdr(data: bytes) -> Any:
-    """Return a raw-taken Odometry as a message-like object (:mod:`ros.cdr`); BadMessage."""
-    try:
-        return decode_odometry(data)
-    except ValueError as error:
-        raise BadMessage(str(error)) from None
+def read_odometry(msg: Odometry, frame_id: str, child_frame_id: str | None
+                  ) -> tuple[float, Pose, UnicycleInput]:
+    """Return an Odometry message's (stamp in s, pose, body input); :func:`check_odometry`."""
+    return check_odometry(odometry_fields(msg), frame_id, child_frame_id)
+
+
+def check_reference(fields: OdometryFields, frame_id: str) -> ReferenceSample:
+    """Return a reference Odometry as a sample; BadMessage if unusable (any child frame)."""
+    return ReferenceSample(*check_odometry(fields, frame_id, None))
 
 
 def read_reference(msg: Odometry, frame_id: str) -> ReferenceSample:
     """Return a reference message as a sample; BadMessage if unusable (any child frame)."""
-    t, pose, control_input = read_odometry(msg, frame_id, None)
-    return ReferenceSample(t, pose, control_input)
-
-
-def twist_msg(command: UnicycleInput) -> Twist:
-    """Return a unicycle command as geometry_msgs/Twist."""
-    msg = Twist()
-    msg.linear.x = float(command.v)
-    msg.angular.z = float(command.omega)
-    return msg
-
-
-def twist_stamped_msg(command: UnicycleInput, stamp_ns: int, frame_id: str) -> TwistStamped:
-    """Return a unicycle command as geometry_msgs/TwistStamped."""
-    msg = TwistStamped()
-    msg.header.stamp = to_stamp(stamp_ns)
-    msg.header.frame_id = frame_id
-    msg.twist = twist_msg(command)
-    return msg
+    return check_reference(odometry_fields(msg), frame_id)
 
 
 def read_twist(msg: Twist) -> UnicycleInput:
     """Read (Omega, v) off a Twist; BadMessage on NaN/Inf."""
-    if not (math.isfinite(msg.linear.x) and math.isfinite(msg.angular.z)):
+    return _finite_command(msg.linear.x, msg.angular.z)
+
+
+def _finite_command(v: float, omega: float) -> UnicycleInput:
+    """Return (Omega, v); BadMessage on NaN/Inf."""
+    if not (math.isfinite(v) and math.isfinite(omega)):
         raise BadMessage('non-finite twist')
-    return UnicycleInput(msg.angular.z, msg.linear.x)
+    return UnicycleInput(omega, v)
+
+
+def command_from_cdr(data: bytes, stamped: bool) -> tuple[UnicycleInput, int | None]:
+    """
+    Return (Omega, v) and the stamp in ns of a raw-taken Twist or TwistStamped.
+
+    The stamp is None for a plain Twist; BadMessage on malformed bytes or
+    NaN/Inf (:mod:`ros.cdr`).
+    """
+    try:
+        stamp_ns, v, omega = decode_twist(data, stamped)
+    except ValueError as error:
+        raise BadMessage(str(error)) from None
+    return _finite_command(v, omega), stamp_ns
 
 
 def pose_stamped_msg(pose: Pose, stamp_ns: int, frame_id: str) -> PoseStamped:

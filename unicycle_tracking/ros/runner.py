@@ -28,6 +28,7 @@ Run a node as an executable: ``--help``, bad parameters, signals, exit codes.
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import sys
@@ -41,11 +42,13 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 
 from unicycle_tracking.core import validation
 from unicycle_tracking.ros.parameters import declare, ParameterError, ParameterSpec
 
 
+SLICE = 0.05  # s the executor spins between two looks at rclpy.ok()
 DRAIN_TIMEOUT = 2.0  # s a node may keep working after a stop signal (recorder backlog)
 
 
@@ -65,8 +68,20 @@ class Managed:
     process print it and exit 1.
     """
 
-    finished = False
     failure: str | None = None
+    _finished = False
+    _on_finish: Callable[[], None] = staticmethod(lambda: None)  # the runner's wake-up
+
+    @property
+    def finished(self) -> bool:
+        """Return True once the node is done; setting it wakes the runner at once."""
+        return self._finished
+
+    @finished.setter
+    def finished(self, value: bool) -> None:
+        self._finished = value
+        if value:
+            self._on_finish()
 
     def busy(self) -> bool:
         """Return True while the node still has work that must not be cut (drained at stop)."""
@@ -187,9 +202,15 @@ def run(name: str, factory: Callable[[], Managed | Sequence[Managed]], descripti
     if '-h' in own or '--help' in own:
         sys.stdout.write(help_text(name, description, specs))
         return 0
-    stop = threading.Event()
+    # A signal, or a node that finishes, completes ``wake``: the executor's
+    # spin returns at once, even when it is never idle (an overloaded fleet).
+    stop, wake = threading.Event(), [Future()]
+
+    def on_signal(*_: object) -> None:
+        stop.set()
+        wake[0].set_result(True)
     for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda *_: stop.set())
+        signal.signal(signum, on_signal)
     try:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except RCLError as error:  # unparsable --ros-args
@@ -212,10 +233,18 @@ def run(name: str, factory: Callable[[], Managed | Sequence[Managed]], descripti
     spinner = _make_executor(executor)
     for node in nodes:
         spinner.add_node(node)
+    # What start-up built lives as long as the process: kept out of the
+    # garbage collector's generations, a collection no longer walks it.
+    gc.freeze()
     try:
         done = any if until_any else all
+        # Spin until woken, not one event at a time: checking every node
+        # between two events cost a fleet of 30 robots 6 % of its core.
+        for node in nodes:
+            node._on_finish = lambda: wake[0].set_result(True)
         while not stop.is_set() and not done(n.finished for n in nodes) and rclpy.ok():
-            spinner.spin_once(timeout_sec=0.05)
+            wake[0] = Future()  # one per slice: each spin adds a done-callback to its future
+            spinner.spin_until_future_complete(wake[0], timeout_sec=SLICE)
         # In order, each node drains its backlog, says its last words and
         # leaves the executor: a recorder listed last drains what the others
         # sent on exit, and their timers no longer keep it busy.
