@@ -18,10 +18,7 @@ a step and O(dt^2) over a lap, and zero for constant-input references
 
 from __future__ import annotations
 
-import math
 from typing import Any
-
-import numpy as np
 
 from unicycle_tracking.core import se2
 from unicycle_tracking.core.references import CurveReference
@@ -36,7 +33,7 @@ def discrete_input_from_poses(start: se2.Pose, end: se2.Pose, dt: float) -> Unic
 
     log(X_start^-1 X_end) / dt without its unactuated lateral part.
     """
-    omega, v_x, _ = se2.minus(end, start, np if np.ndim(start.x) else math)
+    omega, v_x, _ = se2.minus(end, start, se2.module_of(start.x))
     return UnicycleInput(omega / dt, v_x / dt)
 
 

@@ -13,7 +13,9 @@ The paper's Section 6 prints Omega_d = h and theta_d = h t for its ellipse;
 that is only true for a circle (a = b), so it is not used here (README,
 "Notes on the paper").
 
-All methods accept a float or an array of times.
+All methods accept a float or an array of times; a float is computed with
+:mod:`math` (the reference publisher's one sample a step: a third of the
+cost of numpy on scalars), an array with numpy, by the same code.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.se2 import module_of, Pose, UnicycleInput
 
 #: The ellipse of the paper's Section 6: a = 3 m, b = 5 m, h = 2 pi / 5 rad/s.
 PAPER_SEMI_AXES = (3.0, 5.0)
@@ -63,38 +65,38 @@ class CurveReference(ABC):
         """Return the time of one lap, 2 pi / h."""
         return 2.0 * math.pi / self.angular_frequency
 
-    def _phi(self, t: Any) -> Any:
-        return self.direction * self.angular_frequency * np.asarray(t, dtype=float) + self.phase
-
     @abstractmethod
-    def _shape(self, phi: Any) -> tuple[Any, Any, Any, Any, Any, Any]:
-        """Return (x, y, dx/dphi, dy/dphi, d2x/dphi2, d2y/dphi2) about the origin."""
+    def _shape(self, phi: Any, m: Any) -> tuple[Any, Any, Any, Any, Any, Any]:
+        """Return (x, y, dx/dphi, dy/dphi, d2x/dphi2, d2y/dphi2) about the origin, with ``m``."""
 
-    def _derivatives(self, t: Any) -> tuple[Any, Any, Any, Any, Any, Any]:
-        x, y, dx, dy, ddx, ddy = self._shape(self._phi(t))
+    def _derivatives(self, t: Any, m: Any) -> tuple[Any, Any, Any, Any, Any, Any]:
         rate = self.direction * self.angular_frequency
+        phi = rate * (t if m is math else np.asarray(t, dtype=float)) + self.phase
+        x, y, dx, dy, ddx, ddy = self._shape(phi, m)
         return (x + self.origin[0], y + self.origin[1], rate * dx, rate * dy,
                 rate * rate * ddx, rate * rate * ddy)
 
     def pose(self, t: Any) -> Pose:
         """X_d(t) as (x_d, y_d, theta_d) with theta_d = atan2(y', x')."""
-        x, y, dx, dy, _, _ = self._derivatives(t)
-        return Pose(x, y, np.arctan2(dy, dx))
+        m = module_of(t)
+        x, y, dx, dy, _, _ = self._derivatives(t, m)
+        return Pose(x, y, math.atan2(dy, dx) if m is math else np.arctan2(dy, dx))
 
     def control_input(self, t: Any) -> UnicycleInput:
         """u_d(t) = (Omega_d, v_d) from the curve's first and second derivatives."""
-        _, _, dx, dy, ddx, ddy = self._derivatives(t)
+        m = module_of(t)
+        _, _, dx, dy, ddx, ddy = self._derivatives(t, m)
         speed_sq = dx * dx + dy * dy
-        return UnicycleInput((dx * ddy - dy * ddx) / speed_sq, np.sqrt(speed_sq))
+        return UnicycleInput((dx * ddy - dy * ddx) / speed_sq, m.sqrt(speed_sq))
 
 
 @dataclass(frozen=True)
 class Ellipse(CurveReference):
     """p_d = c + (a cos phi, b sin phi), the paper's eq. (ellipse)."""
 
-    def _shape(self, phi: Any) -> tuple[Any, Any, Any, Any, Any, Any]:
+    def _shape(self, phi: Any, m: Any) -> tuple[Any, Any, Any, Any, Any, Any]:
         a, b = self.semi_axes
-        c, s = np.cos(phi), np.sin(phi)
+        c, s = m.cos(phi), m.sin(phi)
         return a * c, b * s, -a * s, b * c, -a * c, -b * s
 
 
@@ -106,10 +108,10 @@ class FigureEight(CurveReference):
     Its speed never vanishes: x' and y' are never zero together.
     """
 
-    def _shape(self, phi: Any) -> tuple[Any, Any, Any, Any, Any, Any]:
+    def _shape(self, phi: Any, m: Any) -> tuple[Any, Any, Any, Any, Any, Any]:
         a, b = self.semi_axes
-        s, s2 = np.sin(phi), np.sin(2.0 * phi)
-        return (a * s, 0.5 * b * s2, a * np.cos(phi), b * np.cos(2.0 * phi),
+        s, s2 = m.sin(phi), m.sin(2.0 * phi)
+        return (a * s, 0.5 * b * s2, a * m.cos(phi), b * m.cos(2.0 * phi),
                 -a * s, -2.0 * b * s2)
 
 

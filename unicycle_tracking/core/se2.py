@@ -227,9 +227,19 @@ def minus(end: Pose, start: Pose, m: Any = math) -> tuple[Any, Any, Any]:
     return omega, scale * (c * dx + s * dy), scale * (-s * dx + c * dy)
 
 
+def module_of(value: Any) -> Any:
+    """
+    Return :mod:`math` for one value (a float, numpy's included), numpy for an array.
+
+    The ``m`` of the functions here: one message's pose is computed with
+    floats, about three times faster than numpy on scalars.
+    """
+    return math if isinstance(value, (float, int)) or np.ndim(value) == 0 else np
+
+
 def quaternion_from_yaw(theta: Any) -> tuple[Any, Any, Any, Any]:
     """Planar rotation by theta about z as a unit quaternion (x, y, z, w); floats for a float."""
-    if np.ndim(theta) == 0:  # one pose a message: Python floats, no arrays
+    if module_of(theta) is math:  # one pose a message: Python floats, no arrays
         half = float(theta) / 2.0
         return 0.0, 0.0, math.sin(half), math.cos(half)
     half = np.asarray(theta, dtype=float) / 2.0

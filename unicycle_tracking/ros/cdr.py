@@ -30,6 +30,7 @@ doubles), TwistStamped, PoseStamped and Vector3Stamped (a header, then
 
 from __future__ import annotations
 
+import functools
 import struct
 from typing import NamedTuple
 
@@ -55,13 +56,17 @@ def _string(text: str, offset: int) -> tuple[bytes, int]:
 def _stamped(stamp_ns: int, *frames: str) -> list[bytes]:
     """Return the encapsulation, stamp and frame strings, padded for the doubles after them."""
     sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
-    parts = [HEADER, _STAMP.pack(sec, nanosec)]
-    offset = 8
+    return [HEADER, _STAMP.pack(sec, nanosec), _frames(frames)]
+
+
+@functools.lru_cache(maxsize=256)
+def _frames(frames: tuple[str, ...]) -> bytes:
+    """Return the frame strings after a stamp, padded to 8 (the same for every message)."""
+    parts, offset = [], 8
     for text in frames:
         data, offset = _string(text, offset)
         parts.append(data)
-    parts.append(bytes(-offset % 8))
-    return parts
+    return b''.join(parts) + bytes(-offset % 8)
 
 
 def _pose(pose: Pose) -> bytes:
