@@ -186,6 +186,8 @@ def _lockstep_factor(one_process: bool) -> float:
         run_one(RunSpec('3_3', 'spatial', 30.0), Path(directory) / 'run', report,
                 observer=watcher, one_process=one_process)
     watcher.close()
+    if 'start' not in marks or marks['last'][0] <= marks['start'][0]:
+        return math.nan  # the watcher matched /clock too late to see it advance (discovery)
     (t0, s0), (t1, s1) = marks['start'], marks['last']
     return (s1 - s0) / (t1 - t0)
 

@@ -3,9 +3,9 @@
 """
 ros.runner: a process whose executor is never idle still ends on SIGINT, with exit 0.
 
-The runner spins in slices; a signal completes the slice's future, so the
-spin returns although there is always another callback ready (an
-overloaded fleet ignored Ctrl-C before it did).
+The runner spins in slices of 50 ms, and a signal also completes the
+slice's future; this checks the outcome with both executors for a node
+that always has another message waiting (an overloaded fleet).
 """
 
 import signal
@@ -20,15 +20,18 @@ pytestmark = pytest.mark.dds
 BUSY = '''
 import sys
 import time
+from std_msgs.msg import Empty
 from unicycle_tracking.ros.runner import ManagedNode, run
 
 
 class Busy(ManagedNode):
-    """Never idle: every tick takes longer than the period."""
+    """Never idle: it sends itself five times the messages it can take (an overloaded fleet)."""
 
     def __init__(self):
         super().__init__('busy_node')
-        self.create_timer(0.0005, lambda: time.sleep(0.001))
+        publisher = self.create_publisher(Empty, 'flood', 1000)
+        self.create_subscription(Empty, 'flood', lambda _: time.sleep(0.0001), 1000)
+        self.create_timer(0.001, lambda: [publisher.publish(Empty()) for _ in range(50)])
 
 
 sys.exit(run('busy', Busy, 'busy', (), sys.argv, executor=sys.argv[1]))
