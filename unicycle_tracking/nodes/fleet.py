@@ -13,7 +13,16 @@ Python process and a participant per node is what limits the separate
 executables to a few robots on two cores (benchmark 6).
 
 Every parameter given with ``-p`` or a parameter file's ``/**`` section
-reaches every robot's nodes (``-p controller:=kanayama``). With ``simulate``
+reaches every robot's nodes (``-p controller:=kanayama``). The robots'
+periodic work is polled by one timer each, not one timer per robot (rclpy's
+timers cost a fleet of 40 robots a fifth of its core): at ``rate_hz`` every
+reference publisher sends what its own grid says is due (at its own
+``rate_hz``; a faster one publishes in bursts), and the controllers'
+watchdogs and the publishers' re-sends run at their own periods. The slow
+jobs (each controller's /diagnostics every second, its count of cmd_vel's
+publishers every 5 s, a graph query of about 1 ms) go round the robots one
+at a time over their period: all at once they made a burst that delayed the
+simulator's next step. With ``simulate``
 (default true) one more node, ``fleet_simulator``, steps all N kinematic
 unicycles in one timer at ``rate_hz`` in real time, each from
 ``initial_pose``, publishing ``/robotI/odom`` and holding ``/robotI/cmd_vel``
@@ -23,19 +32,22 @@ odometry.
 
 from __future__ import annotations
 
+import itertools
 import sys
 import time
 from typing import Any
 
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
 
 from unicycle_tracking.core import validation
 from unicycle_tracking.core.plausibility import MAX_POSITION
 from unicycle_tracking.core.se2 import Pose
 from unicycle_tracking.core.unicycle_model import UnicycleModel
-from unicycle_tracking.nodes.reference_publisher import ReferencePublisher
-from unicycle_tracking.nodes.tracking_controller import TrackingController
+from unicycle_tracking.nodes.reference_publisher import ReferencePublisher, RESEND_AFTER
+from unicycle_tracking.nodes.tracking_controller import (
+    DIAGNOSTICS_PERIOD, GRAPH_PERIOD, TrackingController, WATCHDOG_PERIOD)
 from unicycle_tracking.ros.cdr import encode_odometry
 from unicycle_tracking.ros.conversions import BadMessage, command_from_cdr
 from unicycle_tracking.ros.parameters import declare, ParameterSpec
@@ -50,7 +62,8 @@ SPECS = (
                   validation.text),
     ParameterSpec('simulate', True, 'also simulate the robots (one batch simulator node)',
                   validation.boolean),
-    ParameterSpec('rate_hz', 100.0, 'simulation and odometry rate (Hz) with simulate',
+    ParameterSpec('rate_hz', 100.0, 'simulation and odometry rate (Hz) with simulate, and the '
+                  "rate at which the robots' reference publishers are polled",
                   validation.bounded(0.0, 2000.0, low_open=True)),
     ParameterSpec('cmd_timeout', 0.5, 'a simulated robot holds a command this long (s)',
                   validation.bounded(0.0, 10.0, low_open=True)),
@@ -107,9 +120,21 @@ class Fleet(ManagedNode):
         p = self.params
         namespaces = [f'{p["namespace_prefix"]}{i}'
                       for i in range(p['first_robot'], p['first_robot'] + p['robots'])]
-        nodes: list[Any] = []
-        for ns in namespaces:
-            nodes += [ReferencePublisher(namespace=ns), TrackingController(namespace=ns)]
+        references = [ReferencePublisher(polled=True, namespace=ns) for ns in namespaces]
+        controllers = [TrackingController(polled=True, namespace=ns) for ns in namespaces]
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        for period, calls, clock in (
+                (1.0 / p['rate_hz'], [r.publish_due for r in references], None),
+                (RESEND_AFTER, [r.resend_if_quiet for r in references], steady),
+                (WATCHDOG_PERIOD, [c.watchdog for c in controllers], steady)):
+            self.create_timer(period, lambda calls=calls: [call() for call in calls],
+                              clock=clock)
+        for period, calls in ((DIAGNOSTICS_PERIOD, [c.publish_health for c in controllers]),
+                              (GRAPH_PERIOD, [c.count_cmd_vel_publishers for c in controllers])):
+            turns = itertools.cycle(calls)
+            self.create_timer(period / len(calls), lambda turns=turns: next(turns)(),
+                              clock=steady)
+        nodes: list[Any] = [node for pair in zip(references, controllers) for node in pair]
         if p['simulate']:
             nodes.append(FleetSimulator(namespaces, p['rate_hz'], p['cmd_timeout'],
                                         Pose(*p['initial_pose'])))

@@ -148,8 +148,18 @@ CONFIGURED = tuple(spec for spec in SPECS if spec is not AUTOSTART)
 class ReferencePublisher(ManagedLifecycleNode):
     """Publish the reference and its path."""
 
-    def __init__(self, **node_options: Any) -> None:
+    def __init__(self, polled: bool = False, **node_options: Any) -> None:
+        """
+        Declare the parameters (``polled``: a fleet calls the periodic methods, no timers).
+
+        A fleet polls all its robots' :meth:`publish_due` and
+        :meth:`resend_if_quiet` from one timer each: one timer event a step
+        instead of one per robot (rclpy's timers cost a fleet of 40 robots a
+        fifth of its core). The grid says what is due, so the samples are
+        the same.
+        """
         super().__init__('reference_publisher', **node_options)
+        self.polled = polled
         declare_only(self, CONFIGURED)
         self.grid: SampleGrid | None = None
         self.active = False
@@ -197,10 +207,11 @@ class ReferencePublisher(ManagedLifecycleNode):
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                              reliability=ReliabilityPolicy.RELIABLE)
         self.path_publisher = self.create_publisher(Path, 'reference_path', latched)
-        self.entities = [self.publisher, self.path_publisher,
-                         self.create_timer(1.0 / p['rate_hz'], self.publish_due),
-                         self.create_timer(RESEND_AFTER, self.resend_if_quiet,
-                                           clock=Clock(clock_type=ClockType.STEADY_TIME))]
+        self.entities = [self.publisher, self.path_publisher]
+        if not self.polled:
+            self.entities += [self.create_timer(1.0 / p['rate_hz'], self.publish_due),
+                              self.create_timer(RESEND_AFTER, self.resend_if_quiet,
+                                                clock=Clock(clock_type=ClockType.STEADY_TIME))]
         if self.waiting_for_robot or self.watching_lag:
             self.entities.append(self.create_subscription(
                 Odometry, 'odom', self.on_odometry, ODOMETRY_QOS))

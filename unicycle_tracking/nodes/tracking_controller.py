@@ -240,8 +240,15 @@ def gate_config(values: dict[str, Any], sim_time: bool) -> GateConfig:
 class TrackingController(ManagedLifecycleNode):
     """Wire the command gate to odom, reference, cmd_vel and the diagnostics."""
 
-    def __init__(self, **node_options: Any) -> None:
+    def __init__(self, polled: bool = False, **node_options: Any) -> None:
+        """
+        Declare the parameters (``polled``: no timers, a fleet calls the periodic methods).
+
+        Those are :meth:`watchdog`, :meth:`publish_health` and
+        :meth:`count_cmd_vel_publishers`.
+        """
         super().__init__('tracking_controller', **node_options)
+        self.polled = polled
         declare_only(self, CONFIGURED)
         self.values: dict[str, Any] = {}
         self.gate: CommandGate | None = None
@@ -250,7 +257,8 @@ class TrackingController(ManagedLifecycleNode):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.health = TrackingHealth('', time.monotonic())
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_timer(DIAGNOSTICS_PERIOD, self.publish_health, clock=steady)
+        if not polled:
+            self.create_timer(DIAGNOSTICS_PERIOD, self.publish_health, clock=steady)
 
     # --- lifecycle --------------------------------------------------------
     def configure(self) -> None:
@@ -280,10 +288,11 @@ class TrackingController(ManagedLifecycleNode):
             Odometry, 'reference', self.on_reference, REFERENCE_DEPTH, raw=True)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.entities = [self.cmd_publisher, self.error_publisher, self.metrics_publisher,
-                         self.odom_subscription, self.reference_subscription,
-                         self.create_timer(WATCHDOG_PERIOD, self.watchdog, clock=steady),
-                         self.create_timer(GRAPH_PERIOD, self.count_cmd_vel_publishers,
-                                           clock=steady)]
+                         self.odom_subscription, self.reference_subscription]
+        if not self.polled:
+            self.entities += [self.create_timer(WATCHDOG_PERIOD, self.watchdog, clock=steady),
+                              self.create_timer(GRAPH_PERIOD, self.count_cmd_vel_publishers,
+                                                clock=steady)]
         if values['rate_hz'] > 0.0:
             self.entities.append(self.create_timer(1.0 / values['rate_hz'], self.on_rate_timer))
         self.origin_search: concurrent.futures.Future | None = None
@@ -413,7 +422,10 @@ class TrackingController(ManagedLifecycleNode):
         ms in a fleet of 30 robots), which at the watchdog's rate made it a
         tenth of a fleet's process. Other publishers on cmd_vel (a warning,
         not a stop) are counted from the graph every GRAPH_PERIOD instead.
+        Nothing before configure (a fleet polls every controller).
         """
+        if self.gate is None:
+            return
         if self.origin_search is not None and self.origin_search.done():
             self.take_origin_search()
         if self.held is not None and self.subscribers.check():
@@ -481,8 +493,9 @@ class TrackingController(ManagedLifecycleNode):
         return values
 
     def count_cmd_vel_publishers(self) -> None:
-        """Count the publishers on cmd_vel (ours included) from the ROS graph."""
-        self.gate.cmd_vel_publishers = self.count_publishers(self.cmd_publisher.topic_name)
+        """Count the publishers on cmd_vel (ours included) from the ROS graph, once configured."""
+        if self.gate is not None:
+            self.gate.cmd_vel_publishers = self.count_publishers(self.cmd_publisher.topic_name)
 
     def publish_health(self) -> None:
         """Publish /diagnostics: the health of the last period."""
