@@ -14,7 +14,7 @@ import math
 import pytest
 
 from unicycle_tracking.core.controllers import make_controller
-from unicycle_tracking.core.gate import CommandGate, GateConfig, Notice, Publish
+from unicycle_tracking.core.gate import AnswerHold, CommandGate, GateConfig, Notice, Publish
 from unicycle_tracking.core.health import GraphFacts, Level, TrackingHealth
 from unicycle_tracking.core.limits import CommandLimits, ZERO
 from unicycle_tracking.core.reference_buffer import Continuity, ReferenceBuffer, ReferenceSample
@@ -190,6 +190,20 @@ def test_on_a_clock_that_stands_still_odometry_is_never_stale():
     events = gate.on_watchdog(3.05, 10 * NS + 600_000_000)  # the clock ran on without odometry
     assert commands(events) == [Publish(ZERO, 10 * NS + 600_000_000, None)]
     assert gate.odometry_stale(3.05)  # without the clock's time: wall time alone
+
+
+def test_answers_wait_for_the_subscribers_only_the_latest_and_stops_are_dropped():
+    gate, hold = make_gate(), AnswerHold()
+    first, last = (commands(gate.on_reference(reference_at(t), 0.0) + gate.on_odometry(
+        t, round(t * NS), STATE, 0.0))[0] for t in (1.0, 2.0))
+    stop = Publish(ZERO, 3 * NS, None)
+    assert hold.offer(first, ready=False) == []
+    assert hold.offer(last, ready=False) == []
+    assert hold.offer(stop, ready=False) == []  # nothing was published: a stop is moot
+    assert hold.release(ready=False) == []
+    assert hold.release(ready=True) == [last]  # the latest answer, once
+    assert hold.release(ready=True) == []
+    assert hold.offer(first, ready=True) == [first]  # then every event passes
 
 
 def test_fixed_rate_commands_from_the_latest_odometry_while_fresh():

@@ -66,6 +66,34 @@ class Publish:
     output: TrackingOutput | None = None
 
 
+class AnswerHold:
+    """
+    Hold the answers until the command topic is subscribed (``wait_for_cmd_vel_subscribers``).
+
+    Only the latest answer waits (the one a lockstep simulator waits on); a
+    stop, with no law output behind it, is dropped: nothing was published
+    yet, so nothing moves, and a held zero would be taken for an answer.
+    """
+
+    def __init__(self) -> None:
+        self.held: Publish | None = None
+
+    def offer(self, event: Publish, ready: bool) -> list[Publish]:
+        """Return what of ``event`` to publish now (``ready``: the subscribers are there)."""
+        if ready:
+            return [event]
+        if event.output is not None:
+            self.held = event
+        return []
+
+    def release(self, ready: bool) -> list[Publish]:
+        """Return the held answer once ``ready``."""
+        if not ready or self.held is None:
+            return []
+        held, self.held = self.held, None
+        return [held]
+
+
 @dataclass(frozen=True)
 class Notice:
     """Something the node should log (a warning), keyed by what it is about."""

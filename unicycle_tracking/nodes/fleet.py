@@ -21,8 +21,7 @@ reference publisher sends what its own grid says is due (at its own
 watchdogs and the publishers' re-sends run at their own periods. The slow
 jobs (each controller's /diagnostics every second, its count of cmd_vel's
 publishers every 5 s, a graph query of about 1 ms) go round the robots one
-at a time over their period: all at once they made a burst that delayed the
-simulator's next step. With ``simulate``
+at a time over their period, so that they never come as one burst. With ``simulate``
 (default true) one more node, ``fleet_simulator``, steps all N kinematic
 unicycles in one timer at ``rate_hz`` in real time, each from
 ``initial_pose``, publishing ``/robotI/odom`` and holding ``/robotI/cmd_vel``

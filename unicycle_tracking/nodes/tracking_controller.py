@@ -83,7 +83,8 @@ from unicycle_tracking.core.controllers.base import gain_fields
 from unicycle_tracking.core.error_origin import (
     auto_error_origin, AutoOrigin, DEFAULT_RADIUS, ERROR_ORIGIN_MODES, FollowingOrigin)
 from unicycle_tracking.core.feedforward import FEEDFORWARD_MODES
-from unicycle_tracking.core.gate import CommandGate, Event, GateConfig, Notice, Publish
+from unicycle_tracking.core.gate import (
+    AnswerHold, CommandGate, Event, GateConfig, Notice, Publish)
 from unicycle_tracking.core.health import GraphFacts, TrackingHealth
 from unicycle_tracking.core.limits import CommandLimits, from_optional, from_parameter
 from unicycle_tracking.core.mismatch import ScaleEstimator
@@ -276,7 +277,7 @@ class TrackingController(ManagedLifecycleNode):
         self.cmd_publisher = self.create_publisher(command_type, 'cmd_vel', 10)
         self.subscribers = SubscriberWait(self.cmd_publisher,
                                           values['wait_for_cmd_vel_subscribers'])
-        self.held: Publish | None = None  # the latest answer, while cmd_vel's subscribers wait
+        self.hold = AnswerHold()
         self.error_publisher = self.create_publisher(PoseStamped, 'tracking_error', 10)
         self.metrics_publisher = self.create_publisher(Vector3Stamped,
                                                        'tracking_error_metrics', 10)
@@ -428,8 +429,7 @@ class TrackingController(ManagedLifecycleNode):
             return
         if self.origin_search is not None and self.origin_search.done():
             self.take_origin_search()
-        if self.held is not None and self.subscribers.check():
-            held, self.held = self.held, None
+        for held in self.hold.release(self.subscribers.check()):
             self.carry_out(held)
         self.gate.reference_publishers = self.reference_subscription.get_publisher_count()
         self.perform(self.gate.on_watchdog(time.monotonic(), self.get_clock().now().nanoseconds))
@@ -440,10 +440,9 @@ class TrackingController(ManagedLifecycleNode):
         for event in events:
             if isinstance(event, Notice):
                 self.get_logger().warn(event.text)
-            elif self.subscribers.check():
-                self.carry_out(event)
-            elif event.output is not None:  # wait_for_cmd_vel_subscribers: the latest answer
-                self.held = event  # waits; a stop is moot, as nothing was published yet
+            else:
+                for publish in self.hold.offer(event, self.subscribers.check()):
+                    self.carry_out(publish)
 
     def carry_out(self, event: Publish) -> None:
         """Publish a command and its tracking errors; record it for the diagnostics."""

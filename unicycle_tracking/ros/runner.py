@@ -202,13 +202,16 @@ def run(name: str, factory: Callable[[], Managed | Sequence[Managed]], descripti
     if '-h' in own or '--help' in own:
         sys.stdout.write(help_text(name, description, specs))
         return 0
-    # A signal, or a node that finishes, completes ``wake``: the executor's
-    # spin returns at once, even when it is never idle (an overloaded fleet).
+    # A signal, or a node that finishes, completes the slice's future: the
+    # executor's spin returns at once instead of at the end of the slice.
     stop, wake = threading.Event(), [Future()]
+
+    def wake_up() -> None:
+        wake[0].set_result(True)
 
     def on_signal(*_: object) -> None:
         stop.set()
-        wake[0].set_result(True)
+        wake_up()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, on_signal)
     try:
@@ -241,7 +244,7 @@ def run(name: str, factory: Callable[[], Managed | Sequence[Managed]], descripti
         # Spin until woken, not one event at a time: checking every node
         # between two events cost a fleet of 30 robots 6 % of its core.
         for node in nodes:
-            node._on_finish = lambda: wake[0].set_result(True)
+            node._on_finish = wake_up
         while not stop.is_set() and not done(n.finished for n in nodes) and rclpy.ok():
             wake[0] = Future()  # one per slice: each spin adds a done-callback to its future
             spinner.spin_until_future_complete(wake[0], timeout_sec=SLICE)
