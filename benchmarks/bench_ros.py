@@ -323,60 +323,131 @@ def fleet(sizes: tuple[int, ...] = (1, 5, 10), window: float = 10.0) -> list[Row
     return rows
 
 
-def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: float = 10.0,
-                         processes: int = 1) -> list[Row]:
-    """
-    Run ``fleet`` with N robots at 100 Hz in real time; judge it by /diagnostics.
+STALL = """
+import sys, time
+window, late = float(sys.argv[1]), []
+end = time.monotonic() + window
+while time.monotonic() < end:
+    start = time.monotonic()
+    time.sleep(0.001)
+    late.append(time.monotonic() - start - 0.001)
+print(max(late), sum(x > 0.01 for x in late))
+"""  # a bare process's 1 ms sleeps: how late the machine wakes it
 
-    With ``processes`` > 1 the robots are shared among that many fleet
-    processes (``first_robot``), one core each; the CPU is their sum. Nothing
-    subscribes to the robots' topics but the fleet itself (the tracking_error
-    topics are then not built).
+
+def _machine_stalls(window: float) -> subprocess.Popen:
+    """Start a bare process that measures, over ``window`` s, how late its 1 ms sleeps wake."""
+    return subprocess.Popen([sys.executable, '-c', STALL, str(window)], stdout=subprocess.PIPE,
+                            text=True)
+
+
+def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: float = 10.0,
+                         processes: int = 1, own_simulator: bool = False,
+                         phases: int = 1) -> list[Row]:
+    """
+    Run ``fleet`` with N robots at 100 Hz in real time; judge it cycle by cycle.
+
+    Each fleet process simulates its own robots (its ``fleet_simulator``
+    node; with ``own_simulator`` one ``fleet_simulator`` process simulates
+    them all), their odometry in ``phases`` groups over the period. The
+    simulator counts every odometry and whether the command stamped like it
+    came back before the robot's next one went out (``stamped_cmd_vel``, its
+    ``cycles`` status on /diagnostics); a missed cycle is an unanswered
+    odometry or a tick the simulator itself lost. Convergence is each
+    controller's own report. With ``processes`` > 1 the robots are shared
+    among that many fleet processes (``first_robot``), one core each; the CPU
+    is their sum. Nothing subscribes to the robots' topics but the fleet
+    itself (the tracking_error topics are then not built). The baseline is
+    the machine's own: how late a bare process's 1 ms sleeps woke in the
+    same window (a cycle has 10 ms).
     """
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
     rows = []
     for n in sizes:
         probe = BackgroundNode('fleet_probe')
-        reports: list[tuple[float, object]] = []
+        reports: list[tuple[float, float, object]] = []  # received, stamped, status
 
         def on_diagnostics(array: DiagnosticArray) -> None:
+            stamp = array.header.stamp.sec + 1e-9 * array.header.stamp.nanosec
             for status in array.status:
-                reports.append((time.monotonic(), status))
+                reports.append((time.monotonic(), stamp, status))
         probe.node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 100)
         shares = [n // processes + (1 if i < n % processes else 0) for i in range(processes)]
+        phased = ('-p', f'odometry_phases:={phases}')
+        simulator = NodeProcess('fleet_simulator', '-p', f'robots:={n}', *phased,
+                                '-p', 'stamped_cmd_vel:=true') if own_simulator else None
         fleets = [NodeProcess('fleet', '-p', f'robots:={share}', '-p',
-                              f'first_robot:={sum(shares[:i])}', '-p', 'controller:=kanayama')
+                              f'first_robot:={sum(shares[:i])}', '-p', 'controller:=kanayama',
+                              '-p', 'stamped_cmd_vel:=true',
+                              '-p', f'simulate:={str(not own_simulator).lower()}', *phased)
                   for i, share in enumerate(shares)]
+        others = [simulator.process.pid] if simulator else []
         names = {f'/robot{i}/tracking_controller: tracking' for i in range(n)}
         deadline = time.monotonic() + 60.0
-        while {s.name for _, s in reports} < names and time.monotonic() < deadline:
+        while {s.name for _, _, s in reports} < names and time.monotonic() < deadline:
             time.sleep(0.1)
         time.sleep(8.0)  # convergence from the initial offset
         cpu0, start = sum(_cpu_seconds(f.process.pid) for f in fleets), time.monotonic()
+        simulator_cpu0 = sum(_cpu_seconds(pid) for pid in others)
+        stalls = _machine_stalls(window)
         time.sleep(window)
+        worst_stall, stalls_over_10ms = stalls.communicate()[0].split()
         cpu = (sum(_cpu_seconds(f.process.pid) for f in fleets) - cpu0) / window
+        simulator_cpu = (sum(_cpu_seconds(pid) for pid in others) - simulator_cpu0) / window
         end = time.monotonic()
         for fleet_process in fleets:
             fleet_process.stop()
+        if simulator:
+            simulator.stop()
         probe.close()
-        inside = [s for t, s in reports if start <= t <= end and s.name in names]
         per_robot: dict[str, list] = {}
-        for status in inside:
-            per_robot.setdefault(status.name, []).append(status)
-        rates, converged = [], 0
+        for t, _, status in reports:
+            if start <= t <= end and status.name in names:
+                per_robot.setdefault(status.name, []).append(status)
+        converged = 0
         for name in names:
-            statuses = per_robot.get(name, [])
-            values = [{kv.key: kv.value for kv in s.values} for s in statuses]
-            rates += [float(v['command rate (Hz)']) for v in values]
-            if statuses and all(s.level == DiagnosticStatus.OK for s in statuses) and max(
+            values = [{kv.key: kv.value for kv in s.values} for s in per_robot.get(name, [])]
+            if values and all(s.level == DiagnosticStatus.OK for s in per_robot[name]) and max(
                     float(v['position error (m)']) for v in values) < 0.05:
                 converged += 1
-        rate = float(np.mean(rates)) if rates else 0.0
-        missed = max(0.0, 1.0 - rate / 100.0)
+        sent = unanswered = lost = 0
+        rate = 0.0
+        for totals in _cycle_windows(reports, start, end):
+            sent += totals['odometry sent']
+            unanswered += totals['unanswered']
+            lost += totals['simulator ticks lost']
+            rate += totals['odometry sent'] / totals['seconds'] / n
+        missed = unanswered + lost
         where = 'one process' if processes == 1 else f'{processes} processes'
+        where += ', simulator in its own' if own_simulator else ''
         rows.append(Row(f'7. fleet of {n} robot(s) in {where}, real time, 100 Hz',
-                        f'{converged}/{n} converged (< 5 cm, all OK), {rate:.1f} commands/s per '
-                        f'robot, CPU {100 * cpu:.0f}% of a core', '100 commands/s per robot',
-                        f'{missed:.1%} missed', 'all converge, none missed',
-                        verdict(converged == n and missed < 0.01)))
+                        f'{converged}/{n} converged (< 5 cm, all OK), {rate:.1f} odometry/s per '
+                        f'robot, {unanswered} unanswered + {lost} simulator ticks lost of '
+                        f'{sent} cycles, CPU {100 * cpu:.0f}% of a core'
+                        + (f' (+ the simulator {100 * simulator_cpu:.0f}%)' if simulator else ''),
+                        f'100 odometry/s per robot, each answered in its cycle; a bare '
+                        f'process woken up to {1e3 * float(worst_stall):.1f} ms late '
+                        f'({stalls_over_10ms} times > 10 ms)',
+                        f'{missed / max(sent, 1):.2%} missed', 'all converge, 0 missed',
+                        verdict(converged == n and sent > 0 and missed == 0)))
     return rows
+
+
+def _cycle_windows(reports: list[tuple[float, float, object]], start: float,
+                   end: float) -> list[dict[str, float]]:
+    """Return each fleet simulator's counts between its last reports before start and end."""
+    by_fleet: dict[str, list[tuple[float, dict[str, str]]]] = {}
+    for t, stamp, status in reports:
+        if status.name == '/fleet_simulator: cycles' and t <= end:
+            values = {kv.key: kv.value for kv in status.values}
+            by_fleet.setdefault(values['namespaces'], []).append((t, stamp, values))
+    windows = []
+    for series in by_fleet.values():
+        before = [r for r in series if r[0] <= start]
+        if not before or series[-1] is before[-1]:
+            continue
+        (_, stamp0, first), (_, stamp1, last) = before[-1], series[-1]
+        totals = {key: int(last[key]) - int(first[key]) for key in (
+            'odometry sent', 'unanswered', 'simulator ticks lost')}
+        windows.append({**totals, 'seconds': stamp1 - stamp0})
+    return windows

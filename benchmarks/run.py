@@ -29,8 +29,9 @@ def main(argv: list[str] | None = None) -> int:
     jobs = {1: bench_core.control_law, 2: bench_core.batch_simulation,
             3: lambda: bench_ros.loop_latency(cycles), 4: bench_ros.lockstep_speed,
             5: bench_ros.recorder_throughput, 6: bench_ros.fleet,
-            7: lambda: bench_ros.fleet_in_one_process((1, 10, 20, 30, 40, 50, 60))
-            + bench_ros.fleet_in_one_process((50, 60, 80), processes=2),
+            7: lambda: bench_ros.fleet_in_one_process((1, 10, 20, 30, 40, 50))
+            + bench_ros.fleet_in_one_process((50, 60), processes=2)
+            + bench_ros.fleet_in_one_process((50,), processes=2, phases=10),
             8: bench_core.best_origin}
     rows = []
     for number in args.only:

@@ -19,7 +19,7 @@ import signal
 import subprocess
 import time
 
-from nav_msgs.msg import Odometry
+from diagnostic_msgs.msg import DiagnosticArray
 import pytest
 from ros_harness import Probe
 from rosgraph_msgs.msg import Clock
@@ -91,11 +91,17 @@ def test_a_node_that_dies_fails_the_run_with_its_log(tmp_path):
         run_one(RunSpec('3_3', 'pid', 1.0), tmp_path / 'run', lambda total: None)
 
 
-def recorder_subscribed(probe, topic, timeout=30):
-    """Wait until the recorder node subscribes to ``topic`` (a graph condition)."""
-    probe.wait_for(lambda: any(info.node_name == 'recorder' for info in
-                               probe.node.get_subscriptions_info_by_topic(topic)),
-                   timeout, f'the recorder on {topic}')
+def recorder_progress(probe, topic):
+    """Return a function: the messages on ``topic`` the recorder says it has written."""
+    arrays = probe.record(DiagnosticArray, '/diagnostics')
+
+    def written():
+        with probe.lock:
+            counts = [kv.value for array in arrays for status in array.status
+                      if status.name == '/recorder: recording'
+                      for kv in status.values if kv.key == f'messages on {topic}']
+        return int(counts[-1]) if counts else 0
+    return written
 
 
 def test_record_replay_record_gives_the_same_messages(experiment_runs, tmp_path):
@@ -119,13 +125,13 @@ def test_record_replay_record_gives_the_same_messages(experiment_runs, tmp_path)
 def test_sigterm_finishes_the_bag_and_existing_output_is_refused(tmp_path):
     with Probe() as probe, NodeProcess('reference_publisher') as publisher, \
             NodeProcess('recorder', '-p', f'output:={tmp_path / "bag"}') as recorder:
-        recorder_subscribed(probe, '/reference')
-        seen = probe.record(Odometry, 'reference')
-        probe.wait_for(lambda: len(seen) > 100, 30, '100 reference samples recorded')
+        written = recorder_progress(probe, '/reference')
+        probe.wait_for(lambda: written() > 100, 30, '100 reference samples recorded')
+        reported = written()
         assert recorder.stop(signal.SIGTERM) == 0, recorder.log()
         publisher.stop()
     via_rosbags, _ = assert_bag_readable(tmp_path / 'bag')
-    assert len(via_rosbags) > 50
+    assert len(via_rosbags) >= reported  # what the recorder reported written is in the bag
     with NodeProcess('recorder', '-p', f'output:={tmp_path / "bag"}') as again:
         assert again.wait(timeout=30) == 2
         assert again.log().strip().splitlines() == [
@@ -138,11 +144,10 @@ def test_sigkill_leaves_a_bag_that_recover_bag_repairs(tmp_path):
             NodeProcess('recorder', '-p', f'output:={tmp_path / "bag"}', '-p',
                         'chunk_size:=4096', '-p', 'flush_period:=0.2') as recorder, \
             Probe() as probe:
-        recorder_subscribed(probe, '/reference')
-        seen = probe.record(Odometry, 'reference')
-        # 3 s of samples, then a flush period for complete chunks to reach the disk
-        probe.wait_for(lambda: len(seen) > 300, 30, '300 reference samples recorded')
-        probe.wait_for(lambda: len(seen) > 320, 30, 'a flush period more')
+        written = recorder_progress(probe, '/reference')  # reported at every flush
+        probe.wait_for(lambda: written() > 300, 30, '300 reference samples recorded')
+        flushed = written()
+        probe.wait_for(lambda: written() > flushed, 30, 'a flush more')
         recorder.process.kill()
         recorder.process.wait()
         publisher.stop()
@@ -174,17 +179,19 @@ def test_replay_topic_selection_clock_and_loop(experiment_runs, tmp_path):
     looped = subprocess.Popen([executable('replay'), str(source), '--rate', '10', '--topics',
                                '/odom', '--loop', '--start-delay', '20'],
                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    with NodeProcess('recorder', '-p', f'output:={tmp_path / "looped2"}',
-                     '-p', 'topics:=[odom]') as recorder:
-        # round 2's fixed wait, restored: the graph condition tried in round 3 (the probe
-        # and the recorder both subscribed) let one CI run in six record nothing (NOTES)
-        time.sleep(3.0)  # a 3 s bag at 10x plays about ten times
+    with Probe() as probe, NodeProcess('recorder', '-p', f'output:={tmp_path / "looped2"}',
+                                       '-p', 'topics:=[odom]') as recorder:
+        # the recorder's own progress on /diagnostics, not a time: its reader may match the
+        # replay's writer seconds late (NOTES, round 4)
+        written = recorder_progress(probe, '/odom')
+        probe.wait_for(lambda: written() > 2 * recorded_odometry, 60,
+                       'the looped bag recorded more than twice')
         looped.send_signal(signal.SIGINT)
         assert looped.wait(timeout=30) == 0, looped.stderr.read()
-        time.sleep(0.5)
+        reported = written()
         assert recorder.stop() == 0, recorder.log()
     with Bag(tmp_path / 'looped2') as bag:
-        assert bag.topics['/odom'].message_count > 2 * recorded_odometry
+        assert bag.topics['/odom'].message_count >= reported > 2 * recorded_odometry
 
 
 def limit_file_size(limit):

@@ -4,15 +4,40 @@
 
 import pytest
 
-from unicycle_tracking.core.sim_clock import LockstepClock, RealTimeClock, SimulatedClock
+from unicycle_tracking.core.sim_clock import (
+    LockstepClock, PhasedClock, RealTimeClock, SimulatedClock)
 
 MS = 1_000_000
 
 
 def test_real_time_steps_by_the_wall_time_between_ticks():
-    clock = RealTimeClock(10.0)
+    clock = RealTimeClock(10.0, 0.01)
     assert clock.tick(10.01) == pytest.approx(0.01)
     assert clock.tick(10.05) == pytest.approx(0.04)  # a late tick integrates what passed
+
+
+def test_real_time_ticks_are_due_on_a_grid_of_the_period():
+    clock = RealTimeClock(10.0, 0.25)  # binary fractions: the grid is exact
+    assert clock.until_next(10.0) == 0.25
+    clock.tick(10.375)  # late by half a period: nothing lost
+    assert (clock.lost, clock.until_next(10.375)) == (0, 0.125)  # the grid, not now + period
+    clock.tick(10.5)
+    assert (clock.lost, clock.until_next(10.5)) == (0, 0.25)
+    assert clock.until_next(11.0) == 0.0  # overdue
+
+
+def test_a_tick_a_period_or_more_late_has_lost_the_instants_in_between():
+    clock = RealTimeClock(10.0, 0.25)
+    clock.tick(10.25)
+    clock.tick(10.75)  # exactly one period late: the instant 10.5 had no tick
+    assert clock.lost == 1
+    assert clock.until_next(10.75) == 0.25  # the grid moves on to the next instant ahead
+    clock.tick(11.875)  # 11.0, 11.25, 11.5 passed; 11.75 is this tick's
+    assert (clock.lost, clock.until_next(11.875)) == (4, 0.125)
+    clock.tick(12.0)  # on time again
+    assert clock.lost == 4
+    with pytest.raises(ValueError):
+        RealTimeClock(0.0, 0.0)
 
 
 def test_simulated_time_advances_one_step_and_finishes_at_the_duration():
@@ -46,3 +71,26 @@ def test_lockstep_resends_an_unanswered_instant_after_a_second():
 def test_bad_clocks_are_refused():
     with pytest.raises(ValueError):
         SimulatedClock(0)
+
+
+def test_phased_groups_are_due_spread_evenly_over_the_period():
+    clock = PhasedClock(10.0, 1.0, phases=4)  # binary fractions: the grids are exact
+    assert [group.due for group in clock.groups] == [10.0, 10.25, 10.5, 10.75]
+    order = []
+    for wall in (10.0, 10.25, 10.5, 10.75, 11.0):
+        j = clock.next_group()
+        assert clock.groups[j].until_next(wall) == 0.0
+        assert clock.groups[j].tick(wall) == 1.0  # a whole period since the group's last tick
+        order.append(j)
+    assert order == [0, 1, 2, 3, 0]
+    assert clock.lost == 0
+
+
+def test_phased_groups_count_their_lost_instants_together():
+    clock = PhasedClock(10.0, 1.0, phases=2)
+    clock.groups[0].tick(11.0)  # late by a whole period: 10.0 had no tick
+    clock.groups[1].tick(12.5)  # 10.5 and 11.5 passed
+    assert clock.lost == 3
+    assert clock.next_group() == 0  # due at 12.0, group 1 at 13.5
+    with pytest.raises(ValueError):
+        PhasedClock(0.0, 1.0, phases=0)

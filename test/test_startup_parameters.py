@@ -53,6 +53,10 @@ CASES = [
      '(0, 1000]'),
     ('reference_publisher', None, ['direction:=0'],
      "parameter 'direction': got 0, allowed: 1 (anticlockwise) or -1 (clockwise)"),
+    ('fleet_simulator', None, ['robots:=0'],
+     "parameter 'robots': got 0, allowed: an integer in [1, 500]"),
+    ('fleet', None, ['odometry_phases:=0'],  # a parameter of the fleet's simulator node
+     "parameter 'odometry_phases': got 0, allowed: an integer in [1, 100]"),
 ]
 
 
@@ -86,3 +90,11 @@ def test_help_lists_parameters():
     assert out.returncode == 0
     assert 'kanayama.k_theta (default 2.0, live)' in out.stdout
     assert 'usage: ros2 run unicycle_tracking tracking_controller' in out.stdout
+
+
+def test_the_fleet_help_lists_its_simulator_parameters_too():
+    out = subprocess.run([executable('fleet'), '--help'], capture_output=True, text=True,
+                         timeout=30)
+    assert out.returncode == 0
+    assert 'simulate (default True)' in out.stdout
+    assert 'odometry_phases (default 1)' in out.stdout

@@ -4,7 +4,10 @@
 The simulator's three time modes, without ROS: when to step, by how much, when done.
 
 * :class:`RealTimeClock`: a stand-in for a robot; each tick integrates over
-  the wall time since the last one.
+  the wall time since the last one. Its ticks are due on a grid of
+  ``period``; a tick that comes a whole period or more after its instant has
+  lost the instants in between (``lost``: odometry a real base would have
+  sent), and the grid moves on to the next instant still ahead.
 * :class:`SimulatedClock`: the simulator owns time; each tick advances it by
   one step (``step_ns``), at whatever pace the caller ticks.
 * :class:`LockstepClock`: a simulated clock that advances only when the
@@ -23,15 +26,46 @@ import math
 
 
 class RealTimeClock:
-    """Steps as long as the wall time between ticks."""
+    """Steps as long as the wall time between ticks, due every ``period`` (s)."""
 
-    def __init__(self, wall: float) -> None:
+    def __init__(self, wall: float, period: float) -> None:
+        if period <= 0.0:
+            raise ValueError('period must be > 0')
+        self.period = period
         self.last_tick = wall
+        self.due = wall + period  # the next grid instant
+        self.lost = 0  # grid instants that passed without a tick
 
     def tick(self, wall: float) -> float:
-        """Return the step (s) since the last tick."""
+        """Return the step (s) since the last tick; count the grid instants it was too late for."""
         dt, self.last_tick = wall - self.last_tick, wall
+        passed = max(0, math.floor((wall - self.due) / self.period))
+        self.lost += passed
+        self.due += (passed + 1) * self.period
         return dt
+
+    def until_next(self, wall: float) -> float:
+        """Return the wall time (s) until the next tick is due (0 when overdue)."""
+        return max(0.0, self.due - wall)
+
+
+class PhasedClock:
+    """Real-time clocks for groups of robots, their grids spread evenly over one period."""
+
+    def __init__(self, wall: float, period: float, phases: int) -> None:
+        if phases < 1:
+            raise ValueError('phases must be >= 1')
+        self.groups = [RealTimeClock(wall + period * (j / phases - 1.0), period)
+                       for j in range(phases)]
+
+    def next_group(self) -> int:
+        """Return the group due first (the earliest, and the lowest of a tie)."""
+        return min(range(len(self.groups)), key=lambda j: self.groups[j].due)
+
+    @property
+    def lost(self) -> int:
+        """Return the grid instants that passed without a tick, over every group."""
+        return sum(clock.lost for clock in self.groups)
 
 
 class SimulatedClock:

@@ -21,90 +21,37 @@ reference publisher sends what its own grid says is due (at its own
 watchdogs and the publishers' re-sends run at their own periods. The slow
 jobs (each controller's /diagnostics every second, its count of cmd_vel's
 publishers every 5 s, a graph query of about 1 ms) go round the robots one
-at a time over their period, so that they never come as one burst. With ``simulate``
-(default true) one more node, ``fleet_simulator``, steps all N kinematic
-unicycles in one timer at ``rate_hz`` in real time, each from
-``initial_pose``, publishing ``/robotI/odom`` and holding ``/robotI/cmd_vel``
-(zero after ``cmd_timeout``); without it the stacks wait for real robots'
-odometry.
+at a time over their period, so that they never come as one burst. With
+``simulate`` (default true) a ``fleet_simulator`` node
+(:mod:`unicycle_tracking.nodes.fleet_simulator`, whose parameters the fleet
+takes too) simulates the N robots in this process; without it the stacks
+wait for the robots' odometry: real robots', or a ``fleet_simulator`` in a
+process of its own, as benchmark 7 runs it (the robots' time is then not
+taken from the controllers' core).
 """
 
 from __future__ import annotations
 
 import itertools
 import sys
-import time
 from typing import Any
 
-from geometry_msgs.msg import Twist
-from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 
 from unicycle_tracking.core import validation
-from unicycle_tracking.core.plausibility import MAX_POSITION
-from unicycle_tracking.core.se2 import Pose
-from unicycle_tracking.core.unicycle_model import UnicycleModel
+from unicycle_tracking.nodes.fleet_simulator import (
+    FleetSimulator, robot_namespaces, ROBOT_SPECS, SIMULATOR_SPECS)
 from unicycle_tracking.nodes.reference_publisher import ReferencePublisher, RESEND_AFTER
 from unicycle_tracking.nodes.tracking_controller import (
     DIAGNOSTICS_PERIOD, GRAPH_PERIOD, TrackingController, WATCHDOG_PERIOD)
-from unicycle_tracking.ros.cdr import encode_odometry
-from unicycle_tracking.ros.conversions import BadMessage, command_from_cdr
 from unicycle_tracking.ros.parameters import declare, ParameterSpec
 from unicycle_tracking.ros.runner import Managed, ManagedNode, run
 
-SPECS = (
-    ParameterSpec('robots', 1, 'number of robots', validation.bounded_integer(1, 500)),
-    ParameterSpec('first_robot', 0, 'index of the first robot (several fleet processes can '
-                  'share the robots: one Python process uses one core)',
-                  validation.bounded_integer(0, 100000)),
-    ParameterSpec('namespace_prefix', 'robot', 'robot i runs in namespace <prefix><i>',
-                  validation.text),
-    ParameterSpec('simulate', True, 'also simulate the robots (one batch simulator node)',
-                  validation.boolean),
-    ParameterSpec('rate_hz', 100.0, 'simulation and odometry rate (Hz) with simulate, and the '
-                  "rate at which the robots' reference publishers are polled",
-                  validation.bounded(0.0, 2000.0, low_open=True)),
-    ParameterSpec('cmd_timeout', 0.5, 'a simulated robot holds a command this long (s)',
-                  validation.bounded(0.0, 10.0, low_open=True)),
-    ParameterSpec('initial_pose', [3.5, -0.3, 1.5707963267948966], 'every simulated robot '
-                  "starts here [x (m), y (m), theta (rad)] (default: off the default ellipse's "
-                  'start by (0.5, -0.3))',
-                  validation.bounded_array(3, -MAX_POSITION, MAX_POSITION)),
+FLEET_SPECS = ROBOT_SPECS + (
+    ParameterSpec('simulate', True, 'also simulate the robots (a fleet_simulator node in this '
+                  'process)', validation.boolean),
 )
-
-
-class FleetSimulator(ManagedNode):
-    """N kinematic unicycles stepped together in real time."""
-
-    def __init__(self, namespaces: list[str], rate_hz: float, cmd_timeout: float,
-                 initial_pose: Pose) -> None:
-        super().__init__('fleet_simulator')
-        self.models = [UnicycleModel(initial_pose, cmd_timeout) for _ in namespaces]
-        self.odom_publishers = [self.create_publisher(Odometry, f'/{ns}/odom', 10)
-                                for ns in namespaces]
-        for model, ns in zip(self.models, namespaces):
-            self.create_subscription(Twist, f'/{ns}/cmd_vel',
-                                     lambda data, model=model: self.on_command(model, data), 10,
-                                     raw=True)
-        self.last_tick = time.monotonic()
-        self.create_timer(1.0 / rate_hz, self.tick)
-
-    def on_command(self, model: UnicycleModel, data: bytes) -> None:
-        """Hold a robot's new command (taken raw)."""
-        try:
-            model.set_command(command_from_cdr(data, stamped=False)[0], time.monotonic())
-        except BadMessage as error:
-            self.get_logger().error(f'dropped cmd_vel: {error}', throttle_duration_sec=2.0)
-
-    def tick(self) -> None:
-        """Step every robot over the wall time since the last tick; publish its odometry."""
-        now = time.monotonic()
-        dt, self.last_tick = now - self.last_tick, now
-        stamp = self.get_clock().now().nanoseconds
-        for model, publisher in zip(self.models, self.odom_publishers):
-            model.step(now - dt, dt)
-            publisher.publish(encode_odometry(stamp, 'odom', 'base_link', model.pose,
-                                              model.applied))
+SPECS = FLEET_SPECS + SIMULATOR_SPECS  # the simulator's reach it from the /** section
 
 
 class Fleet(ManagedNode):
@@ -112,13 +59,12 @@ class Fleet(ManagedNode):
 
     def __init__(self) -> None:
         super().__init__('fleet')
-        self.params = declare(self, SPECS)
+        self.params = declare(self, FLEET_SPECS)
 
     def nodes(self) -> list[Managed]:
         """Return every robot's reference publisher and controller (and the simulator)."""
         p = self.params
-        namespaces = [f'{p["namespace_prefix"]}{i}'
-                      for i in range(p['first_robot'], p['first_robot'] + p['robots'])]
+        namespaces = robot_namespaces(p)
         references = [ReferencePublisher(polled=True, namespace=ns) for ns in namespaces]
         controllers = [TrackingController(polled=True, namespace=ns) for ns in namespaces]
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -135,8 +81,7 @@ class Fleet(ManagedNode):
                               clock=steady)
         nodes: list[Any] = [node for pair in zip(references, controllers) for node in pair]
         if p['simulate']:
-            nodes.append(FleetSimulator(namespaces, p['rate_hz'], p['cmd_timeout'],
-                                        Pose(*p['initial_pose'])))
+            nodes.append(FleetSimulator())
         self.get_logger().info(f'{len(namespaces)} robots: {namespaces[0]} ... '
                                f'{namespaces[-1]}')
         return nodes

@@ -17,6 +17,10 @@ summary, ``metadata.yaml`` with the message counts received. A bag left by
 SIGKILL keeps every complete chunk: ``recover_bag BAG`` rewrites it. An
 existing output directory is refused unless ``overwrite`` is true.
 
+Progress: at every flush (``flush_period``) ``/diagnostics`` gets
+``<recorder>: recording``, the messages written so far, in all and per topic
+(``messages on /odom``), ERROR once a write failed.
+
 A write that fails (a full disk, a file-size limit, a vanished target) stops
 the recording: one line names the path and the error, every complete chunk
 written before it stays in the bag (``recover_bag`` makes it whole once there
@@ -32,6 +36,7 @@ import shutil
 import sys
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -81,6 +86,7 @@ class Recorder(ManagedNode):
                 self.start_recording(self.resolve_topic_name(name), type_name, None)
             except ValueError as error:
                 raise ParameterError(f"parameter 'topic_types': {error}") from None
+        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(DISCOVERY_PERIOD, self.discover, clock=steady)
         self.create_timer(p['flush_period'], self.flush, clock=steady)
@@ -141,12 +147,27 @@ class Recorder(ManagedNode):
         self.create_subscription(msg_type, name, on_message, qos, raw=True)
 
     def flush(self) -> None:
-        """Push complete chunks to disk (a killed recorder keeps them)."""
+        """Push complete chunks to disk (a killed recorder keeps them); report progress."""
         if self.failure is None:
             try:
                 self.writer.flush()
             except BagError as error:
                 self.stop_on(error)
+        self.publish_progress()
+
+    def publish_progress(self) -> None:
+        """Publish /diagnostics: what has been written, per topic."""
+        name = self.get_fully_qualified_name()
+        values = {'output': self.params['output'], 'messages': str(self.writer.message_count),
+                  **{f'messages on {r.name}': str(r.message_count) for r in self.writer.topics}}
+        level, message = DiagnosticStatus.OK, f'{self.writer.message_count} messages written'
+        if self.failure is not None:
+            level, message = DiagnosticStatus.ERROR, self.failure
+        array = DiagnosticArray(status=[DiagnosticStatus(
+            level=level, name=f'{name}: recording', message=message, hardware_id=name,
+            values=[KeyValue(key=k, value=v) for k, v in values.items()])])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self.diagnostics_publisher.publish(array)
 
     def stop_on(self, error: BagError) -> None:
         """Stop recording after a write failure; the runner reports it and exits 1."""

@@ -176,7 +176,7 @@ class UnicycleSimulator(ManagedNode):
             self.create_timer(1.0 / (p['rate_hz'] * p['real_time_factor']), self.advance,
                               clock=steady)
         else:
-            self.clock = RealTimeClock(time.monotonic())
+            self.clock = RealTimeClock(time.monotonic(), 1.0 / p['rate_hz'])
             self.create_timer(1.0 / p['rate_hz'], self.tick_real_time)
         if p['publish_clock']:
             self.clock_publisher = self.create_publisher(ClockMsg, '/clock', 10)

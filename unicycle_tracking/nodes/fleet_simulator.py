@@ -1,0 +1,159 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+fleet_simulator: N kinematic unicycles stepped as one batch, in real time.
+
+Robot i lives in the namespace ``<namespace_prefix><i>`` (from
+``first_robot``), as the ``fleet`` executable's stacks do: it publishes
+``/robotI/odom`` at ``rate_hz`` and holds ``/robotI/cmd_vel`` (Twist, or
+TwistStamped with ``stamped_cmd_vel``), zero after ``cmd_timeout``; every
+robot starts at ``initial_pose``. It stands in for N real bases, so it runs
+beside the controllers, in a process of its own, or inside ``fleet``
+(``simulate``, the default there) for a one-command demo.
+
+N bases do not send their odometry at one instant: robot i is in group
+i mod ``odometry_phases``, each group on its own grid of the period, the
+grids spread evenly over it (:class:`PhasedClock`; 1: every robot at one
+instant, as one simulated world steps them). A group ticks when its instant
+has come (a timer at ``odometry_phases`` times ``rate_hz``) and integrates
+over the wall time since its last tick; a tick a whole period late has lost
+the instants in between.
+
+Every second ``/diagnostics`` gets ``fleet_simulator: cycles``
+(:mod:`unicycle_tracking.core.answer_tally`): the odometry sent, how much of
+it was answered within its cycle (exactly with TwistStamped: the command
+stamped like the odometry, before the robot's next odometry), what was
+not, and the simulator's own lost ticks -- totals since start, WARN when
+something was lost in the last second.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from typing import Any
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Twist, TwistStamped
+from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
+
+from unicycle_tracking.core import validation
+from unicycle_tracking.core.answer_tally import FleetTally
+from unicycle_tracking.core.plausibility import MAX_POSITION
+from unicycle_tracking.core.se2 import Pose
+from unicycle_tracking.core.sim_clock import PhasedClock
+from unicycle_tracking.core.unicycle_model import UnicycleModel
+from unicycle_tracking.ros.cdr import encode_odometry
+from unicycle_tracking.ros.conversions import BadMessage, command_from_cdr
+from unicycle_tracking.ros.parameters import declare, ParameterSpec
+from unicycle_tracking.ros.runner import ManagedNode, run
+
+DIAGNOSTICS_PERIOD = 1.0  # s of wall time
+
+ROBOT_SPECS = (
+    ParameterSpec('robots', 1, 'number of robots', validation.bounded_integer(1, 500)),
+    ParameterSpec('first_robot', 0, 'index of the first robot (several processes can share '
+                  'the robots: one Python process uses one core)',
+                  validation.bounded_integer(0, 100000)),
+    ParameterSpec('namespace_prefix', 'robot', 'robot i runs in namespace <prefix><i>',
+                  validation.text),
+    ParameterSpec('rate_hz', 100.0, 'rate (Hz) of the simulated odometry, and (fleet) at '
+                  "which the robots' reference publishers are polled",
+                  validation.bounded(0.0, 2000.0, low_open=True)),
+)
+SIMULATOR_SPECS = (
+    ParameterSpec('cmd_timeout', 0.5, 'a simulated robot holds a command this long (s)',
+                  validation.bounded(0.0, 10.0, low_open=True)),
+    ParameterSpec('initial_pose', [3.5, -0.3, 1.5707963267948966], 'every simulated robot '
+                  "starts here [x (m), y (m), theta (rad)] (default: off the default ellipse's "
+                  'start by (0.5, -0.3))',
+                  validation.bounded_array(3, -MAX_POSITION, MAX_POSITION)),
+    ParameterSpec('stamped_cmd_vel', False, 'cmd_vel is TwistStamped (the controllers read '
+                  'the same parameter): each answer is then matched to its odometry exactly',
+                  validation.boolean),
+    ParameterSpec('odometry_phases', 1, "the simulated robots' odometry comes in this many "
+                  'groups, spread evenly over the period (1: all robots at one instant)',
+                  validation.bounded_integer(1, 100)),
+)
+SPECS = ROBOT_SPECS + SIMULATOR_SPECS
+
+
+def robot_namespaces(params: dict[str, Any]) -> list[str]:
+    """Return the robots' namespaces: ``<namespace_prefix><i>`` from ``first_robot``."""
+    first = params['first_robot']
+    return [f'{params["namespace_prefix"]}{i}' for i in range(first, first + params['robots'])]
+
+
+class FleetSimulator(ManagedNode):
+    """Wire N unicycle models, their phase groups and their tally to odom and cmd_vel."""
+
+    def __init__(self) -> None:
+        super().__init__('fleet_simulator')
+        p = declare(self, SPECS)
+        namespaces = robot_namespaces(p)
+        self.span = f'{namespaces[0]} ... {namespaces[-1]}'  # several processes: which robots
+        self.stamped = p['stamped_cmd_vel']
+        self.models = [UnicycleModel(Pose(*p['initial_pose']), p['cmd_timeout'])
+                       for _ in namespaces]
+        self.tally = FleetTally(len(namespaces))
+        self.odom_publishers = [self.create_publisher(Odometry, f'/{ns}/odom', 10)
+                                for ns in namespaces]
+        for i, ns in enumerate(namespaces):
+            self.create_subscription(TwistStamped if self.stamped else Twist, f'/{ns}/cmd_vel',
+                                     lambda data, i=i: self.on_command(i, data), 10, raw=True)
+        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(DIAGNOSTICS_PERIOD, self.publish_cycles, clock=steady)
+        self.phases = min(p['odometry_phases'], len(namespaces))
+        period = 1.0 / p['rate_hz']
+        self.clock = PhasedClock(time.monotonic(), period, self.phases)
+        self.create_timer(period / self.phases, self.tick_due, clock=steady)
+
+    def on_command(self, robot: int, data: bytes) -> None:
+        """Hold a robot's new command (taken raw) and count what it answers."""
+        try:
+            command, stamp = command_from_cdr(data, self.stamped)
+        except BadMessage as error:
+            self.get_logger().error(f'dropped cmd_vel: {error}', throttle_duration_sec=2.0)
+            return
+        self.models[robot].set_command(command, time.monotonic())
+        self.tally.robots[robot].command(stamp)
+
+    def tick_due(self) -> None:
+        """Tick every group whose instant has come."""
+        now = time.monotonic()
+        for group, clock in enumerate(self.clock.groups):
+            if clock.until_next(now) == 0.0:
+                self.tick(group, now)
+
+    def tick(self, group: int, now: float) -> None:
+        """Step a group's robots over the wall time since its last tick; publish odometry."""
+        dt = self.clock.groups[group].tick(now)
+        stamp = self.get_clock().now().nanoseconds
+        robots = slice(group, None, self.phases)
+        for model, tally, publisher in zip(self.models[robots], self.tally.robots[robots],
+                                           self.odom_publishers[robots]):
+            model.step(now - dt, dt)
+            tally.odometry(stamp)
+            publisher.publish(encode_odometry(stamp, 'odom', 'base_link', model.pose,
+                                              model.applied))
+
+    def publish_cycles(self) -> None:
+        """Publish /diagnostics: how the robots' cycles were answered."""
+        report = self.tally.report(self.clock.lost)
+        name = self.get_fully_qualified_name()
+        array = DiagnosticArray(status=[DiagnosticStatus(
+            level=bytes([int(report.level)]), name=f'{name}: cycles', message=report.message,
+            hardware_id=name, values=[KeyValue(key=k, value=v) for k, v in {
+                'namespaces': self.span, **report.values}.items()])])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self.diagnostics_publisher.publish(array)
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run('fleet_simulator', FleetSimulator, __doc__, SPECS, argv, executor='events')
+
+
+if __name__ == '__main__':
+    sys.exit(main())
