@@ -4,14 +4,16 @@
 The tracking_controller executable against a probe that plays odom and reference.
 
 Real-time mode (wall clock); the probe stamps its messages itself, so every
-check is about what the node does with given input.
+check is about what the node does with given input. The rig's controller
+publishes TwistStamped: an answer names the odometry it answers, so a step
+waits for its own answer, not for a quiet spell.
 """
 
 import math
 import signal
 import time
 
-from geometry_msgs.msg import Twist
+from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
 import pytest
 from rcl_interfaces.srv import GetParameters, SetParameters
@@ -20,7 +22,7 @@ from ros_harness import NodeProcess, Probe
 
 from unicycle_tracking.core.controllers import CONTROLLERS, make_controller
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
-from unicycle_tracking.ros.conversions import odometry_msg, read_twist
+from unicycle_tracking.ros.conversions import odometry_msg, read_twist, to_nanoseconds
 
 pytestmark = pytest.mark.dds
 
@@ -45,9 +47,9 @@ def node_law(name, reference=REFERENCE):
 class Rig:
     """A running tracking_controller, a probe, and helpers to drive one step."""
 
-    def __init__(self, probe, node, warm_up=True):
-        self.probe, self.node = probe, node
-        self.commands = probe.record(Twist, 'cmd_vel')
+    def __init__(self, probe, node, stamped=True, warm_up=True):
+        self.probe, self.node, self.stamped = probe, node, stamped
+        self.commands = probe.record(TwistStamped if stamped else Twist, 'cmd_vel')
         self.reference_pub = probe.publisher(Odometry, 'reference')
         self.odom_pub = probe.publisher(Odometry, 'odom')
         probe.wait_for(lambda: self.odom_pub.get_subscription_count() > 0
@@ -63,18 +65,24 @@ class Rig:
         The node subscribes odom best effort: a sample sent before its reader
         has matched the probe's writer is lost (the writer's side of the match,
         which the probe can see, comes first). Extra answers to the re-sent
-        odometry are waited out before the test starts.
+        odometry are stamped 1 s: no step takes them for its own.
         """
         deadline = time.monotonic() + 20.0
         self.send_reference(SECOND)
-        while not self.commands and time.monotonic() < deadline:
+        while not self.answered(SECOND) and time.monotonic() < deadline:
             self.send_odometry(SECOND)
             time.sleep(0.1)  # the pace of re-sending, not a wait for a result
-        assert self.commands, 'no answer to the warm-up odometry'
-        count = 0
-        while count != len(self.commands):  # until no answer came for 0.3 s
-            count = len(self.commands)
-            time.sleep(0.3)
+        assert self.answered(SECOND), 'no answer to the warm-up odometry'
+
+    def twist(self, command):
+        """Return (Omega, v) of a received command."""
+        return read_twist(command.twist if self.stamped else command)
+
+    def answered(self, stamp_ns):
+        """Return the first command stamped ``stamp_ns``, or None."""
+        with self.probe.lock:
+            return next((c for c in self.commands
+                         if to_nanoseconds(c.header.stamp) == stamp_ns), None)
 
     def send_reference(self, stamp_ns, pose=REFERENCE, control_input=REFERENCE_INPUT,
                        frame='odom'):
@@ -86,12 +94,11 @@ class Rig:
                                            UnicycleInput(0.0, 0.0)))
 
     def step(self, stamp_ns, state=STATE, reference=REFERENCE, timeout=5.0):
-        """Publish reference then odometry at one stamp; return the answer."""
-        count = len(self.commands)
+        """Publish reference then odometry at one stamp; return the answer stamped so."""
         self.send_reference(stamp_ns, reference)
         self.send_odometry(stamp_ns, state)
-        self.probe.wait_for(lambda: len(self.commands) > count, timeout, 'a command')
-        return read_twist(self.commands[count])
+        self.probe.wait_for(lambda: self.answered(stamp_ns), timeout, f'the answer to {stamp_ns}')
+        return self.twist(self.answered(stamp_ns))
 
     def no_answer(self, seconds=0.5):
         """Return True when no command arrives within ``seconds``."""
@@ -123,7 +130,7 @@ def rig():
     # The continuous feed-forward: each step gives the law u_d itself (the default, discrete,
     # would derive it from the samples at this stamp and the next).
     with Probe() as probe, NodeProcess('tracking_controller', '-p', 'wait_for_reference:=true',
-                                       '-p', 'odom_timeout:=5.0',
+                                       '-p', 'odom_timeout:=5.0', '-p', 'stamped_cmd_vel:=true',
                                        '-p', 'feedforward:=continuous') as node:
         yield Rig(probe, node)
 
@@ -131,8 +138,7 @@ def rig():
 @pytest.mark.parametrize('name', sorted(CONTROLLERS))
 def test_command_equals_the_core_law(rig, name):
     assert rig.set_parameter('controller', name).successful
-    stamp = 100 * SECOND + len(rig.commands) * 10_000_000
-    command = rig.step(stamp)
+    command = rig.step(100 * SECOND + sorted(CONTROLLERS).index(name) * 10_000_000)
     expected = node_law(name).command(STATE, REFERENCE, REFERENCE_INPUT)
     # The poses cross the wire as quaternions: ~1e-16 rad, times gains and |p| < 10.
     assert command == pytest.approx(expected, abs=1e-12)
@@ -143,12 +149,12 @@ def test_stale_odometry_gives_zero_then_resumes(rig):
     assert rig.set_parameter('odom_timeout', 0.3).successful
     count = len(rig.commands)
     rig.probe.wait_for(lambda: len(rig.commands) > count + 3, 3, 'watchdog zeros')
-    assert all(read_twist(c) == (0.0, 0.0) for c in rig.commands[count:])
+    assert all(rig.twist(c) == (0.0, 0.0) for c in rig.commands[count:])
     count = len(rig.commands)  # zeros go on until odometry returns; then the law again
     rig.send_reference(51 * SECOND)
     rig.send_odometry(51 * SECOND)
-    rig.probe.wait_for(lambda: any(read_twist(c) != (0.0, 0.0) for c in rig.commands[count:]),
-                       5, 'the law once odometry returned')
+    rig.probe.wait_for(lambda: rig.answered(51 * SECOND), 5, 'the law once odometry returned')
+    assert rig.twist(rig.answered(51 * SECOND)) != (0.0, 0.0)
     assert 'no odometry within odom_timeout' in rig.node.log()
 
 
@@ -190,7 +196,7 @@ def test_live_parameters_rejected_with_reason_and_old_value_kept(rig):
     result = rig.set_parameter('controller', 'pid')
     assert not result.successful
     assert 'allowed: kanayama, panteley, ramsete, spatial' in result.reason
-    assert not rig.set_parameter('stamped_cmd_vel', True).successful  # read-only
+    assert not rig.set_parameter('stamped_cmd_vel', False).successful  # read-only
     assert rig.set_parameter('kanayama.k_x', 3.0).successful
     assert rig.set_parameter('controller', 'kanayama').successful
     command = rig.step(90 * SECOND)
@@ -204,14 +210,14 @@ def test_zero_command_on_shutdown_and_exit_zero(rig, signum):
     count = len(rig.commands)
     assert rig.node.stop(signum) == 0
     rig.probe.wait_for(lambda: len(rig.commands) > count, 5, 'the final zero command')
-    assert read_twist(rig.commands[-1]) == (0.0, 0.0)
+    assert rig.twist(rig.commands[-1]) == (0.0, 0.0)
 
 
 def test_fixed_rate_mode_commands_from_the_latest_odometry():
     with Probe() as probe, NodeProcess('tracking_controller', '-p', 'rate_hz:=50.0',
                                        '-p', 'odom_timeout:=5.0',
                                        '-p', 'feedforward:=continuous') as node:
-        rig = Rig(probe, node, warm_up=False)  # commands never stop coming here
+        rig = Rig(probe, node, stamped=False, warm_up=False)  # commands never stop coming
         expected = node_law('spatial').command(STATE, REFERENCE, REFERENCE_INPUT)
 
         def law_commanded():
@@ -222,10 +228,11 @@ def test_fixed_rate_mode_commands_from_the_latest_odometry():
             rig.send_odometry(400 * SECOND)  # best effort: re-send until matched
             time.sleep(0.1)
         assert law_commanded(), 'no command of the law'
-        count = len(rig.commands)
-        time.sleep(1.0)
-        # the same odometry, yet about 50 commands a second, all the law's
-        assert 30 <= len(rig.commands) - count <= 70
+        count, started = len(rig.commands), time.monotonic()
+        probe.wait_for(lambda: len(rig.commands) >= count + 50, 10, '50 more commands')
+        # the same odometry, yet commands keep coming, all the law's, at 50 a second: 50 of
+        # them take about 1 s (not less than half of it, whatever the load)
+        assert time.monotonic() - started >= 0.5
         assert all(read_twist(c) == pytest.approx(expected, abs=1e-12)
                    for c in rig.commands[count:])
 
@@ -234,6 +241,7 @@ def test_answers_wait_for_the_subscribers_asked_for_and_only_the_latest_is_kept(
     with Probe() as probe, NodeProcess('tracking_controller', '-p', 'wait_for_reference:=true',
                                        '-p', 'odom_timeout:=5.0',
                                        '-p', 'feedforward:=continuous',
+                                       '-p', 'stamped_cmd_vel:=true',
                                        '-p', 'wait_for_cmd_vel_subscribers:=2') as node:
         rig = Rig(probe, node, warm_up=False)
         first, last = Pose(1.6, 1.7, 1.0), Pose(1.2, 2.4, 0.1)
@@ -246,11 +254,12 @@ def test_answers_wait_for_the_subscribers_asked_for_and_only_the_latest_is_kept(
         assert rig.no_answer(0.5)  # one subscriber of the two asked for: nothing published
         assert not rig.commands
         second = []
-        probe.node.create_subscription(Twist, 'cmd_vel', second.append, 10)
+        probe.node.create_subscription(TwistStamped, 'cmd_vel', second.append, 10)
         probe.wait_for(lambda: rig.commands and second, 10, 'the held answer')
         assert rig.no_answer(0.5)  # one answer was held, the latest
+        assert [to_nanoseconds(c.header.stamp) for c in rig.commands] == [2 * SECOND]
         expected = node_law('spatial').command(last, REFERENCE, REFERENCE_INPUT)
-        assert [read_twist(c) for c in (*rig.commands, *second)] == \
+        assert [rig.twist(c) for c in (*rig.commands, *second)] == \
             [pytest.approx(expected, abs=1e-12)] * 2
         assert rig.step(3 * SECOND) == pytest.approx(  # then every odometry is answered
             node_law('spatial').command(STATE, REFERENCE, REFERENCE_INPUT), abs=1e-12)

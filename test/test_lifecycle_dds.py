@@ -173,18 +173,20 @@ def test_the_reference_pauses_on_deactivate_and_continues():
         first = read_odometry(samples[0], 'odom', None)
         assert first[1] == pytest.approx(Pose(*map(float, Ellipse().pose(0.0))), abs=1e-9)
         assert transition(probe, 'reference_publisher', Transition.TRANSITION_DEACTIVATE)
-        time.sleep(0.1)  # what was in flight arrives
-        paused = len(samples)
-        last = read_odometry(samples[-1], 'odom', None)
-        time.sleep(1.0)
-        assert len(samples) == paused  # nothing while inactive
+        time.sleep(1.0)  # the pause itself, not a wait for a result
         assert transition(probe, 'reference_publisher', Transition.TRANSITION_ACTIVATE)
-        probe.wait_for(lambda: len(samples) > paused, 10, 'samples after the pause')
-        resumed = read_odometry(samples[paused], 'odom', None)
+
+        def pauses():  # where consecutive stamps (50 Hz) jump by more than 0.9 s
+            with probe.lock:
+                stamps = [read_odometry(m, 'odom', None)[0] for m in samples]
+            return [i for i in range(len(stamps) - 1) if stamps[i + 1] - stamps[i] > 0.9]
+        # a sample sent while inactive would split the pause: it is one gap of the stamps,
+        # whenever the samples in flight at the deactivation arrived
+        probe.wait_for(lambda: pauses(), 10, 'samples after a pause of 1 s')
+        (paused,) = pauses()
+        last, resumed = (read_odometry(samples[i], 'odom', None) for i in (paused, paused + 1))
         # The stamp moved on by the pause, the curve did not: it continues from where it
-        # stood -- within 0.1 s of the reference (0.5 m at its 5 m/s: the samples between the
-        # last one received and the deactivation), not 1 s (over 3 m) further on.
-        assert resumed[0] - last[0] > 0.9
+        # stood (about a sample on: 0.1 m at its 5 m/s), not 1 s (over 3 m) further on.
         assert math.hypot(resumed[1].x - last[1].x, resumed[1].y - last[1].y) < 0.5
         assert node.stop() == 0
 
