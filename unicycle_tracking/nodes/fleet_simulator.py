@@ -11,13 +11,17 @@ robot starts at ``initial_pose``. It stands in for N real bases, so it runs
 beside the controllers, in a process of its own, or inside ``fleet``
 (``simulate``, the default there) for a one-command demo.
 
-N bases do not send their odometry at one instant: robot i is in group
-i mod ``odometry_phases``, each group on its own grid of the period, the
-grids spread evenly over it (:class:`PhasedClock`; 1: every robot at one
-instant, as one simulated world steps them). A group ticks when its instant
-has come (a timer at ``odometry_phases`` times ``rate_hz``) and integrates
-over the wall time since its last tick; a tick a whole period late has lost
-the instants in between.
+The steps run in a thread of their own, on the wall clock's grid of the
+period, as N bases' odometry comes on their own clocks whatever the
+controllers' process is doing: not in a timer of the executor, which a busy
+fleet in the same process serves late, so that the odometry would wait for
+the controllers and hide their overload. The commands arrive through the
+executor; a lock keeps them apart from a step. Robot i is in group i mod
+``odometry_phases``, each group on its own grid, the grids spread evenly
+over the period (:class:`PhasedClock`; default 1: every robot at one instant,
+as one simulated world steps them, the worst case for the controllers). A
+group's tick integrates over the wall time since its last one; a tick a whole
+period late has lost the instants in between.
 
 Every second ``/diagnostics`` gets ``fleet_simulator: cycles``
 (:mod:`unicycle_tracking.core.answer_tally`): the odometry sent, how much of
@@ -30,6 +34,7 @@ something was lost in the last second.
 from __future__ import annotations
 
 import sys
+import threading
 import time
 from typing import Any
 
@@ -106,9 +111,32 @@ class FleetSimulator(ManagedNode):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(DIAGNOSTICS_PERIOD, self.publish_cycles, clock=steady)
         self.phases = min(p['odometry_phases'], len(namespaces))
-        period = 1.0 / p['rate_hz']
-        self.clock = PhasedClock(time.monotonic(), period, self.phases)
-        self.create_timer(period / self.phases, self.tick_due, clock=steady)
+        self.period = 1.0 / p['rate_hz']
+        self.clock = PhasedClock(time.monotonic(), self.period, self.phases)
+        self.lock = threading.Lock()  # commands (the executor) against steps (the thread)
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self.run_steps, name='fleet_simulator',
+                                       daemon=True)
+
+    def on_spin(self) -> None:
+        """Start stepping, on a grid from now (the executor is about to spin)."""
+        self.clock = PhasedClock(time.monotonic(), self.period, self.phases)
+        self.thread.start()
+
+    def run_steps(self) -> None:
+        """Tick each group at its instant until stopped."""
+        while True:
+            group = self.clock.next_group()
+            if self.stop.wait(self.clock.groups[group].until_next(time.monotonic())):
+                return
+            with self.lock:
+                self.tick(group, time.monotonic())
+
+    def on_exit(self) -> None:
+        """Stop stepping."""
+        self.stop.set()
+        if self.thread.is_alive():
+            self.thread.join()
 
     def on_command(self, robot: int, data: bytes) -> None:
         """Hold a robot's new command (taken raw) and count what it answers."""
@@ -117,15 +145,9 @@ class FleetSimulator(ManagedNode):
         except BadMessage as error:
             self.get_logger().error(f'dropped cmd_vel: {error}', throttle_duration_sec=2.0)
             return
-        self.models[robot].set_command(command, time.monotonic())
-        self.tally.robots[robot].command(stamp)
-
-    def tick_due(self) -> None:
-        """Tick every group whose instant has come."""
-        now = time.monotonic()
-        for group, clock in enumerate(self.clock.groups):
-            if clock.until_next(now) == 0.0:
-                self.tick(group, now)
+        with self.lock:
+            self.models[robot].set_command(command, time.monotonic())
+            self.tally.robots[robot].command(stamp)
 
     def tick(self, group: int, now: float) -> None:
         """Step a group's robots over the wall time since its last tick; publish odometry."""
@@ -141,7 +163,8 @@ class FleetSimulator(ManagedNode):
 
     def publish_cycles(self) -> None:
         """Publish /diagnostics: how the robots' cycles were answered."""
-        report = self.tally.report(self.clock.lost)
+        with self.lock:
+            report = self.tally.report(self.clock.lost)
         name = self.get_fully_qualified_name()
         array = DiagnosticArray(status=[DiagnosticStatus(
             level=bytes([int(report.level)]), name=f'{name}: cycles', message=report.message,

@@ -62,7 +62,7 @@ AUTOSTART = ParameterSpec('autostart', True, 'configure and activate at start-up
 
 class Managed:
     """
-    What the runner asks of a node: ``finished`` ends the loop, ``on_exit`` cleans up.
+    What the runner asks of a node: ``on_spin`` starts, ``finished`` ends the loop, ``on_exit``.
 
     ``failure`` (one line), set by the node or by ``on_exit``, makes the
     process print it and exit 1.
@@ -86,6 +86,9 @@ class Managed:
     def busy(self) -> bool:
         """Return True while the node still has work that must not be cut (drained at stop)."""
         return False
+
+    def on_spin(self) -> None:
+        """First work, once every node is in the executor and it is about to spin."""
 
     def on_exit(self) -> None:
         """Last words while the context is valid; nothing by default."""
@@ -240,6 +243,8 @@ def run(name: str, factory: Callable[[], Managed | Sequence[Managed]], descripti
     # garbage collector's generations, a collection no longer walks it.
     gc.freeze()
     try:
+        for node in nodes:
+            node.on_spin()
         done = any if until_any else all
         # Spin until woken, not one event at a time: checking every node
         # between two events cost a fleet of 30 robots 6 % of its core.
