@@ -38,19 +38,21 @@ import threading
 import time
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 
 from unicycle_tracking.core import validation
 from unicycle_tracking.core.answer_tally import FleetTally
+from unicycle_tracking.core.health import HealthReport
 from unicycle_tracking.core.plausibility import MAX_POSITION
 from unicycle_tracking.core.se2 import Pose
 from unicycle_tracking.core.sim_clock import PhasedClock
 from unicycle_tracking.core.unicycle_model import UnicycleModel
 from unicycle_tracking.ros.cdr import encode_odometry
 from unicycle_tracking.ros.conversions import BadMessage, command_from_cdr
+from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
 from unicycle_tracking.ros.parameters import declare, ParameterSpec
 from unicycle_tracking.ros.runner import ManagedNode, run
 
@@ -107,7 +109,7 @@ class FleetSimulator(ManagedNode):
         for i, ns in enumerate(namespaces):
             self.create_subscription(TwistStamped if self.stamped else Twist, f'/{ns}/cmd_vel',
                                      lambda data, i=i: self.on_command(i, data), 10, raw=True)
-        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(DIAGNOSTICS_PERIOD, self.publish_cycles, clock=steady)
         self.phases = min(p['odometry_phases'], len(namespaces))
@@ -165,13 +167,8 @@ class FleetSimulator(ManagedNode):
         """Publish /diagnostics: how the robots' cycles were answered."""
         with self.lock:
             report = self.tally.report(self.clock.lost)
-        name = self.get_fully_qualified_name()
-        array = DiagnosticArray(status=[DiagnosticStatus(
-            level=bytes([int(report.level)]), name=f'{name}: cycles', message=report.message,
-            hardware_id=name, values=[KeyValue(key=k, value=v) for k, v in {
-                'namespaces': self.span, **report.values}.items()])])
-        array.header.stamp = self.get_clock().now().to_msg()
-        self.diagnostics_publisher.publish(array)
+        self.diagnostics_publisher.publish(diagnostic_array(self, 'cycles', HealthReport(
+            report.level, report.message, {'namespaces': self.span, **report.values})))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -36,7 +36,7 @@ import shutil
 import sys
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -44,6 +44,8 @@ from unicycle_tracking.bag.errors import BagError, BagExists
 from unicycle_tracking.bag.metadata import TopicRecord
 from unicycle_tracking.bag.writer import BagWriter, DEFAULT_CHUNK_SIZE
 from unicycle_tracking.core import validation
+from unicycle_tracking.core.health import HealthReport, Level
+from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
 from unicycle_tracking.ros.messages import message_class, qos_to_dict
 from unicycle_tracking.ros.parameters import declare, ParameterError, ParameterSpec
 from unicycle_tracking.ros.runner import ManagedNode, run, StartupError
@@ -86,7 +88,7 @@ class Recorder(ManagedNode):
                 self.start_recording(self.resolve_topic_name(name), type_name, None)
             except ValueError as error:
                 raise ParameterError(f"parameter 'topic_types': {error}") from None
-        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(DISCOVERY_PERIOD, self.discover, clock=steady)
         self.create_timer(p['flush_period'], self.flush, clock=steady)
@@ -157,17 +159,12 @@ class Recorder(ManagedNode):
 
     def publish_progress(self) -> None:
         """Publish /diagnostics: what has been written, per topic."""
-        name = self.get_fully_qualified_name()
         values = {'output': self.params['output'], 'messages': str(self.writer.message_count),
                   **{f'messages on {r.name}': str(r.message_count) for r in self.writer.topics}}
-        level, message = DiagnosticStatus.OK, f'{self.writer.message_count} messages written'
+        report = HealthReport(Level.OK, f'{self.writer.message_count} messages written', values)
         if self.failure is not None:
-            level, message = DiagnosticStatus.ERROR, self.failure
-        array = DiagnosticArray(status=[DiagnosticStatus(
-            level=level, name=f'{name}: recording', message=message, hardware_id=name,
-            values=[KeyValue(key=k, value=v) for k, v in values.items()])])
-        array.header.stamp = self.get_clock().now().to_msg()
-        self.diagnostics_publisher.publish(array)
+            report = HealthReport(Level.ERROR, self.failure, values)
+        self.diagnostics_publisher.publish(diagnostic_array(self, 'recording', report))
 
     def stop_on(self, error: BagError) -> None:
         """Stop recording after a write failure; the runner reports it and exits 1."""

@@ -70,7 +70,7 @@ import sys
 import time
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
 from rclpy.clock import Clock, ClockType
@@ -85,7 +85,7 @@ from unicycle_tracking.core.error_origin import (
 from unicycle_tracking.core.feedforward import FEEDFORWARD_MODES
 from unicycle_tracking.core.gate import (
     AnswerHold, CommandGate, Event, GateConfig, Notice, Publish)
-from unicycle_tracking.core.health import GraphFacts, TrackingHealth
+from unicycle_tracking.core.health import GraphFacts, HealthReport, TrackingHealth
 from unicycle_tracking.core.limits import CommandLimits, from_optional, from_parameter
 from unicycle_tracking.core.mismatch import ScaleEstimator
 from unicycle_tracking.core.plausibility import MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION
@@ -95,6 +95,7 @@ from unicycle_tracking.ros.cdr import (
     encode_pose_stamped, encode_twist, encode_twist_stamped, encode_vector3_stamped)
 from unicycle_tracking.ros.conversions import (
     BadMessage, check_odometry, check_reference, odometry_from_cdr, read_timed_lap)
+from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
 from unicycle_tracking.ros.graph import SubscriberWait
 from unicycle_tracking.ros.messages import ODOMETRY_QOS
 from unicycle_tracking.ros.parameters import (
@@ -257,7 +258,7 @@ class TrackingController(ManagedLifecycleNode):
             live_update_callback(CONFIGURED, self.values, self.apply_parameters))
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.health = TrackingHealth('', time.monotonic())
-        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         if not polled:
             self.create_timer(DIAGNOSTICS_PERIOD, self.publish_health, clock=steady)
 
@@ -508,15 +509,8 @@ class TrackingController(ManagedLifecycleNode):
             odometry_stale=gate is not None and gate.active and gate.odometry_stale(
                 wall, self.get_clock().now().nanoseconds),
             graph=graph)
-        status = DiagnosticStatus(
-            level=bytes([int(report.level)]),
-            name=f'{self.get_fully_qualified_name()}: tracking',
-            message=report.message, hardware_id=self.get_fully_qualified_name(),
-            values=[KeyValue(key=k, value=v) for k, v in {
-                **report.values, **self.loop_values()}.items()])
-        array = DiagnosticArray(status=[status])
-        array.header.stamp = self.get_clock().now().to_msg()
-        self.diagnostics_publisher.publish(array)
+        self.diagnostics_publisher.publish(diagnostic_array(self, 'tracking', HealthReport(
+            report.level, report.message, {**report.values, **self.loop_values()})))
 
     def on_exit(self) -> None:
         """Leave the robot stopped (when this controller was commanding it)."""
