@@ -100,12 +100,6 @@ class Rig:
         self.probe.wait_for(lambda: self.answered(stamp_ns), timeout, f'the answer to {stamp_ns}')
         return self.twist(self.answered(stamp_ns))
 
-    def no_answer(self, seconds=0.5):
-        """Return True when no command arrives within ``seconds``."""
-        count = len(self.commands)
-        time.sleep(seconds)
-        return len(self.commands) == count
-
     def call(self, service_type, name, request):
         client = self.probe.node.create_client(service_type, f'/tracking_controller/{name}')
         assert client.wait_for_service(timeout_sec=10.0)
@@ -166,9 +160,10 @@ def test_bad_odometry_is_dropped(rig):
     msg.pose.pose.position.x = math.nan
     rig.send_reference(71 * SECOND)
     rig.odom_pub.publish(msg)
-    assert rig.no_answer(0.25)
-    assert 'dropped odometry' in rig.node.log()
     assert rig.step(72 * SECOND) != (0.0, 0.0)  # good data is used again
+    # one writer's odometry is taken in order: an answer to 71 s would have come first
+    assert rig.answered(71 * SECOND) is None
+    assert 'dropped odometry' in rig.node.log()
 
 
 def test_bad_reference_is_dropped(rig):
@@ -251,15 +246,16 @@ def test_answers_wait_for_the_subscribers_asked_for_and_only_the_latest_is_kept(
             rig.send_reference(2 * SECOND)
             rig.send_odometry(2 * SECOND, last)
             time.sleep(0.1)  # the pace of re-sending, not a wait for a result
-        assert rig.no_answer(0.5)  # one subscriber of the two asked for: nothing published
-        assert not rig.commands
-        second = []
+        second = []  # one subscriber of the two asked for: nothing is published
         probe.node.create_subscription(TwistStamped, 'cmd_vel', second.append, 10)
         probe.wait_for(lambda: rig.commands and second, 10, 'the held answer')
-        assert rig.no_answer(0.5)  # one answer was held, the latest
-        assert [to_nanoseconds(c.header.stamp) for c in rig.commands] == [2 * SECOND]
-        expected = node_law('spatial').command(last, REFERENCE, REFERENCE_INPUT)
-        assert [rig.twist(c) for c in (*rig.commands, *second)] == \
-            [pytest.approx(expected, abs=1e-12)] * 2
         assert rig.step(3 * SECOND) == pytest.approx(  # then every odometry is answered
             node_law('spatial').command(STATE, REFERENCE, REFERENCE_INPUT), abs=1e-12)
+        # the controller's commands arrive in order: before the answer to 3 s, one answer was
+        # held and sent, the latest (nothing for 1 s, no re-sent copy)
+        with probe.lock:
+            before = rig.commands[:next(i for i, c in enumerate(rig.commands)
+                                        if to_nanoseconds(c.header.stamp) == 3 * SECOND)]
+        assert [to_nanoseconds(c.header.stamp) for c in before] == [2 * SECOND]
+        expected = node_law('spatial').command(last, REFERENCE, REFERENCE_INPUT)
+        assert rig.twist(before[0]) == rig.twist(second[0]) == pytest.approx(expected, abs=1e-12)
