@@ -11,6 +11,8 @@ SIGINT every robot gets a zero command and the process exits 0. With
 TwistStamped and with Twist.
 """
 
+import math
+
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
@@ -24,35 +26,50 @@ pytestmark = pytest.mark.dds
 ROBOTS = 3
 
 
+class Diagnostics:
+    """The latest status of every name on /diagnostics, as the probe received them."""
+
+    def __init__(self, probe):
+        self.probe = probe
+        self.arrays = probe.record(DiagnosticArray, '/diagnostics')
+
+    def latest(self):
+        with self.probe.lock:
+            return {status.name: {kv.key: kv.value for kv in status.values} | {
+                'level': status.level} for array in self.arrays for status in array.status}
+
+    def wait_converged(self, robots):
+        names = [f'/robot{i}/tracking_controller: tracking' for i in range(robots)]
+
+        def converged():
+            statuses = self.latest()
+            return all(name in statuses and statuses[name]['level'] == DiagnosticStatus.OK
+                       and float(statuses[name]['position error (m)']) < 0.05
+                       for name in names)
+        self.probe.wait_for(converged, 60, 'every robot tracking within 5 cm')
+
+    def assert_cycles_add_up(self, robots):
+        """Every odometry is answered, unanswered, or the one still open per robot."""
+        cycles = self.latest()['/fleet_simulator: cycles']
+        sent, answered, unanswered = (int(cycles[key]) for key in (
+            'odometry sent', 'answered in cycle', 'unanswered'))
+        assert cycles['namespaces'] == f'robot0 ... robot{robots - 1}'
+        assert answered > 0
+        assert 0 <= sent - answered - unanswered <= robots
+
+
 @pytest.mark.parametrize('stamped', [True, False])
 def test_a_fleet_in_one_process_tracks_and_stops_every_robot(stamped):
     command_type = TwistStamped if stamped else Twist
     with Probe() as probe:
-        diagnostics = probe.record(DiagnosticArray, '/diagnostics')
+        diagnostics = Diagnostics(probe)
         commands = {i: probe.record(command_type, f'/robot{i}/cmd_vel') for i in range(ROBOTS)}
         references = probe.record(Odometry, '/robot1/reference')
         with NodeProcess('fleet', '-p', f'robots:={ROBOTS}', '-p', 'controller:=kanayama',
                          '-p', f'stamped_cmd_vel:={str(stamped).lower()}') as fleet:
-            def latest():
-                with probe.lock:
-                    return {status.name: {kv.key: kv.value for kv in status.values} | {
-                        'level': status.level} for array in diagnostics
-                        for status in array.status}
-
-            def converged():
-                names = [f'/robot{i}/tracking_controller: tracking' for i in range(ROBOTS)]
-                statuses = latest()
-                return all(name in statuses and statuses[name]['level'] == DiagnosticStatus.OK
-                           and float(statuses[name]['position error (m)']) < 0.05
-                           for name in names)
-            probe.wait_for(converged, 60, 'every robot tracking within 5 cm')
+            diagnostics.wait_converged(ROBOTS)
             assert references  # the reference publishers speak the separate node's topics
-            cycles = latest()['/fleet_simulator: cycles']
-            sent, answered, unanswered = (int(cycles[key]) for key in (
-                'odometry sent', 'answered in cycle', 'unanswered'))
-            assert cycles['namespaces'] == f'robot0 ... robot{ROBOTS - 1}'
-            assert answered > 0
-            assert 0 <= sent - answered - unanswered <= ROBOTS  # at most one open cycle each
+            diagnostics.assert_cycles_add_up(ROBOTS)
             counts = {i: len(c) for i, c in commands.items()}
             assert fleet.stop() == 0, fleet.log()
             probe.wait_for(lambda: all(len(commands[i]) > counts[i] for i in commands), 5,
@@ -60,3 +77,31 @@ def test_a_fleet_in_one_process_tracks_and_stops_every_robot(stamped):
             for i in commands:
                 last = commands[i][-1]
                 assert read_twist(last.twist if stamped else last) == (0.0, 0.0), i
+
+
+def test_a_fleet_drives_a_fleet_simulator_in_a_process_of_its_own():
+    """The stand-in for N bases beside a fleet without its own simulation; bad commands."""
+    with Probe() as probe:
+        diagnostics = Diagnostics(probe)
+        with NodeProcess('fleet_simulator', '-p', f'robots:={ROBOTS}') as simulator, \
+                NodeProcess('fleet', '-p', f'robots:={ROBOTS}', '-p', 'controller:=kanayama',
+                            '-p', 'simulate:=false') as fleet:
+            diagnostics.wait_converged(ROBOTS)
+            diagnostics.assert_cycles_add_up(ROBOTS)
+            odometry = probe.record(Odometry, '/robot0/odom')
+            bad = probe.publisher(Twist, '/robot0/cmd_vel')
+            probe.wait_for(lambda: bad.get_subscription_count() > 0 and odometry, 10,
+                           'the simulator')
+            nan = Twist()
+            nan.linear.x = math.nan
+            bad.publish(nan)
+            count = len(odometry)
+            # taken, a NaN speed would make the pose NaN from the next step on, for good
+            probe.wait_for(lambda: len(odometry) > count + 50, 10, '0.5 s more of odometry')
+            with probe.lock:
+                positions = [(m.pose.pose.position.x, m.pose.pose.position.y)
+                             for m in odometry[count:]]
+            assert all(math.isfinite(x) and math.isfinite(y) for x, y in positions)
+            assert 'dropped cmd_vel: non-finite twist' in simulator.log()
+            assert fleet.stop() == 0, fleet.log()
+            assert simulator.stop() == 0, simulator.log()
