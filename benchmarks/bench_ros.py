@@ -412,18 +412,22 @@ def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: f
                 converged += 1
         sent = unanswered = lost = 0
         rate = 0.0
-        for totals in _cycle_windows(reports, start, end):
+        slowest: list[float] = []
+        for totals, seconds_slowest in _cycle_windows(reports, start, end):
             sent += totals['odometry sent']
             unanswered += totals['unanswered']
             lost += totals['simulator ticks lost']
             rate += totals['odometry sent'] / totals['seconds'] / n
+            slowest += seconds_slowest
         missed = unanswered + lost
         where = 'one process' if processes == 1 else f'{processes} processes'
         where += ', simulator in its own' if own_simulator else ''
         rows.append(Row(f'7. fleet of {n} robot(s) in {where}, real time, 100 Hz',
                         f'{converged}/{n} converged (< 5 cm, all OK), {rate:.1f} odometry/s per '
                         f'robot, {unanswered} unanswered + {lost} simulator ticks lost of '
-                        f'{sent} cycles, CPU {100 * cpu:.0f}% of a core'
+                        f'{sent} cycles, slowest answer of each second: median '
+                        f'{np.median(slowest) if slowest else math.nan:.1f} ms, max '
+                        f'{max(slowest, default=math.nan):.1f} ms, CPU {100 * cpu:.0f}% of a core'
                         + (f' (+ the simulator {100 * simulator_cpu:.0f}%)' if simulator else ''),
                         f'100 odometry/s per robot, each answered in its cycle; a bare '
                         f'process woken up to {1e3 * float(worst_stall):.1f} ms late '
@@ -434,9 +438,13 @@ def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: f
 
 
 def _cycle_windows(reports: list[tuple[float, float, object]], start: float,
-                   end: float) -> list[dict[str, float]]:
-    """Return each fleet simulator's counts between its last reports before start and end."""
-    by_fleet: dict[str, list[tuple[float, dict[str, str]]]] = {}
+                   end: float) -> list[tuple[dict[str, float], list[float]]]:
+    """
+    Return each fleet simulator's counts between its last reports before start and end.
+
+    With them, the slowest answer (ms) of every report in between.
+    """
+    by_fleet: dict[str, list[tuple[float, float, dict[str, str]]]] = {}
     for t, stamp, status in reports:
         if status.name == '/fleet_simulator: cycles' and t <= end:
             values = {kv.key: kv.value for kv in status.values}
@@ -449,5 +457,7 @@ def _cycle_windows(reports: list[tuple[float, float, object]], start: float,
         (_, stamp0, first), (_, stamp1, last) = before[-1], series[-1]
         totals = {key: int(last[key]) - int(first[key]) for key in (
             'odometry sent', 'unanswered', 'simulator ticks lost')}
-        windows.append({**totals, 'seconds': stamp1 - stamp0})
+        slowest = [float(values['slowest answer since the last report (ms)'])
+                   for t, _, values in series if before[-1][0] < t]
+        windows.append(({**totals, 'seconds': stamp1 - stamp0}, slowest))
     return windows

@@ -14,7 +14,9 @@ base then moves on an old command. The base (a simulator) counts, per robot:
   for the next cycle's, so use TwistStamped to measure);
 * ``unanswered``: cycles that ended without their answer (missed);
 * ``other``: commands that answered no open cycle (late answers, a
-  watchdog's stop, a second command in a cycle).
+  watchdog's stop, a second command in a cycle);
+* ``slowest``: the longest wait (s) from an odometry to its answer since the
+  report before: how close the answers come to the end of their cycle.
 
 :meth:`FleetTally.report` sums a fleet's tallies into one diagnostic status:
 the totals since start (a reader takes differences over any window), and a
@@ -35,19 +37,22 @@ class AnswerTally:
         self.answered = 0
         self.unanswered = 0
         self.other = 0
+        self.slowest = 0.0
         self._open: int | None = None  # the stamp (ns) of the odometry awaiting its answer
+        self._sent_at = 0.0  # when it went out (s, the caller's clock)
 
-    def odometry(self, stamp_ns: int) -> None:
-        """Count an odometry sent at ``stamp_ns``; the cycle before it ends."""
+    def odometry(self, stamp_ns: int, wall: float) -> None:
+        """Count an odometry stamped ``stamp_ns`` sent at ``wall``; the cycle before it ends."""
         if self._open is not None:
             self.unanswered += 1
-        self._open = stamp_ns
+        self._open, self._sent_at = stamp_ns, wall
         self.sent += 1
 
-    def command(self, stamp_ns: int | None) -> None:
-        """Count a command, stamped (TwistStamped) or not (None)."""
+    def command(self, stamp_ns: int | None, wall: float) -> None:
+        """Count a command, stamped (TwistStamped) or not (None), that arrived at ``wall``."""
         if self._open is not None and stamp_ns in (None, self._open):
             self.answered += 1
+            self.slowest = max(self.slowest, wall - self._sent_at)
             self._open = None
         else:
             self.other += 1
@@ -72,6 +77,9 @@ class FleetTally:
         if new_lost:
             problems.append(f'{new_lost} simulator ticks lost (the simulator was late)')
         tallies = self.robots
+        slowest = max(t.slowest for t in tallies)
+        for tally in tallies:
+            tally.slowest = 0.0
         return HealthReport(
             Level.WARN if problems else Level.OK, '; '.join(problems) or 'every cycle answered',
             {'robots': str(len(tallies)),
@@ -80,4 +88,5 @@ class FleetTally:
              'unanswered': str(unanswered),
              'other commands': str(sum(t.other for t in tallies)),
              'robots with unanswered': str(sum(t.unanswered > 0 for t in tallies)),
-             'simulator ticks lost': str(lost_ticks)})
+             'simulator ticks lost': str(lost_ticks),
+             'slowest answer since the last report (ms)': f'{1e3 * slowest:.2f}'})

@@ -148,8 +148,9 @@ class FleetSimulator(ManagedNode):
             self.get_logger().error(f'dropped cmd_vel: {error}', throttle_duration_sec=2.0)
             return
         with self.lock:
-            self.models[robot].set_command(command, time.monotonic())
-            self.tally.robots[robot].command(stamp)
+            wall = time.monotonic()
+            self.models[robot].set_command(command, wall)
+            self.tally.robots[robot].command(stamp, wall)
 
     def tick(self, group: int, now: float) -> None:
         """Step a group's robots over the wall time since its last tick; publish odometry."""
@@ -159,9 +160,9 @@ class FleetSimulator(ManagedNode):
         for model, tally, publisher in zip(self.models[robots], self.tally.robots[robots],
                                            self.odom_publishers[robots]):
             model.step(now - dt, dt)
-            tally.odometry(stamp)
             publisher.publish(encode_odometry(stamp, 'odom', 'base_link', model.pose,
                                               model.applied))
+            tally.odometry(stamp, time.monotonic())
 
     def publish_cycles(self) -> None:
         """Publish /diagnostics: how the robots' cycles were answered."""
