@@ -17,7 +17,6 @@ import pytest
 from ros_harness import NodeProcess, Probe
 from test_closed_loop_dds import poses_from
 
-from unicycle_tracking.core.path_timing import MotionLimits, time_path
 
 pytestmark = pytest.mark.dds
 
@@ -42,8 +41,20 @@ def plan_msg(points, frame='odom'):
     return msg
 
 
+def at_goal_and_stopped(reference, goal):
+    """Return True when the latest reference sample stands still at ``goal``."""
+    samples = list(reference)
+    if not samples:
+        return False
+    last = samples[-1]
+    p = last.pose.pose.position
+    return (math.hypot(p.x - goal[0], p.y - goal[1]) < 1e-9
+            and last.twist.twist.linear.x == 0.0 and last.twist.twist.angular.z == 0.0)
+
+
 def test_a_plan_is_driven_within_the_limits_and_a_new_one_taken_over_smoothly():
-    duration = time_path(PLAN, MotionLimits(*LIMITS), 0.0, 0.0).period + 6.0
+    # no duration: in lockstep the clock runs as fast as the nodes answer, so when the probe
+    # sends the second plan depends on the load; the run ends at the second plan's goal
     with Probe() as probe:
         odometry = probe.record(Odometry, 'odom')
         reference = probe.record(Odometry, 'reference')
@@ -51,7 +62,7 @@ def test_a_plan_is_driven_within_the_limits_and_a_new_one_taken_over_smoothly():
         with NodeProcess('reference_publisher', '-p', 'use_sim_time:=true', '-p',
                          'trajectory:=path', '-p', f'path_limits:={LIMITS}') as publisher, \
                 NodeProcess('unicycle_simulator', '-p', 'publish_clock:=true', '-p',
-                            'lockstep:=true', '-p', f'duration:={duration}') as simulator, \
+                            'lockstep:=true') as simulator, \
                 NodeProcess('tracking_controller', '-p', 'use_sim_time:=true', '-p',
                             'controller:=kanayama', *BASE) as controller:
             probe.wait_for(lambda: plan.get_subscription_count() > 0, 30, 'the plan subscriber')
@@ -60,7 +71,9 @@ def test_a_plan_is_driven_within_the_limits_and_a_new_one_taken_over_smoothly():
             probe.wait_for(lambda: any(m.header.stamp.sec >= 6 for m in list(odometry)), 120,
                            'six seconds of the first plan')
             plan.publish(plan_msg(SECOND))  # while moving: brake, then drive the new plan
-            assert simulator.wait(timeout=180) == 0, simulator.log()
+            probe.wait_for(lambda: at_goal_and_stopped(reference, SECOND[-1]), 180,
+                           "the reference at the second plan's goal")
+            assert simulator.stop() == 0, simulator.log()
             assert controller.stop() == 0, controller.log()
             assert publisher.stop() == 0
             log = publisher.log()
@@ -102,17 +115,8 @@ def test_a_plan_is_driven_in_real_time():
             probe.wait_for(lambda: plan.get_subscription_count() > 0, 30, 'the plan subscriber')
             probe.wait_for(lambda: len(odometry) > 0, 30, 'odometry')
             plan.publish(plan_msg(SHORT))
-
-            def at_goal_and_stopped():
-                samples = list(reference)
-                if not samples:
-                    return False
-                last = samples[-1]
-                p = last.pose.pose.position
-                return (math.hypot(p.x - SHORT[-1][0], p.y - SHORT[-1][1]) < 1e-9
-                        and last.twist.twist.linear.x == 0.0
-                        and last.twist.twist.angular.z == 0.0)
-            probe.wait_for(at_goal_and_stopped, 120, 'the reference to reach the goal')
+            probe.wait_for(lambda: at_goal_and_stopped(reference, SHORT[-1]), 120,
+                           'the reference to reach the goal')
             assert publisher.stop() == 0 and simulator.stop() == 0
         with probe.lock:
             odom, ref = list(odometry), list(reference)

@@ -75,6 +75,11 @@ from unicycle_tracking.ros.parameters import declare, ParameterError, ParameterS
 from unicycle_tracking.ros.runner import ManagedNode, run
 
 RESEND_AFTER = 1.0  # s of wall time without an answer in lockstep
+# Writer history in simulated time, where the steps come as fast as the controller answers
+# (2,000 a second in lockstep): a reliable subscriber that falls behind (a recorder, a test's
+# probe on a loaded machine) gets a lost sample re-sent only while it is still in the history,
+# and 10 samples are 5 ms of it. Real time keeps rclpy's usual 10.
+SIMULATED_TIME_DEPTH = 1000
 ACK_TIMEOUT = 2.0  # s to wait at exit for subscribers to acknowledge the last messages
 
 SPECS = (
@@ -161,9 +166,10 @@ class UnicycleSimulator(ManagedNode):
         self.steps_per_odometry = (1 if p['odom_rate_hz'] == 0.0
                                    else max(1, round(p['rate_hz'] / p['odom_rate_hz'])))
         self.steps_since_odometry = 0
+        depth = SIMULATED_TIME_DEPTH if p['publish_clock'] else 10
         self.odom_publisher = self.create_publisher(
-            Odometry, 'odom', ODOMETRY_QOS if p['best_effort_odometry'] else 10)
-        self.truth_publisher = self.create_publisher(Odometry, 'ground_truth', 10)
+            Odometry, 'odom', ODOMETRY_QOS if p['best_effort_odometry'] else depth)
+        self.truth_publisher = self.create_publisher(Odometry, 'ground_truth', depth)
         self.subscribers = SubscriberWait(self.odom_publisher, p['wait_for_subscribers'])
         command_type = TwistStamped if p['stamped_cmd_vel'] else Twist
         self.create_subscription(command_type, 'cmd_vel', self.on_command, 10, raw=True)
@@ -179,7 +185,7 @@ class UnicycleSimulator(ManagedNode):
             self.clock = RealTimeClock(time.monotonic(), 1.0 / p['rate_hz'])
             self.create_timer(1.0 / p['rate_hz'], self.tick_real_time)
         if p['publish_clock']:
-            self.clock_publisher = self.create_publisher(ClockMsg, '/clock', 10)
+            self.clock_publisher = self.create_publisher(ClockMsg, '/clock', depth)
             if self.subscribers.check():
                 self.publish_state()
 
