@@ -27,8 +27,8 @@ Every second ``/diagnostics`` gets ``fleet_simulator: cycles``
 (:mod:`unicycle_tracking.core.answer_tally`): the odometry sent, how much of
 it was answered within its cycle (exactly with TwistStamped: the command
 stamped like the odometry, before the robot's next odometry), what was
-not, and the simulator's own lost ticks -- totals since start, WARN when
-something was lost in the last second.
+not, and the simulator's own lost ticks -- totals since start -- and the
+slowest answer of that second; WARN when something was lost in it.
 """
 
 from __future__ import annotations

@@ -72,7 +72,7 @@ from unicycle_tracking.ros.conversions import (
     BadMessage, pose_stamped_msg, read_odometry, read_path, to_nanoseconds,
     to_stamp)
 from unicycle_tracking.ros.graph import SubscriberWait, WAIT_FOR_SUBSCRIBERS
-from unicycle_tracking.ros.messages import ODOMETRY_QOS
+from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
 from unicycle_tracking.ros.parameters import (
     declare_only, ParameterError, ParameterSpec, read_declared)
 from unicycle_tracking.ros.runner import AUTOSTART, ManagedLifecycleNode, run
@@ -202,7 +202,8 @@ class ReferencePublisher(ManagedLifecycleNode):
         # keep a whole lookahead burst (11 samples by default) until acknowledged: with the
         # default depth of 10 a fast burst overwrote its own first sample
         burst = int(p['lookahead'] * p['rate_hz']) + 1
-        self.publisher = self.create_publisher(Odometry, 'reference', max(10, 2 * burst))
+        depth = per_step_depth(bool(self.get_parameter('use_sim_time').value))
+        self.publisher = self.create_publisher(Odometry, 'reference', max(depth, 2 * burst))
         self.subscribers = SubscriberWait(self.publisher, p['wait_for_subscribers'])
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                              reliability=ReliabilityPolicy.RELIABLE)

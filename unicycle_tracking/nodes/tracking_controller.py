@@ -97,7 +97,7 @@ from unicycle_tracking.ros.conversions import (
     BadMessage, check_odometry, check_reference, odometry_from_cdr, read_timed_lap)
 from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
 from unicycle_tracking.ros.graph import SubscriberWait
-from unicycle_tracking.ros.messages import ODOMETRY_QOS
+from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
 from unicycle_tracking.ros.parameters import (
     declare_only, live_update_callback, ParameterError, ParameterSpec, read_declared)
 from unicycle_tracking.ros.runner import AUTOSTART, ManagedLifecycleNode, run
@@ -275,13 +275,14 @@ class TrackingController(ManagedLifecycleNode):
         self.gate = CommandGate(loop, gate_config(values, self.sim_time()), active=False)
         self.health = TrackingHealth(values['controller'], time.monotonic())
         command_type = TwistStamped if values['stamped_cmd_vel'] else Twist
-        self.cmd_publisher = self.create_publisher(command_type, 'cmd_vel', 10)
+        depth = per_step_depth(self.sim_time())
+        self.cmd_publisher = self.create_publisher(command_type, 'cmd_vel', depth)
         self.subscribers = SubscriberWait(self.cmd_publisher,
                                           values['wait_for_cmd_vel_subscribers'])
         self.hold = AnswerHold()
-        self.error_publisher = self.create_publisher(PoseStamped, 'tracking_error', 10)
+        self.error_publisher = self.create_publisher(PoseStamped, 'tracking_error', depth)
         self.metrics_publisher = self.create_publisher(Vector3Stamped,
-                                                       'tracking_error_metrics', 10)
+                                                       'tracking_error_metrics', depth)
         # raw: an rclpy Odometry object costs about 40 us to build, ros.cdr reads it in 4
         self.odom_subscription = self.create_subscription(Odometry, 'odom', self.on_odometry,
                                                           ODOMETRY_QOS, raw=True)

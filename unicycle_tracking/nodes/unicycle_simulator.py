@@ -70,16 +70,11 @@ from unicycle_tracking.core.unicycle_model import Impairments, UnicycleModel
 from unicycle_tracking.ros.cdr import encode_odometry
 from unicycle_tracking.ros.conversions import BadMessage, command_from_cdr, to_stamp
 from unicycle_tracking.ros.graph import SubscriberWait, WAIT_FOR_SUBSCRIBERS
-from unicycle_tracking.ros.messages import ODOMETRY_QOS
+from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
 from unicycle_tracking.ros.parameters import declare, ParameterError, ParameterSpec
 from unicycle_tracking.ros.runner import ManagedNode, run
 
 RESEND_AFTER = 1.0  # s of wall time without an answer in lockstep
-# Writer history in simulated time, where the steps come as fast as the controller answers
-# (2,000 a second in lockstep): a reliable subscriber that falls behind (a recorder, a test's
-# probe on a loaded machine) gets a lost sample re-sent only while it is still in the history,
-# and 10 samples are 5 ms of it. Real time keeps rclpy's usual 10.
-SIMULATED_TIME_DEPTH = 1000
 ACK_TIMEOUT = 2.0  # s to wait at exit for subscribers to acknowledge the last messages
 
 SPECS = (
@@ -166,7 +161,7 @@ class UnicycleSimulator(ManagedNode):
         self.steps_per_odometry = (1 if p['odom_rate_hz'] == 0.0
                                    else max(1, round(p['rate_hz'] / p['odom_rate_hz'])))
         self.steps_since_odometry = 0
-        depth = SIMULATED_TIME_DEPTH if p['publish_clock'] else 10
+        depth = per_step_depth(p['publish_clock'])
         self.odom_publisher = self.create_publisher(
             Odometry, 'odom', ODOMETRY_QOS if p['best_effort_odometry'] else depth)
         self.truth_publisher = self.create_publisher(Odometry, 'ground_truth', depth)
