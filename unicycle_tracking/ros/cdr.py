@@ -21,8 +21,8 @@ child_frame_id (uint32 length with the NUL, bytes), then 8-aligned doubles:
 pose (x, y, z, qx, qy, qz, qw), 36 covariance, twist (linear x, y, z,
 angular x, y, z), 36 covariance.
 
-The controller's other per-step messages are written the same way, as
-what :mod:`ros.conversions` would build: geometry_msgs/Twist (six
+The controller's other per-step messages are written the same way:
+geometry_msgs/Twist (six
 doubles), TwistStamped, PoseStamped and Vector3Stamped (a header, then
 8-aligned doubles); Twist and TwistStamped are also read back
 (:func:`decode_twist`), for the simulators' raw ``cmd_vel``.
@@ -89,17 +89,17 @@ def encode_odometry(stamp_ns: int, frame_id: str, child_frame_id: str, pose: Pos
 
 
 def encode_twist(command: UnicycleInput) -> bytes:
-    """Return the CDR bytes of the Twist :func:`conversions.twist_msg` would build."""
+    """Return the CDR bytes of a geometry_msgs/Twist: linear.x = v, angular.z = Omega."""
     return HEADER + _twist(command)
 
 
 def encode_twist_stamped(command: UnicycleInput, stamp_ns: int, frame_id: str) -> bytes:
-    """Return the CDR bytes of :func:`conversions.twist_stamped_msg`'s TwistStamped."""
+    """Return the CDR bytes of a geometry_msgs/TwistStamped (the twist as in Twist)."""
     return b''.join([*_stamped(stamp_ns, frame_id), _twist(command)])
 
 
 def encode_pose_stamped(pose: Pose, stamp_ns: int, frame_id: str) -> bytes:
-    """Return the CDR bytes of :func:`conversions.pose_stamped_msg`'s PoseStamped."""
+    """Return the CDR bytes of the PoseStamped :func:`conversions.pose_stamped_msg` builds."""
     return b''.join([*_stamped(stamp_ns, frame_id), _pose(pose)])
 
 
