@@ -5,7 +5,7 @@ rosbag2_bagfile_information:
     nanoseconds: 30000000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 18120
+  message_count: 18037
   topics_with_message_count:
   - topic_metadata:
       name: /reference_path
@@ -50,7 +50,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-    message_count: 3066
+    message_count: 3030
   - topic_metadata:
       name: /clock
       type: rosgraph_msgs/msg/Clock
@@ -72,7 +72,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-    message_count: 3004
+    message_count: 3001
   - topic_metadata:
       name: /odom
       type: nav_msgs/msg/Odometry
@@ -94,7 +94,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-    message_count: 3004
+    message_count: 3001
   - topic_metadata:
       name: /cmd_vel
       type: geometry_msgs/msg/TwistStamped
@@ -116,7 +116,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64
-    message_count: 3043
+    message_count: 3002
   - topic_metadata:
       name: /tracking_error
       type: geometry_msgs/msg/PoseStamped
@@ -171,6 +171,6 @@ rosbag2_bagfile_information:
       nanoseconds_since_epoch: 0
     duration:
       nanoseconds: 30000000000
-    message_count: 18120
+    message_count: 18037
   custom_data: null
   ros_distro: jazzy
