@@ -21,9 +21,15 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
 from ros_harness import Probe
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
 from test_bag_format import assert_bag_readable
+import yaml
 
 from unicycle_tracking.bag.reader import Bag
 from unicycle_tracking.core.analysis import tracking_metrics
@@ -31,6 +37,7 @@ from unicycle_tracking.core.controllers import make_controller
 from unicycle_tracking.core.paper import PAPER_CASES
 from unicycle_tracking.core.simulation import simulate
 from unicycle_tracking.experiment import run_one, RunFailed, RunSpec
+from unicycle_tracking.nodes.recorder import Recorder
 from unicycle_tracking.processes import executable, NodeProcess
 from unicycle_tracking.ros.background import BackgroundNode
 
@@ -137,6 +144,43 @@ def test_sigterm_finishes_the_bag_and_existing_output_is_refused(tmp_path):
         assert again.log().strip().splitlines() == [
             f"recorder: parameter 'output': {tmp_path / 'bag'} exists already; set "
             'overwrite:=true to replace it']
+
+
+def test_a_message_taken_after_its_publisher_left_keeps_the_offered_qos(tmp_path):
+    # A stack stopping (Ctrl-C) destroys its publishers while their last
+    # messages wait in the recorder's queue: the bag still describes them with
+    # the QoS offered when the recorder subscribed (an empty list was written).
+    context = rclpy.Context()
+    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
+    recorder = Recorder(context=context, parameter_overrides=[
+        Parameter('output', value=str(tmp_path / 'bag')),
+        Parameter('topics', value=['/leaving'])])
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(recorder)
+    try:
+        with Probe() as probe:
+            publisher = probe.publisher(String, '/leaving')
+            while '/leaving' not in recorder.records or not publisher.get_subscription_count():
+                executor.spin_once(timeout_sec=0.05)
+            publisher.publish(String(data='last words'))
+            probe.node.destroy_publisher(publisher)
+            probe.wait_for(lambda: not recorder.get_publishers_info_by_topic('/leaving'), 10.0,
+                           'the recorder sees the publisher gone')
+            deadline = time.monotonic() + 10.0
+            while not recorder.writer.message_count and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.05)
+        recorder.on_exit()
+    finally:
+        executor.shutdown()
+        recorder.destroy_node()
+        rclpy.try_shutdown(context=context)
+    assert recorder.failure is None
+    via_rosbags, _ = assert_bag_readable(tmp_path / 'bag')
+    assert len(via_rosbags) == 1
+    info = yaml.safe_load((tmp_path / 'bag' / 'metadata.yaml').read_text())
+    (topic,) = info['rosbag2_bagfile_information']['topics_with_message_count']
+    (offered,) = topic['topic_metadata']['offered_qos_profiles']
+    assert offered['reliability'] == 'reliable' and offered['durability'] == 'volatile'
 
 
 def test_sigkill_leaves_a_bag_that_recover_bag_repairs(tmp_path):

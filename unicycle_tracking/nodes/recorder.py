@@ -35,6 +35,7 @@ from pathlib import Path
 import shutil
 import sys
 import time
+from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
@@ -72,8 +73,8 @@ SPECS = (
 class Recorder(ManagedNode):
     """Subscribe raw and write every message to the bag."""
 
-    def __init__(self) -> None:
-        super().__init__('recorder')
+    def __init__(self, **node_options: Any) -> None:
+        super().__init__('recorder', **node_options)
         p = self.params = declare(self, SPECS)
         self.writer = open_bag(Path(p['output']), p['overwrite'], p['chunk_size'])
         self.wanted = [self.resolve_topic_name(t) for t in p['topics']]
@@ -102,15 +103,17 @@ class Recorder(ManagedNode):
                 if infos:
                     self.start_recording(name, infos[0].topic_type, infos)
 
-    def describe(self, name: str, type_name: str) -> TopicRecord:
+    def describe(self, name: str, type_name: str, subscribed_to: list) -> TopicRecord:
         """
         Return the bag record of a topic: its type, offered QoS and type hash.
 
-        Taken from the publishers when the first message arrives, and kept:
-        the MCAP channel and metadata.yaml must carry the same description.
+        Taken from the publishers subscribed to and those present when the
+        first message arrives, and kept: the MCAP channel and metadata.yaml
+        must carry the same description. A publisher that left before its
+        first message was taken (a stack stopping) still describes it.
         """
         record = TopicRecord(name, type_name)
-        for info in self.get_publishers_info_by_topic(name):
+        for info in [*subscribed_to, *self.get_publishers_info_by_topic(name)]:
             profile = qos_to_dict(info.qos_profile)
             if profile not in record.offered_qos_profiles:
                 record.offered_qos_profiles.append(profile)
@@ -137,7 +140,8 @@ class Recorder(ManagedNode):
                 return
             try:
                 if not topic_ids:
-                    topic_ids.append(self.writer.add_topic(self.describe(name, type_name)))
+                    record = self.describe(name, type_name, infos or [])
+                    topic_ids.append(self.writer.add_topic(record))
                     self.get_logger().info(f'first message on {name}')
                 self.writer.write(topic_ids[0], data, now)
             except BagError as error:
