@@ -29,7 +29,6 @@ from ros_harness import Probe
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 from test_bag_format import assert_bag_readable
-import yaml
 
 from unicycle_tracking.bag.reader import Bag
 from unicycle_tracking.core.analysis import tracking_metrics
@@ -40,6 +39,7 @@ from unicycle_tracking.experiment import run_one, RunFailed, RunSpec
 from unicycle_tracking.nodes.recorder import Recorder
 from unicycle_tracking.processes import executable, NodeProcess
 from unicycle_tracking.ros.background import BackgroundNode
+import yaml
 
 pytestmark = pytest.mark.dds
 
