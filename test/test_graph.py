@@ -2,7 +2,9 @@
 # Licensed under the Apache License, Version 2.0 (see LICENSE)
 """SubscriberWait: publishing starts at the first moment enough subscribers matched, then stays."""
 
-from unicycle_tracking.ros.graph import SubscriberWait, WAIT_FOR_SUBSCRIBERS
+import pytest
+from unicycle_tracking.core.settings import from_values
+from unicycle_tracking.ros.graph import SubscriberWait, SubscriberWaitConfig
 
 
 class CountingPublisher:
@@ -32,9 +34,5 @@ def test_waits_for_the_count_then_latches():
 
 
 def test_parameter_refuses_negative_counts():
-    try:
-        WAIT_FOR_SUBSCRIBERS.check(-1)
-    except ValueError as error:
-        assert 'allowed: an integer in [0, 1000]' in str(error)
-    else:
-        raise AssertionError('-1 subscribers accepted')
+    with pytest.raises(ValueError, match=r'allowed: an integer in \[0, 1000\]'):
+        from_values(SubscriberWaitConfig, {'wait_for_subscribers': -1})

@@ -18,9 +18,9 @@ from unicycle_tracking.nodes import reference_publisher, tracking_controller, un
 import yaml
 
 LAUNCH = ROOT / 'launch' / 'tracking.launch.py'
-NODE_SPECS = {'reference_publisher': reference_publisher.SPECS,
-              'unicycle_simulator': unicycle_simulator.SPECS,
-              'tracking_controller': tracking_controller.SPECS}
+NODE_SETTINGS = {'reference_publisher': reference_publisher.SETTINGS,
+                 'unicycle_simulator': unicycle_simulator.SETTINGS,
+                 'tracking_controller': tracking_controller.SETTINGS}
 BUILTIN = {'use_sim_time'}
 
 
@@ -32,7 +32,7 @@ def launch_keywords(name):
 
 def test_launch_file_executables_and_configs_are_installed():
     executables = launch_keywords('executable')
-    assert set(executables) == set(NODE_SPECS)
+    assert set(executables) == set(NODE_SETTINGS)
     for name in executables:
         executable(name)  # raises if not installed as ros2 run would find it
     share = Path(get_package_share_directory('unicycle_tracking'))
@@ -46,8 +46,8 @@ def test_launch_file_executables_and_configs_are_installed():
 def test_config_files_set_only_declared_parameters_with_valid_values(path):
     document = yaml.safe_load(path.read_text())
     shared = document.get('/**', {}).get('ros__parameters', {})
-    for node, specs in NODE_SPECS.items():
-        by_name = {spec.name: spec for spec in specs}
+    for node, settings in NODE_SETTINGS.items():
+        by_name = {item.name: item for item in settings}
         own = document.get(node, {}).get('ros__parameters', {})
         for name, value in own.items():
             assert name in by_name or name in BUILTIN, f'{path.name}: {node}.{name} unknown'

@@ -32,6 +32,7 @@ taken from the controllers' core).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import itertools
 import sys
 from typing import Any
@@ -39,19 +40,25 @@ from typing import Any
 from rclpy.clock import Clock, ClockType
 
 from unicycle_tracking.core import validation
+from unicycle_tracking.core.settings import setting, settings_of
 from unicycle_tracking.nodes.fleet_simulator import (
-    FleetSimulator, robot_namespaces, ROBOT_SPECS, SIMULATOR_SPECS)
+    FleetSimulator, robot_namespaces, RobotsConfig, SIMULATOR_SETTINGS)
 from unicycle_tracking.nodes.reference_publisher import ReferencePublisher, RESEND_AFTER
 from unicycle_tracking.nodes.tracking_controller import (
     DIAGNOSTICS_PERIOD, GRAPH_PERIOD, TrackingController, WATCHDOG_PERIOD)
-from unicycle_tracking.ros.parameters import declare, ParameterSpec
+from unicycle_tracking.ros.parameters import declare
 from unicycle_tracking.ros.runner import Managed, ManagedNode, run
 
-FLEET_SPECS = ROBOT_SPECS + (
-    ParameterSpec('simulate', True, 'also simulate the robots (a fleet_simulator node in this '
-                  'process)', validation.boolean),
-)
-SPECS = FLEET_SPECS + SIMULATOR_SPECS  # the simulator's reach it from the /** section
+
+@dataclass(frozen=True)
+class FleetConfig(RobotsConfig):
+    """The fleet's own parameters: the robots, and whether it simulates them."""
+
+    simulate: bool = setting(True, 'also simulate the robots (a fleet_simulator node in this '
+                             'process)', validation.boolean)
+
+
+SETTINGS = settings_of(FleetConfig) + SIMULATOR_SETTINGS  # its simulator reads them from /**
 
 
 class Fleet(ManagedNode):
@@ -59,17 +66,17 @@ class Fleet(ManagedNode):
 
     def __init__(self) -> None:
         super().__init__('fleet')
-        self.params = declare(self, FLEET_SPECS)
+        self.config = declare(self, FleetConfig)
 
     def nodes(self) -> list[Managed]:
         """Return every robot's reference publisher and controller (and the simulator)."""
-        p = self.params
+        p = self.config
         namespaces = robot_namespaces(p)
         references = [ReferencePublisher(polled=True, namespace=ns) for ns in namespaces]
         controllers = [TrackingController(polled=True, namespace=ns) for ns in namespaces]
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         for period, calls, clock in (
-                (1.0 / p['rate_hz'], [r.publish_due for r in references], None),
+                (1.0 / p.rate_hz, [r.publish_due for r in references], None),
                 (RESEND_AFTER, [r.resend_if_quiet for r in references], steady),
                 (WATCHDOG_PERIOD, [c.watchdog for c in controllers], steady)):
             self.create_timer(period, lambda calls=calls: [call() for call in calls],
@@ -80,7 +87,7 @@ class Fleet(ManagedNode):
             self.create_timer(period / len(calls), lambda turns=turns: next(turns)(),
                               clock=steady)
         nodes: list[Any] = [node for pair in zip(references, controllers) for node in pair]
-        if p['simulate']:
+        if p.simulate:
             nodes.append(FleetSimulator())
         self.get_logger().info(f'{len(namespaces)} robots: {namespaces[0]} ... '
                                f'{namespaces[-1]}')
@@ -94,7 +101,7 @@ def build() -> list[Managed]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run('fleet', build, __doc__, SPECS, argv, executor='events')
+    return run('fleet', build, __doc__, SETTINGS, argv, executor='events')
 
 
 if __name__ == '__main__':

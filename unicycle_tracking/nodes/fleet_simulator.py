@@ -33,10 +33,10 @@ slowest answer of that second; WARN when something was lost in it.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import sys
 import threading
 import time
-from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, TwistStamped
@@ -48,48 +48,65 @@ from unicycle_tracking.core.answer_tally import FleetTally
 from unicycle_tracking.core.health import HealthReport
 from unicycle_tracking.core.plausibility import MAX_POSITION
 from unicycle_tracking.core.se2 import Pose
+from unicycle_tracking.core.settings import setting, settings_of
 from unicycle_tracking.core.sim_clock import PhasedClock
 from unicycle_tracking.core.unicycle_model import UnicycleModel
 from unicycle_tracking.ros.cdr import encode_odometry
 from unicycle_tracking.ros.conversions import BadMessage, command_from_cdr
 from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
-from unicycle_tracking.ros.parameters import declare, ParameterSpec
+from unicycle_tracking.ros.parameters import declare
 from unicycle_tracking.ros.runner import ManagedNode, run
 
 DIAGNOSTICS_PERIOD = 1.0  # s of wall time
 
-ROBOT_SPECS = (
-    ParameterSpec('robots', 1, 'number of robots', validation.bounded_integer(1, 500)),
-    ParameterSpec('first_robot', 0, 'index of the first robot (several processes can share '
-                  'the robots: one Python process uses one core)',
-                  validation.bounded_integer(0, 100000)),
-    ParameterSpec('namespace_prefix', 'robot', 'robot i runs in namespace <prefix><i>',
-                  validation.text),
-    ParameterSpec('rate_hz', 100.0, 'rate (Hz) of the simulated odometry, and (fleet) at '
-                  "which the robots' reference publishers are polled",
-                  validation.bounded(0.0, 2000.0, low_open=True)),
-)
-SIMULATOR_SPECS = (
-    ParameterSpec('cmd_timeout', 0.5, 'a simulated robot holds a command this long (s)',
-                  validation.bounded(0.0, 10.0, low_open=True)),
-    ParameterSpec('initial_pose', [3.5, -0.3, 1.5707963267948966], 'every simulated robot '
-                  "starts here [x (m), y (m), theta (rad)] (default: off the default ellipse's "
-                  'start by (0.5, -0.3))',
-                  validation.bounded_array(3, -MAX_POSITION, MAX_POSITION)),
-    ParameterSpec('stamped_cmd_vel', False, 'cmd_vel is TwistStamped (the controllers read '
-                  'the same parameter): each answer is then matched to its odometry exactly',
-                  validation.boolean),
-    ParameterSpec('odometry_phases', 1, "the simulated robots' odometry comes in this many "
-                  'groups, spread evenly over the period (1: all robots at one instant)',
-                  validation.bounded_integer(1, 100)),
-)
-SPECS = ROBOT_SPECS + SIMULATOR_SPECS
+
+@dataclass(frozen=True)
+class RobotsConfig:
+    """Which robots: how many, their namespaces, their rate."""
+
+    robots: int = setting(1, 'number of robots', validation.bounded_integer(1, 500))
+    first_robot: int = setting(
+        0, 'index of the first robot (several processes can share the robots: one Python process '
+        'uses one core)', validation.bounded_integer(0, 100000))
+    namespace_prefix: str = setting(
+        'robot', 'robot i runs in namespace <prefix><i>', validation.text)
+    rate_hz: float = setting(
+        100.0, "rate (Hz) of the simulated odometry, and (fleet) at which the robots' reference "
+        'publishers are polled', validation.bounded(0.0, 2000.0, low_open=True))
 
 
-def robot_namespaces(params: dict[str, Any]) -> list[str]:
+@dataclass(frozen=True)
+class SimulatorConfig:
+    """The simulated robots: start, command timeout, odometry phases."""
+
+    cmd_timeout: float = setting(
+        0.5, 'a simulated robot holds a command this long (s)',
+        validation.bounded(0.0, 10.0, low_open=True))
+    initial_pose: list[float] = setting(
+        [3.5, -0.3, 1.5707963267948966], 'every simulated robot starts here [x (m), y (m), theta '
+        "(rad)] (default: off the default ellipse's start by (0.5, -0.3))",
+        validation.bounded_array(3, -MAX_POSITION, MAX_POSITION))
+    stamped_cmd_vel: bool = setting(
+        False, 'cmd_vel is TwistStamped (the controllers read the same parameter): each answer is '
+        'then matched to its odometry exactly', validation.boolean)
+    odometry_phases: int = setting(
+        1, "the simulated robots' odometry comes in this many groups, spread evenly over the "
+        'period (1: all robots at one instant)', validation.bounded_integer(1, 100))
+
+
+@dataclass(frozen=True)
+class FleetSimulatorConfig(SimulatorConfig, RobotsConfig):
+    """The fleet simulator's parameters: the robots, then how they are simulated."""
+
+
+SIMULATOR_SETTINGS = settings_of(SimulatorConfig)  # a fleet declares them for its simulator
+SETTINGS = settings_of(FleetSimulatorConfig)
+
+
+def robot_namespaces(robots: RobotsConfig) -> list[str]:
     """Return the robots' namespaces: ``<namespace_prefix><i>`` from ``first_robot``."""
-    first = params['first_robot']
-    return [f'{params["namespace_prefix"]}{i}' for i in range(first, first + params['robots'])]
+    first = robots.first_robot
+    return [f'{robots.namespace_prefix}{i}' for i in range(first, first + robots.robots)]
 
 
 class FleetSimulator(ManagedNode):
@@ -97,11 +114,11 @@ class FleetSimulator(ManagedNode):
 
     def __init__(self) -> None:
         super().__init__('fleet_simulator')
-        p = declare(self, SPECS)
+        p = declare(self, FleetSimulatorConfig)
         namespaces = robot_namespaces(p)
         self.span = f'{namespaces[0]} ... {namespaces[-1]}'  # several processes: which robots
-        self.stamped = p['stamped_cmd_vel']
-        self.models = [UnicycleModel(Pose(*p['initial_pose']), p['cmd_timeout'])
+        self.stamped = p.stamped_cmd_vel
+        self.models = [UnicycleModel(Pose(*p.initial_pose), p.cmd_timeout)
                        for _ in namespaces]
         self.tally = FleetTally(len(namespaces))
         self.odom_publishers = [self.create_publisher(Odometry, f'/{ns}/odom', 10)
@@ -112,8 +129,8 @@ class FleetSimulator(ManagedNode):
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(DIAGNOSTICS_PERIOD, self.publish_cycles, clock=steady)
-        self.phases = min(p['odometry_phases'], len(namespaces))
-        self.period = 1.0 / p['rate_hz']
+        self.phases = min(p.odometry_phases, len(namespaces))
+        self.period = 1.0 / p.rate_hz
         self.clock = PhasedClock(time.monotonic(), self.period, self.phases)
         self.lock = threading.Lock()  # commands (the executor) against steps (the thread)
         self.stop = threading.Event()
@@ -173,7 +190,7 @@ class FleetSimulator(ManagedNode):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run('fleet_simulator', FleetSimulator, __doc__, SPECS, argv, executor='events')
+    return run('fleet_simulator', FleetSimulator, __doc__, SETTINGS, argv, executor='events')
 
 
 if __name__ == '__main__':

@@ -30,6 +30,7 @@ directory) is one line and exit 1 at start-up.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import math
 from pathlib import Path
 import shutil
@@ -46,9 +47,10 @@ from unicycle_tracking.bag.metadata import TopicRecord
 from unicycle_tracking.bag.writer import BagWriter, DEFAULT_CHUNK_SIZE
 from unicycle_tracking.core import validation
 from unicycle_tracking.core.health import HealthReport, Level
+from unicycle_tracking.core.settings import setting, settings_of
 from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
 from unicycle_tracking.ros.messages import message_class, qos_to_dict
-from unicycle_tracking.ros.parameters import declare, ParameterError, ParameterSpec
+from unicycle_tracking.ros.parameters import declare, ParameterError
 from unicycle_tracking.ros.runner import ManagedNode, run, StartupError
 
 DEFAULT_TOPICS = ['reference', 'reference_path', 'odom', 'cmd_vel', 'tracking_error',
@@ -56,18 +58,25 @@ DEFAULT_TOPICS = ['reference', 'reference_path', 'odom', 'cmd_vel', 'tracking_er
 DISCOVERY_PERIOD = 0.1  # s of wall time
 QUIET_BEFORE_CLOSE = 0.2  # s without a message before a stopped recorder closes the bag
 
-SPECS = (
-    ParameterSpec('output', 'bag', 'bag directory to write', validation.text),
-    ParameterSpec('topics', DEFAULT_TOPICS, 'topics to record', validation.text_array),
-    ParameterSpec('topic_types', [''], 'optional hints topic=pkg/msg/Type to subscribe '
-                  'before the topic has publishers', validation.optional_text_array),
-    ParameterSpec('overwrite', False, 'replace an existing output directory',
-                  validation.boolean),
-    ParameterSpec('chunk_size', DEFAULT_CHUNK_SIZE, 'MCAP chunk size (bytes)',
-                  validation.bounded_integer(1024, 2**30)),
-    ParameterSpec('flush_period', 1.0, 'push complete chunks to disk every this many s',
-                  validation.bounded(0.0, 60.0, low_open=True)),
-)
+
+@dataclass(frozen=True)
+class RecorderConfig:
+    """The recorder's parameters: where, what, how."""
+
+    output: str = setting('bag', 'bag directory to write', validation.text)
+    topics: list[str] = setting(DEFAULT_TOPICS, 'topics to record', validation.text_array)
+    topic_types: list[str] = setting(
+        [''], 'optional hints topic=pkg/msg/Type to subscribe before the topic has publishers',
+        validation.optional_text_array)
+    overwrite: bool = setting(False, 'replace an existing output directory', validation.boolean)
+    chunk_size: int = setting(
+        DEFAULT_CHUNK_SIZE, 'MCAP chunk size (bytes)', validation.bounded_integer(1024, 2**30))
+    flush_period: float = setting(
+        1.0, 'push complete chunks to disk every this many s',
+        validation.bounded(0.0, 60.0, low_open=True))
+
+
+SETTINGS = settings_of(RecorderConfig)
 
 
 class Recorder(ManagedNode):
@@ -75,12 +84,12 @@ class Recorder(ManagedNode):
 
     def __init__(self, **node_options: Any) -> None:
         super().__init__('recorder', **node_options)
-        p = self.params = declare(self, SPECS)
-        self.writer = open_bag(Path(p['output']), p['overwrite'], p['chunk_size'])
-        self.wanted = [self.resolve_topic_name(t) for t in p['topics']]
+        p = self.config = declare(self, RecorderConfig)
+        self.writer = open_bag(Path(p.output), p.overwrite, p.chunk_size)
+        self.wanted = [self.resolve_topic_name(t) for t in p.topics]
         self.records: dict[str, TopicRecord] = {}
         self.last_message = -math.inf
-        for hint in p['topic_types']:
+        for hint in p.topic_types:
             name, _, type_name = hint.partition('=')
             if not name or self.resolve_topic_name(name) not in self.wanted:
                 raise ParameterError(f"parameter 'topic_types': got {hint!r}, allowed: "
@@ -92,8 +101,8 @@ class Recorder(ManagedNode):
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(DISCOVERY_PERIOD, self.discover, clock=steady)
-        self.create_timer(p['flush_period'], self.flush, clock=steady)
-        self.get_logger().info(f'recording {", ".join(self.wanted)} into {p["output"]}')
+        self.create_timer(p.flush_period, self.flush, clock=steady)
+        self.get_logger().info(f'recording {", ".join(self.wanted)} into {p.output}')
 
     def discover(self) -> None:
         """Subscribe to wanted topics that have publishers."""
@@ -163,7 +172,7 @@ class Recorder(ManagedNode):
 
     def publish_progress(self) -> None:
         """Publish /diagnostics: what has been written, per topic."""
-        values = {'output': self.params['output'], 'messages': str(self.writer.message_count),
+        values = {'output': self.config.output, 'messages': str(self.writer.message_count),
                   **{f'messages on {r.name}': str(r.message_count) for r in self.writer.topics}}
         report = HealthReport(Level.OK, f'{self.writer.message_count} messages written', values)
         if self.failure is not None:
@@ -212,7 +221,7 @@ def open_bag(output: Path, overwrite: bool, chunk_size: int) -> BagWriter:
 def main(argv: list[str] | None = None) -> int:
     # rclpy's EventsExecutor: benchmark 5 keeps 3x the messages a second the
     # SingleThreadedExecutor keeps (its wait set is rebuilt for every message).
-    return run('recorder', Recorder, __doc__, SPECS, argv, executor='events')
+    return run('recorder', Recorder, __doc__, SETTINGS, argv, executor='events')
 
 
 if __name__ == '__main__':

@@ -43,6 +43,7 @@ matched subscriptions. Which samples go out when is
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import math
 import pathlib
 import sys
@@ -65,16 +66,16 @@ from unicycle_tracking.core.reference_grid import SampleGrid
 from unicycle_tracking.core.references import (
     anchored_at, make_reference, PAPER_ANGULAR_FREQUENCY, PAPER_SEMI_AXES, REFERENCES)
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.settings import setting, settings_of
 from unicycle_tracking.core.time_scaling import TimeScaling
 from unicycle_tracking.core.timed_poses import load_timed_poses
 from unicycle_tracking.ros.cdr import encode_odometry
 from unicycle_tracking.ros.conversions import (
     BadMessage, pose_stamped_msg, read_odometry, read_path, to_nanoseconds,
     to_stamp)
-from unicycle_tracking.ros.graph import SubscriberWait, WAIT_FOR_SUBSCRIBERS
+from unicycle_tracking.ros.graph import SubscriberWait, SubscriberWaitConfig
 from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
-from unicycle_tracking.ros.parameters import (
-    declare_only, ParameterError, ParameterSpec, read_declared)
+from unicycle_tracking.ros.parameters import declare_only, ParameterError, read_config
 from unicycle_tracking.ros.runner import AUTOSTART, ManagedLifecycleNode, run
 
 PATH_SAMPLES = 400
@@ -83,66 +84,73 @@ RESEND_AFTER = 0.1  # s of wall time without a publication
 MAX_CATCH_UP_NS = 1_000_000_000  # a longer gap restarts the grid instead of a burst
 LOOKAHEAD = 0.1  # s: ten steps of a 100 Hz loop
 
-SPECS = (
-    AUTOSTART,
-    ParameterSpec('trajectory', 'ellipse', 'shape of the reference curve; file: the timed poses '
-                  'of trajectory_file; waypoints: the x,y[,theta] points of trajectory_file; '
-                  'bag: a recorded run in trajectory_file; path: each nav_msgs/Path on plan '
-                  '(waypoints and path are driven straight with turns in place, under '
-                  'path_limits)',
-                  validation.one_of((*REFERENCES, *FILE_TRAJECTORIES, 'path'))),
-    ParameterSpec('trajectory_file', '', 'with trajectory file: a CSV (t,x,y,theta) or YAML file '
-                  'of timed poses of a unicycle motion (t = 0 is its first row); with waypoints: '
-                  'a CSV (x,y or x,y,theta) or YAML file of points (the first and last theta '
-                  'are the start and end headings); with bag: a recorded bag directory whose '
-                  'bag_topic is retraced, re-timed to start now (with start_at_robot: moved to '
-                  'the robot); after its end the reference stands still',
-                  validation.optional_text),
-    ParameterSpec('bag_topic', '/odom', 'with trajectory bag: the recorded topic '
-                  '(nav_msgs/Odometry) whose poses are retraced', validation.text),
-    ParameterSpec('path_limits', [0.5, 0.5, 1.0, 1.0], 'limits of a waypoints or path '
-                  'reference: [v (m/s), dv/dt (m/s^2), Omega (rad/s), dOmega/dt (rad/s^2)]',
-                  validation.bounded_array(4, 0.0, 100.0, low_open=True)),
-    ParameterSpec('path_tolerance', 0.01, 'a waypoints or path reference keeps within this (m) '
-                  'of the given points, dropping the vertices it can (fewer stops)',
-                  validation.bounded(0.0, 10.0)),
-    ParameterSpec('semi_axes', list(PAPER_SEMI_AXES),
-                  '[a, b] in m (a circle uses a as its radius)',
-                  validation.bounded_array(2, 0.0, 1e4, low_open=True)),
-    ParameterSpec('angular_frequency', PAPER_ANGULAR_FREQUENCY,
-                  'h in rad/s: the curve parameter is direction * h * t + phase',
-                  validation.bounded(0.0, 100.0, low_open=True)),
-    ParameterSpec('origin', [0.0, 0.0], 'centre [x, y] of the curve in frame_id (m)',
-                  validation.bounded_array(2, -MAX_POSITION, MAX_POSITION)),
-    ParameterSpec('phase', 0.0, 'curve parameter at t = 0 (rad)',
-                  validation.bounded(-2 * math.pi, 2 * math.pi)),
-    ParameterSpec('direction', 1, 'sense of travel', validation.direction),
-    ParameterSpec('rate_hz', 100.0, 'publication rate (Hz)',
-                  validation.bounded(0.0, 1000.0, low_open=True)),
-    ParameterSpec('frame_id', 'odom', 'frame of the reference pose', validation.text),
-    ParameterSpec('child_frame_id', 'reference', 'frame of the reference twist',
-                  validation.text),
-    ParameterSpec('start_time', -1.0, 'node-clock time (s) at which t = 0; negative: at the '
-                  'first publication', validation.bounded(-1.0, 1e10)),
-    ParameterSpec('start_at_robot', False, 'wait for odom and start the curve at the robot',
-                  validation.boolean),
-    ParameterSpec('lookahead', LOOKAHEAD, 'publish each sample this far ahead of the clock '
-                  '(s): a reference is a plan, known ahead; the controller then always has the '
-                  'exact sample at its odometry stamp and the one after (discrete feed-forward)',
-                  validation.bounded(0.0, 10.0)),
-    ParameterSpec('max_lag', math.nan, 'pause instead of sprint: when the robot is further '
-                  'than this (m) from the reference, or its odom is older than odom_timeout, '
-                  "the reference's time slows to a hold and runs on once the robot is within "
-                  'half of it; NaN = off (odom is then not needed)',
-                  validation.optional_bounded(1e3)),
-    ParameterSpec('odom_timeout', 0.5, 'with max_lag: odometry older than this (s, node clock) '
-                  'holds the reference', validation.bounded(0.0, 10.0, low_open=True)),
-    ParameterSpec('pause_ramp', 1.0, 'seconds over which the reference slows from full speed to '
-                  'a hold (start/stop services, max_lag), and speeds up again',
-                  validation.bounded(0.0, 60.0, low_open=True)),
-    WAIT_FOR_SUBSCRIBERS,
-)
-CONFIGURED = tuple(spec for spec in SPECS if spec is not AUTOSTART)
+
+@dataclass(frozen=True)
+class ReferenceConfig(SubscriberWaitConfig):
+    """The reference: its curve or plan, its timing, when it starts and pauses."""
+
+    trajectory: str = setting(
+        'ellipse', 'shape of the reference curve; file: the timed poses of trajectory_file; '
+        'waypoints: the x,y[,theta] points of trajectory_file; bag: a recorded run in '
+        'trajectory_file; path: each nav_msgs/Path on plan (waypoints and path are driven '
+        'straight with turns in place, under path_limits)',
+        validation.one_of((*REFERENCES, *FILE_TRAJECTORIES, 'path')))
+    trajectory_file: str = setting(
+        '', 'with trajectory file: a CSV (t,x,y,theta) or YAML file of timed poses of a unicycle '
+        'motion (t = 0 is its first row); with waypoints: a CSV (x,y or x,y,theta) or YAML file '
+        'of points (the first and last theta are the start and end headings); with bag: a '
+        'recorded bag directory whose bag_topic is retraced, re-timed to start now (with '
+        'start_at_robot: moved to the robot); after its end the reference stands still',
+        validation.optional_text)
+    bag_topic: str = setting(
+        '/odom', 'with trajectory bag: the recorded topic (nav_msgs/Odometry) whose poses are '
+        'retraced', validation.text)
+    path_limits: list[float] = setting(
+        [0.5, 0.5, 1.0, 1.0], 'limits of a waypoints or path reference: [v (m/s), dv/dt (m/s^2), '
+        'Omega (rad/s), dOmega/dt (rad/s^2)]',
+        validation.bounded_array(4, 0.0, 100.0, low_open=True))
+    path_tolerance: float = setting(
+        0.01, 'a waypoints or path reference keeps within this (m) of the given points, dropping '
+        'the vertices it can (fewer stops)', validation.bounded(0.0, 10.0))
+    semi_axes: list[float] = setting(
+        list(PAPER_SEMI_AXES), '[a, b] in m (a circle uses a as its radius)',
+        validation.bounded_array(2, 0.0, 1e4, low_open=True))
+    angular_frequency: float = setting(
+        PAPER_ANGULAR_FREQUENCY, 'h in rad/s: the curve parameter is direction * h * t + phase',
+        validation.bounded(0.0, 100.0, low_open=True))
+    origin: list[float] = setting(
+        [0.0, 0.0], 'centre [x, y] of the curve in frame_id (m)',
+        validation.bounded_array(2, -MAX_POSITION, MAX_POSITION))
+    phase: float = setting(
+        0.0, 'curve parameter at t = 0 (rad)', validation.bounded(-2 * math.pi, 2 * math.pi))
+    direction: int = setting(1, 'sense of travel', validation.direction)
+    rate_hz: float = setting(
+        100.0, 'publication rate (Hz)', validation.bounded(0.0, 1000.0, low_open=True))
+    frame_id: str = setting('odom', 'frame of the reference pose', validation.text)
+    child_frame_id: str = setting('reference', 'frame of the reference twist', validation.text)
+    start_time: float = setting(
+        -1.0, 'node-clock time (s) at which t = 0; negative: at the first publication',
+        validation.bounded(-1.0, 1e10))
+    start_at_robot: bool = setting(
+        False, 'wait for odom and start the curve at the robot', validation.boolean)
+    lookahead: float = setting(
+        LOOKAHEAD, 'publish each sample this far ahead of the clock (s): a reference is a plan, '
+        'known ahead; the controller then always has the exact sample at its odometry stamp and '
+        'the one after (discrete feed-forward)', validation.bounded(0.0, 10.0))
+    max_lag: float = setting(
+        math.nan, 'pause instead of sprint: when the robot is further than this (m) from the '
+        "reference, or its odom is older than odom_timeout, the reference's time slows to a hold "
+        'and runs on once the robot is within half of it; NaN = off (odom is then not needed)',
+        validation.optional_bounded(1e3))
+    odom_timeout: float = setting(
+        0.5, 'with max_lag: odometry older than this (s, node clock) holds the reference',
+        validation.bounded(0.0, 10.0, low_open=True))
+    pause_ramp: float = setting(
+        1.0, 'seconds over which the reference slows from full speed to a hold (start/stop '
+        'services, max_lag), and speeds up again', validation.bounded(0.0, 60.0, low_open=True))
+
+
+SETTINGS = AUTOSTART + settings_of(ReferenceConfig)
 
 
 class ReferencePublisher(ManagedLifecycleNode):
@@ -160,57 +168,57 @@ class ReferencePublisher(ManagedLifecycleNode):
         """
         super().__init__('reference_publisher', **node_options)
         self.polled = polled
-        declare_only(self, CONFIGURED)
+        declare_only(self, settings_of(ReferenceConfig))
         self.grid: SampleGrid | None = None
         self.active = False
 
     # --- lifecycle --------------------------------------------------------
     def configure(self) -> None:
         """Read the parameters, build the curve, create the topics (nothing sent yet)."""
-        p = self.params = read_declared(self, CONFIGURED)
-        if p['trajectory'] == 'path' and p['start_at_robot']:
+        p = self.config = read_config(self, ReferenceConfig)
+        if p.trajectory == 'path' and p.start_at_robot:
             raise ParameterError("parameter 'start_at_robot': got True, allowed: false with "
                                  "trajectory 'path' (a plan is already where it is to be driven)")
-        self.limits = MotionLimits(*p['path_limits'])
+        self.limits = MotionLimits(*p.path_limits)
         self.reference = None  # trajectory path: until the first plan
-        if p['trajectory'] in FILE_TRAJECTORIES:
+        if p.trajectory in FILE_TRAJECTORIES:
             try:
-                file = pathlib.Path(p['trajectory_file'])
-                if p['trajectory'] == 'file':
+                file = pathlib.Path(p.trajectory_file)
+                if p.trajectory == 'file':
                     self.reference = load_timed_poses(file)
-                elif p['trajectory'] == 'bag':
-                    self.reference = timed_poses_from_bag(file, p['bag_topic'])
+                elif p.trajectory == 'bag':
+                    self.reference = timed_poses_from_bag(file, p.bag_topic)
                 else:
-                    self.reference = load_waypoints(file).timed(self.limits, p['path_tolerance'])
+                    self.reference = load_waypoints(file).timed(self.limits, p.path_tolerance)
             except (ValueError, BagError) as error:
                 raise ParameterError(f"parameter 'trajectory_file': {error}") from None
-        elif p['trajectory'] != 'path':
+        elif p.trajectory != 'path':
             try:
                 self.reference = make_reference(
-                    p['trajectory'], semi_axes=tuple(p['semi_axes']),
-                    angular_frequency=p['angular_frequency'], origin=tuple(p['origin']),
-                    phase=p['phase'], direction=p['direction'])
+                    p.trajectory, semi_axes=tuple(p.semi_axes),
+                    angular_frequency=p.angular_frequency, origin=tuple(p.origin),
+                    phase=p.phase, direction=p.direction)
             except ValueError as error:
                 raise ParameterError(f'reference: {error}') from None
-        self.grid = SampleGrid(round(1e9 / p['rate_hz']), round(p['lookahead'] * 1e9),
+        self.grid = SampleGrid(round(1e9 / p.rate_hz), round(p.lookahead * 1e9),
                                MAX_CATCH_UP_NS,
-                               None if p['start_time'] < 0.0 else round(p['start_time'] * 1e9))
-        self.waiting_for_robot = p['start_at_robot']
-        self.scaling = TimeScaling(p['pause_ramp'])
-        self.watching_lag = not math.isnan(p['max_lag'])
+                               None if p.start_time < 0.0 else round(p.start_time * 1e9))
+        self.waiting_for_robot = p.start_at_robot
+        self.scaling = TimeScaling(p.pause_ramp)
+        self.watching_lag = not math.isnan(p.max_lag)
         self.last_odometry_ns: int | None = None
         # keep a whole lookahead burst (11 samples by default) until acknowledged: with the
         # default depth of 10 a fast burst overwrote its own first sample
-        burst = int(p['lookahead'] * p['rate_hz']) + 1
+        burst = int(p.lookahead * p.rate_hz) + 1
         depth = per_step_depth(bool(self.get_parameter('use_sim_time').value))
         self.publisher = self.create_publisher(Odometry, 'reference', max(depth, 2 * burst))
-        self.subscribers = SubscriberWait(self.publisher, p['wait_for_subscribers'])
+        self.subscribers = SubscriberWait(self.publisher, p.wait_for_subscribers)
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                              reliability=ReliabilityPolicy.RELIABLE)
         self.path_publisher = self.create_publisher(Path, 'reference_path', latched)
         self.entities = [self.publisher, self.path_publisher]
         if not self.polled:
-            self.entities += [self.create_timer(1.0 / p['rate_hz'], self.publish_due),
+            self.entities += [self.create_timer(1.0 / p.rate_hz, self.publish_due),
                               self.create_timer(RESEND_AFTER, self.resend_if_quiet,
                                                 clock=Clock(clock_type=ClockType.STEADY_TIME))]
         if self.waiting_for_robot or self.watching_lag:
@@ -218,7 +226,7 @@ class ReferencePublisher(ManagedLifecycleNode):
                 Odometry, 'odom', self.on_odometry, ODOMETRY_QOS))
         self.entities += [self.create_service(Trigger, 'start', self.on_start),
                           self.create_service(Trigger, 'stop', self.on_stop)]
-        if p['trajectory'] == 'path':
+        if p.trajectory == 'path':
             self.entities.append(self.create_subscription(Path, 'plan', self.on_plan, 10))
         self.last_publication = -math.inf
         self.path_published = False
@@ -252,7 +260,7 @@ class ReferencePublisher(ManagedLifecycleNode):
         if not self.active:
             return
         try:
-            _, pose, _ = read_odometry(msg, self.params['frame_id'], None)
+            _, pose, _ = read_odometry(msg, self.config.frame_id, None)
         except BadMessage as error:
             self.get_logger().error(f'dropped odometry: {error}', throttle_duration_sec=2.0)
             return
@@ -270,16 +278,16 @@ class ReferencePublisher(ManagedLifecycleNode):
         tau, _ = self.scaling.at(self.grid.time_of(stamp_ns))
         want = self.reference.pose(tau)
         lag = math.hypot(pose.x - want.x, pose.y - want.y)
-        if lag > self.params['max_lag']:
+        if lag > self.config.max_lag:
             if 'robot behind' not in self.scaling.holds:
                 self.get_logger().warn(f'robot {lag:.2f} m behind the reference: holding it')
             self.scaling.hold('robot behind')
-        elif lag < 0.5 * self.params['max_lag']:
+        elif lag < 0.5 * self.config.max_lag:
             self.scaling.release('robot behind')
 
     def watch_odometry(self, now_ns: int) -> None:
         """With max_lag: hold the reference while the odometry is missing or old."""
-        timeout_ns = self.params['odom_timeout'] * 1e9
+        timeout_ns = self.config.odom_timeout * 1e9
         if self.last_odometry_ns is None or now_ns - self.last_odometry_ns > timeout_ns:
             self.scaling.hold('odometry lost')
         else:
@@ -320,8 +328,8 @@ class ReferencePublisher(ManagedLifecycleNode):
         reference goes on.
         """
         try:
-            waypoints = read_path(msg, self.params['frame_id'])
-            tolerance = self.params['path_tolerance']
+            waypoints = read_path(msg, self.config.frame_id)
+            tolerance = self.config.path_tolerance
             if self.reference is None or self.grid.next_ns is None:
                 self.reference = waypoints.timed(self.limits, tolerance)
                 self.grid.start_ns = None  # t = 0 at the next publication
@@ -363,7 +371,7 @@ class ReferencePublisher(ManagedLifecycleNode):
         tau, rate = self.scaling.at(self.grid.time_of(stamp_ns))
         pose, u = self.reference.pose(tau), self.reference.control_input(tau)
         self.publisher.publish(encode_odometry(  # CDR bytes: 6x cheaper than a message
-            stamp_ns, self.params['frame_id'], self.params['child_frame_id'],
+            stamp_ns, self.config.frame_id, self.config.child_frame_id,
             Pose(float(pose.x), float(pose.y), float(pose.theta)),
             UnicycleInput(rate * float(u.omega), rate * float(u.v))))
 
@@ -386,17 +394,17 @@ class ReferencePublisher(ManagedLifecycleNode):
         t = np.linspace(0.0, self.reference.period, PATH_SAMPLES + 1)
         poses = self.reference.pose(t)
         path = Path()
-        path.header.frame_id = self.params['frame_id']
+        path.header.frame_id = self.config.frame_id
         path.header.stamp = to_stamp(now_ns)
         path.poses = [pose_stamped_msg(Pose(x, y, theta), now_ns + round(t_i * 1e9),
-                                       self.params['frame_id'])
+                                       self.config.frame_id)
                       for t_i, x, y, theta in zip(t.tolist(), *(f.tolist() for f in poses))]
         self.path_publisher.publish(path)
         self.path_published = True
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run('reference_publisher', ReferencePublisher, __doc__, SPECS, argv)
+    return run('reference_publisher', ReferencePublisher, __doc__, SETTINGS, argv)
 
 
 if __name__ == '__main__':

@@ -17,20 +17,28 @@ recorder, stopped last, has finished the bag.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import sys
 
 from unicycle_tracking.core import validation
+from unicycle_tracking.core.settings import setting, settings_of
 from unicycle_tracking.nodes.recorder import Recorder
 from unicycle_tracking.nodes.reference_publisher import ReferencePublisher
 from unicycle_tracking.nodes.tracking_controller import TrackingController
 from unicycle_tracking.nodes.unicycle_simulator import UnicycleSimulator
-from unicycle_tracking.ros.parameters import declare, ParameterSpec
+from unicycle_tracking.ros.parameters import declare
 from unicycle_tracking.ros.runner import Managed, ManagedNode, run
 
-SPECS = (
-    ParameterSpec('record', False, "also record (the recorder's parameters: output, topics, "
-                  '...)', validation.boolean),
-)
+
+@dataclass(frozen=True)
+class StackConfig:
+    """The stack's own parameters (its nodes read theirs)."""
+
+    record: bool = setting(
+        False, "also record (the recorder's parameters: output, topics, ...)", validation.boolean)
+
+
+SETTINGS = settings_of(StackConfig)
 
 
 class Stack(ManagedNode):
@@ -38,12 +46,12 @@ class Stack(ManagedNode):
 
     def __init__(self) -> None:
         super().__init__('stack')
-        self.params = declare(self, SPECS)
+        self.config = declare(self, StackConfig)
 
     def nodes(self) -> list[Managed]:
         """Return the stack's nodes, the recorder last (its on_exit runs after the others')."""
         nodes: list[Managed] = [ReferencePublisher(), UnicycleSimulator(), TrackingController()]
-        if self.params['record']:
+        if self.config.record:
             nodes.append(Recorder())
         return nodes
 
@@ -56,7 +64,7 @@ def build() -> list[Managed]:
 
 def main(argv: list[str] | None = None) -> int:
     # the first finished node ends the stack: the simulator at its duration
-    return run('stack', build, __doc__, SPECS, argv, executor='events', until_any=True)
+    return run('stack', build, __doc__, SETTINGS, argv, executor='events', until_any=True)
 
 
 if __name__ == '__main__':

@@ -65,10 +65,11 @@ spatial L never rises by more than 1e-8 in a step (``test_closed_loop_dds``).
 from __future__ import annotations
 
 import concurrent.futures
+from dataclasses import dataclass, field
 import math
 import sys
 import time
-from typing import Any
+from typing import Any, Mapping
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped, Vector3Stamped
@@ -78,8 +79,7 @@ from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from unicycle_tracking.core import validation
-from unicycle_tracking.core.controllers import CONTROLLERS, make_controller
-from unicycle_tracking.core.controllers.base import gain_fields
+from unicycle_tracking.core.controllers import Controller, CONTROLLERS
 from unicycle_tracking.core.error_origin import (
     auto_error_origin, AutoOrigin, DEFAULT_RADIUS, ERROR_ORIGIN_MODES, FollowingOrigin)
 from unicycle_tracking.core.feedforward import FEEDFORWARD_MODES
@@ -90,6 +90,7 @@ from unicycle_tracking.core.limits import CommandLimits, from_optional, from_par
 from unicycle_tracking.core.mismatch import ScaleEstimator
 from unicycle_tracking.core.plausibility import MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION
 from unicycle_tracking.core.reference_buffer import Continuity
+from unicycle_tracking.core.settings import from_values, setting, settings_of
 from unicycle_tracking.core.tracking import Status, TrackingLoop, TrackingOutput
 from unicycle_tracking.ros.cdr import (
     encode_pose_stamped, encode_twist, encode_twist_stamped, encode_vector3_stamped)
@@ -99,7 +100,7 @@ from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPI
 from unicycle_tracking.ros.graph import SubscriberWait
 from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
 from unicycle_tracking.ros.parameters import (
-    declare_only, live_update_callback, ParameterError, ParameterSpec, read_declared)
+    declare_only, live_update_callback, ParameterError, read_declared)
 from unicycle_tracking.ros.runner import AUTOSTART, ManagedLifecycleNode, run
 
 THROTTLE = 2.0  # s between repeats of the same complaint about a dropped message
@@ -118,125 +119,143 @@ def wait_mode(value: Any) -> bool | str:
     raise ValueError('allowed: true, false or auto')
 
 
-def _gain_specs() -> list[ParameterSpec]:
-    """One live parameter per gain of every registered controller, ``<name>.<gain>``."""
-    return [ParameterSpec(f'{name}.{field.name}', field.default, field.metadata['description'],
-                          field.metadata['check'], live=True)
-            for name, cls in sorted(CONTROLLERS.items()) for field in gain_fields(cls)]
+@dataclass(frozen=True)
+class TrackingConfig:
+    """The tracking loop: its law, limits, error origin, timing and topics."""
+
+    controller: str = setting(
+        'spatial', 'the tracking law', validation.one_of(tuple(sorted(CONTROLLERS))), live=True)
+    feedforward: str = setting(
+        'discrete', 'discrete: the held twist that carries the reference from one odometry stamp '
+        'to the next (keeps E constant under zero-order hold; needs reference samples ahead: '
+        'reference_publisher lookahead); continuous: u_d(t), as the paper',
+        validation.one_of(FEEDFORWARD_MODES), live=True)
+    error_origin_mode: str = setting(
+        'follow', 'where the spatial error is computed: follow = at the reference (its first '
+        'sample, moved when it is error_origin_radius away); fixed = at error_origin (the paper: '
+        'the odometry origin); auto = follow until one lap of reference_path (timed poses) is '
+        'known, then the origin with the fastest linearised decay for it (a reference that is not '
+        'one closed lap keeps follow, with a warning)',
+        validation.one_of(ERROR_ORIGIN_MODES), live=True)
+    error_origin: list[float] = setting(
+        [0.0, 0.0], 'origin [x, y] (m) of the frame of the spatial error with error_origin_mode '
+        'fixed', validation.bounded_array(2, -MAX_POSITION, MAX_POSITION), live=True)
+    error_origin_radius: float = setting(
+        DEFAULT_RADIUS, 'with error_origin_mode follow, the origin moves to the reference once it '
+        'is this far (m)', validation.bounded(0.0, 1e4, low_open=True), live=True)
+    max_linear_speed: float = setting(
+        0.0, '|v| saturation (m/s), 0 = none',
+        validation.bounded(0.0, MAX_LINEAR_SPEED), live=True)
+    max_angular_speed: float = setting(
+        0.0, '|Omega| saturation (rad/s), 0 = none',
+        validation.bounded(0.0, MAX_ANGULAR_SPEED), live=True)
+    max_linear_acceleration: float = setting(
+        math.nan, 'increase of |v| per s (m/s^2), NaN = none',
+        validation.optional_bounded(MAX_ACCELERATION), live=True)
+    max_linear_deceleration: float = setting(
+        math.nan, 'decrease of |v| per s (m/s^2), NaN = none (a stop for a reference or law '
+        'problem is never limited)', validation.optional_bounded(MAX_ACCELERATION), live=True)
+    max_angular_acceleration: float = setting(
+        math.nan, 'change of Omega per s (rad/s^2), NaN = none',
+        validation.optional_bounded(MAX_ACCELERATION), live=True)
+    keep_curvature: bool = setting(
+        False, 'saturate by one factor on (Omega, v), keeping Omega/v (the commanded arc), '
+        'instead of clipping each', validation.boolean, live=True)
+    compensate_mismatch: bool = setting(
+        False, "estimate the base's turning and speed scale (realised / commanded, e.g. a "
+        'skid-steer base that turns less) from odometry and command through it; off: the law as '
+        'written', validation.boolean)
+    base_delay: float = setting(
+        0.0, 'with compensate_mismatch: how late the base acts on a command (s): its latency plus '
+        'its lag time constant', validation.bounded(0.0, 2.0))
+    mismatch_window: float = setting(
+        1.0, 'with compensate_mismatch: odometry window (s) over which realised and commanded '
+        'motion are compared', validation.bounded(0.1, 10.0))
+    mismatch_time_constant: float = setting(
+        3.0, 'with compensate_mismatch: time constant (s) of the estimate',
+        validation.bounded(0.1, 100.0))
+    odom_timeout: float = setting(
+        0.5, 'odometry older than this (s, wall) stops the robot',
+        validation.bounded(0.0, MAX_TIMEOUT, low_open=True), live=True)
+    reference_timeout: float = setting(
+        0.5, 'a reference sample further than this (s) from the odometry stamp, older or newer, '
+        'stops the robot', validation.bounded(0.0, MAX_TIMEOUT, low_open=True), live=True)
+    reference_jump_tolerance: list[float] = setting(
+        [0.5, 0.5], '[m, rad]: a reference sample further than this from its predecessor '
+        'propagated to its stamp is a jump (zero command until the reference continues)',
+        validation.bounded_array(2, 0.0, 100.0, low_open=True), live=True)
+    stamped_cmd_vel: bool = setting(
+        False, 'publish TwistStamped (Jazzy diff_drive_controller)', validation.boolean)
+    publish_tracking_error: bool = setting(
+        True, 'publish tracking_error and tracking_error_metrics with every command (two messages '
+        'per step; /diagnostics reports the errors either way)', validation.boolean)
+    odom_frame_id: str = setting(
+        'odom', 'expected frame_id of odometry and reference', validation.text)
+    base_frame_id: str = setting(
+        'base_link', 'expected child_frame_id of odometry', validation.text)
+    rate_hz: float = setting(
+        0.0, 'command rate (Hz); 0 = one command per odometry message',
+        validation.bounded(0.0, 1000.0))
+    wait_for_reference: str = setting(
+        'auto', 'hold odometry until the reference reaches what its step needs: true, false, or '
+        'auto = true with use_sim_time (the clock waits for the controller, so waiting costs '
+        'nothing)', wait_mode)
+    reference_wait: float = setting(
+        0.2, 'longest wait for the reference (s, wall)',
+        validation.bounded(0.0, MAX_TIMEOUT, low_open=True))
+    wait_for_cmd_vel_subscribers: int = setting(
+        0, 'hold the answers until cmd_vel has this many matched subscriptions (e.g. 2: a '
+        'simulator and a recorder), keeping only the latest; 0 = publish at once',
+        validation.bounded_integer(0, 1000))
+    laws: Mapping[str, Controller] = field(default_factory=dict)  # every law, by name: its gains
 
 
-SPECS = (
-    AUTOSTART,
-    ParameterSpec('controller', 'spatial', 'the tracking law',
-                  validation.one_of(tuple(sorted(CONTROLLERS))), live=True),
-    *_gain_specs(),
-    ParameterSpec('feedforward', 'discrete', 'discrete: the held twist that carries the '
-                  'reference from one odometry stamp to the next (keeps E constant under '
-                  'zero-order hold; needs reference samples ahead: reference_publisher '
-                  'lookahead); continuous: u_d(t), as the paper',
-                  validation.one_of(FEEDFORWARD_MODES), live=True),
-    ParameterSpec('error_origin_mode', 'follow', 'where the spatial error is computed: follow = '
-                  'at the reference (its first sample, moved when it is error_origin_radius '
-                  'away); fixed = at error_origin (the paper: the odometry origin); auto = '
-                  'follow until one lap of reference_path (timed poses) is known, then the '
-                  'origin with the fastest linearised decay for it (a reference that is not '
-                  'one closed lap keeps follow, with a warning)',
-                  validation.one_of(ERROR_ORIGIN_MODES), live=True),
-    ParameterSpec('error_origin', [0.0, 0.0], 'origin [x, y] (m) of the frame of the spatial '
-                  'error with error_origin_mode fixed',
-                  validation.bounded_array(2, -MAX_POSITION, MAX_POSITION), live=True),
-    ParameterSpec('error_origin_radius', DEFAULT_RADIUS, 'with error_origin_mode follow, the '
-                  'origin moves to the reference once it is this far (m)',
-                  validation.bounded(0.0, 1e4, low_open=True), live=True),
-    ParameterSpec('max_linear_speed', 0.0, '|v| saturation (m/s), 0 = none',
-                  validation.bounded(0.0, MAX_LINEAR_SPEED), live=True),
-    ParameterSpec('max_angular_speed', 0.0, '|Omega| saturation (rad/s), 0 = none',
-                  validation.bounded(0.0, MAX_ANGULAR_SPEED), live=True),
-    ParameterSpec('max_linear_acceleration', math.nan, 'increase of |v| per s (m/s^2), NaN = '
-                  'none', validation.optional_bounded(MAX_ACCELERATION), live=True),
-    ParameterSpec('max_linear_deceleration', math.nan, 'decrease of |v| per s (m/s^2), NaN = '
-                  'none (a stop for a reference or law problem is never limited)',
-                  validation.optional_bounded(MAX_ACCELERATION), live=True),
-    ParameterSpec('max_angular_acceleration', math.nan, 'change of Omega per s (rad/s^2), NaN '
-                  '= none', validation.optional_bounded(MAX_ACCELERATION), live=True),
-    ParameterSpec('keep_curvature', False, 'saturate by one factor on (Omega, v), keeping Omega/v '
-                  '(the commanded arc), instead of clipping each', validation.boolean, live=True),
-    ParameterSpec('compensate_mismatch', False, "estimate the base's turning and speed scale "
-                  '(realised / commanded, e.g. a skid-steer base that turns less) from odometry '
-                  'and command through it; off: the law as written', validation.boolean),
-    ParameterSpec('base_delay', 0.0, 'with compensate_mismatch: how late the base acts on a '
-                  'command (s): its latency plus its lag time constant',
-                  validation.bounded(0.0, 2.0)),
-    ParameterSpec('mismatch_window', 1.0, 'with compensate_mismatch: odometry window (s) over '
-                  'which realised and commanded motion are compared',
-                  validation.bounded(0.1, 10.0)),
-    ParameterSpec('mismatch_time_constant', 3.0, 'with compensate_mismatch: time constant (s) '
-                  'of the estimate', validation.bounded(0.1, 100.0)),
-    ParameterSpec('odom_timeout', 0.5, 'odometry older than this (s, wall) stops the robot',
-                  validation.bounded(0.0, MAX_TIMEOUT, low_open=True), live=True),
-    ParameterSpec('reference_timeout', 0.5, 'a reference sample further than this (s) from the '
-                  'odometry stamp, older or newer, stops the robot',
-                  validation.bounded(0.0, MAX_TIMEOUT, low_open=True), live=True),
-    ParameterSpec('reference_jump_tolerance', [0.5, 0.5], '[m, rad]: a reference sample further '
-                  'than this from its predecessor propagated to its stamp is a jump (zero '
-                  'command until the reference continues)',
-                  validation.bounded_array(2, 0.0, 100.0, low_open=True), live=True),
-    ParameterSpec('stamped_cmd_vel', False, 'publish TwistStamped (Jazzy diff_drive_controller)',
-                  validation.boolean),
-    ParameterSpec('publish_tracking_error', True, 'publish tracking_error and '
-                  'tracking_error_metrics with every command (two messages per step; '
-                  '/diagnostics reports the errors either way)', validation.boolean),
-    ParameterSpec('odom_frame_id', 'odom', 'expected frame_id of odometry and reference',
-                  validation.text),
-    ParameterSpec('base_frame_id', 'base_link', 'expected child_frame_id of odometry',
-                  validation.text),
-    ParameterSpec('rate_hz', 0.0, 'command rate (Hz); 0 = one command per odometry message',
-                  validation.bounded(0.0, 1000.0)),
-    ParameterSpec('wait_for_reference', 'auto', 'hold odometry until the reference reaches '
-                  'what its step needs: true, false, or auto = true with use_sim_time (the '
-                  'clock waits for the controller, so waiting costs nothing)', wait_mode),
-    ParameterSpec('reference_wait', 0.2, 'longest wait for the reference (s, wall)',
-                  validation.bounded(0.0, MAX_TIMEOUT, low_open=True)),
-    ParameterSpec('wait_for_cmd_vel_subscribers', 0, 'hold the answers until cmd_vel has this '
-                  'many matched subscriptions (e.g. 2: a simulator and a recorder), keeping only '
-                  'the latest; 0 = publish at once', validation.bounded_integer(0, 1000)),
-)
-CONFIGURED = tuple(spec for spec in SPECS if spec is not AUTOSTART)
+# one live parameter per gain of every registered controller, <name>.<gain>
+GAIN_SETTINGS = tuple(item for name, cls in sorted(CONTROLLERS.items())
+                      for item in settings_of(cls, f'{name}.'))
+CONFIGURED = settings_of(TrackingConfig) + GAIN_SETTINGS
+SETTINGS = AUTOSTART + CONFIGURED
 
 
-def build_loop(values: dict[str, Any]) -> TrackingLoop:
-    """Return the tracking loop a configuration describes; ValueError naming a bad value."""
-    name = values['controller']
-    for other, cls in CONTROLLERS.items():  # every declared gain must be valid
-        gains = {field.name: values[f'{other}.{field.name}'] for field in gain_fields(cls)}
-        if other == 'spatial':
-            gains['error_origin'] = tuple(values['error_origin'])
-        controller = make_controller(other, **gains)
-        if other == name:
-            chosen = controller
+def tracking_config(values: Mapping[str, Any]) -> TrackingConfig:
+    """
+    Return the configuration of checked values by parameter name, with every law.
+
+    Every registered law is built with its declared gains (a bad gain of a
+    law not in use is refused too: switching to it live must not fail);
+    ValueError in one line naming the parameter.
+    """
+    laws = {name: from_values(cls, values, f'{name}.', **(
+                {'error_origin': tuple(values['error_origin'])} if name == 'spatial' else {}))
+            for name, cls in CONTROLLERS.items()}
+    return from_values(TrackingConfig, values, laws=laws)
+
+
+def build_loop(config: TrackingConfig) -> TrackingLoop:
+    """Return the tracking loop a configuration describes."""
     limits = CommandLimits(
-        max_angular_speed=from_parameter(values['max_angular_speed']),
-        max_linear_speed=from_parameter(values['max_linear_speed']),
-        max_angular_acceleration=from_optional(values['max_angular_acceleration']),
-        max_linear_acceleration=from_optional(values['max_linear_acceleration']),
-        max_linear_deceleration=from_optional(values['max_linear_deceleration']),
-        keep_curvature=values['keep_curvature'])
-    position, heading = values['reference_jump_tolerance']
-    continuity = Continuity(position, heading, values['reference_timeout'])
-    rule = {'follow': FollowingOrigin, 'auto': AutoOrigin}.get(values['error_origin_mode'])
-    origin = rule(values['error_origin_radius']) if rule is not None else None
-    mismatch = (ScaleEstimator(values['mismatch_window'], values['mismatch_time_constant'],
-                               values['base_delay'])
-                if values['compensate_mismatch'] else None)
-    return TrackingLoop(chosen, values['feedforward'], limits, values['reference_timeout'],
-                        continuity, origin, mismatch)
+        max_angular_speed=from_parameter(config.max_angular_speed),
+        max_linear_speed=from_parameter(config.max_linear_speed),
+        max_angular_acceleration=from_optional(config.max_angular_acceleration),
+        max_linear_acceleration=from_optional(config.max_linear_acceleration),
+        max_linear_deceleration=from_optional(config.max_linear_deceleration),
+        keep_curvature=config.keep_curvature)
+    position, heading = config.reference_jump_tolerance
+    continuity = Continuity(position, heading, config.reference_timeout)
+    rule = {'follow': FollowingOrigin, 'auto': AutoOrigin}.get(config.error_origin_mode)
+    origin = rule(config.error_origin_radius) if rule is not None else None
+    mismatch = (ScaleEstimator(config.mismatch_window, config.mismatch_time_constant,
+                               config.base_delay)
+                if config.compensate_mismatch else None)
+    return TrackingLoop(config.laws[config.controller], config.feedforward, limits,
+                        config.reference_timeout, continuity, origin, mismatch)
 
 
-def gate_config(values: dict[str, Any], sim_time: bool) -> GateConfig:
+def gate_config(config: TrackingConfig, sim_time: bool) -> GateConfig:
     """Return the gate's timing parameters (``sim_time``: the node runs on /clock)."""
-    wait = values['wait_for_reference']
-    return GateConfig(values['odom_timeout'], sim_time if wait == 'auto' else wait,
-                      values['reference_wait'], values['rate_hz'] > 0.0, sim_time)
+    wait = config.wait_for_reference
+    return GateConfig(config.odom_timeout, sim_time if wait == 'auto' else wait,
+                      config.reference_wait, config.rate_hz > 0.0, sim_time)
 
 
 class TrackingController(ManagedLifecycleNode):
@@ -267,18 +286,20 @@ class TrackingController(ManagedLifecycleNode):
         """Read and check every parameter; create the topics and timers (inactive)."""
         values = read_declared(self, CONFIGURED)
         try:
-            loop = build_loop(values)
+            config = tracking_config(values)
+            loop = build_loop(config)
         except ValueError as error:
-            raise ParameterError(f'parameter {error}') from None
+            raise ParameterError(str(error)) from None
         self.values.clear()
         self.values.update(values)
-        self.gate = CommandGate(loop, gate_config(values, self.sim_time()), active=False)
-        self.health = TrackingHealth(values['controller'], time.monotonic())
-        command_type = TwistStamped if values['stamped_cmd_vel'] else Twist
+        self.config = config
+        self.gate = CommandGate(loop, gate_config(config, self.sim_time()), active=False)
+        self.health = TrackingHealth(config.controller, time.monotonic())
+        command_type = TwistStamped if config.stamped_cmd_vel else Twist
         depth = per_step_depth(self.sim_time())
         self.cmd_publisher = self.create_publisher(command_type, 'cmd_vel', depth)
         self.subscribers = SubscriberWait(self.cmd_publisher,
-                                          values['wait_for_cmd_vel_subscribers'])
+                                          config.wait_for_cmd_vel_subscribers)
         self.hold = AnswerHold()
         self.error_publisher = self.create_publisher(PoseStamped, 'tracking_error', depth)
         self.metrics_publisher = self.create_publisher(Vector3Stamped,
@@ -296,16 +317,16 @@ class TrackingController(ManagedLifecycleNode):
             self.entities += [self.create_timer(WATCHDOG_PERIOD, self.watchdog, clock=steady),
                               self.create_timer(GRAPH_PERIOD, self.count_cmd_vel_publishers,
                                                 clock=steady)]
-        if values['rate_hz'] > 0.0:
-            self.entities.append(self.create_timer(1.0 / values['rate_hz'], self.on_rate_timer))
+        if config.rate_hz > 0.0:
+            self.entities.append(self.create_timer(1.0 / config.rate_hz, self.on_rate_timer))
         self.origin_search: concurrent.futures.Future | None = None
-        if values['error_origin_mode'] == 'auto':
+        if config.error_origin_mode == 'auto':
             latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                                  reliability=ReliabilityPolicy.RELIABLE)
             self.entities.append(self.create_subscription(Path, 'reference_path',
                                                           self.on_reference_path, latched))
-        self.get_logger().info(f"controller {values['controller']} ({loop.controller}), "
-                               f"feedforward {values['feedforward']}")
+        self.get_logger().info(f'controller {config.controller} ({loop.controller}), '
+                               f'feedforward {config.feedforward}')
 
     def on_activate(self, state: object) -> TransitionCallbackReturn:
         """Start commanding from the next odometry."""
@@ -332,10 +353,8 @@ class TrackingController(ManagedLifecycleNode):
         """Take a live parameter change (raises ValueError to refuse it)."""
         if self.gate is None:
             return  # checked one by one; configure reads them all
-        try:
-            loop = build_loop(values)
-        except ValueError as error:
-            raise ValueError(f'parameter {error}') from None
+        config = tracking_config(values)
+        loop = build_loop(config)
         current = self.gate.loop
         current.controller, current.limits = loop.controller, loop.limits
         current.feedforward, current.reference_timeout = loop.feedforward, loop.reference_timeout
@@ -344,8 +363,9 @@ class TrackingController(ManagedLifecycleNode):
             current.origin.radius = loop.origin.radius  # keep the origin it follows
         else:
             current.origin = loop.origin
-        self.gate.config = gate_config(values, self.sim_time())
-        self.health.controller = values['controller']
+        self.gate.config = gate_config(config, self.sim_time())
+        self.health.controller = config.controller
+        self.config = config
 
     def sim_time(self) -> bool:
         """Return True when the node runs on /clock (use_sim_time)."""
@@ -395,7 +415,7 @@ class TrackingController(ManagedLifecycleNode):
     def on_reference(self, data: bytes) -> None:
         """Hand a reference sample (taken raw, decoded by ros.cdr) to the gate."""
         try:
-            sample = check_reference(odometry_from_cdr(data), self.values['odom_frame_id'])
+            sample = check_reference(odometry_from_cdr(data), self.config.odom_frame_id)
         except BadMessage as error:
             self.get_logger().error(f'dropped reference: {error}', throttle_duration_sec=THROTTLE)
             return
@@ -405,8 +425,8 @@ class TrackingController(ManagedLifecycleNode):
         """Hand an odometry message (taken raw, decoded by ros.cdr) to the gate."""
         try:
             fields = odometry_from_cdr(data)
-            t, pose, _ = check_odometry(fields, self.values['odom_frame_id'],
-                                        self.values['base_frame_id'])
+            t, pose, _ = check_odometry(fields, self.config.odom_frame_id,
+                                        self.config.base_frame_id)
         except BadMessage as error:
             self.get_logger().error(f'dropped odometry: {error}', throttle_duration_sec=THROTTLE)
             return
@@ -451,14 +471,14 @@ class TrackingController(ManagedLifecycleNode):
         self.publish_command(event)
         self.health.record(event.output)
         if (event.output is not None and event.output.status is Status.OK
-                and self.values['publish_tracking_error']):
+                and self.config.publish_tracking_error):
             self.publish_errors(event.output, event.stamp_ns)
 
     def publish_command(self, event: Publish) -> None:
         """Publish a (finite) command on cmd_vel (as CDR bytes: no message objects)."""
-        if self.values['stamped_cmd_vel']:
+        if self.config.stamped_cmd_vel:
             self.cmd_publisher.publish(encode_twist_stamped(event.command, event.stamp_ns,
-                                                            self.values['base_frame_id']))
+                                                            self.config.base_frame_id))
         else:
             self.cmd_publisher.publish(encode_twist(event.command))
 
@@ -470,7 +490,7 @@ class TrackingController(ManagedLifecycleNode):
         unobserved): with volatile QoS a subscriber that comes later gets
         only later messages either way.
         """
-        frame = self.values['odom_frame_id']
+        frame = self.config.odom_frame_id
         if self.error_publisher.get_subscription_count():
             self.error_publisher.publish(encode_pose_stamped(output.spatial_error, stamp_ns,
                                                              frame))
@@ -520,7 +540,7 @@ class TrackingController(ManagedLifecycleNode):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run('tracking_controller', TrackingController, __doc__, SPECS, argv,
+    return run('tracking_controller', TrackingController, __doc__, SETTINGS, argv,
                executor='events')
 
 

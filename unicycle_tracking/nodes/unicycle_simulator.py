@@ -52,6 +52,7 @@ so a recorder has the final step.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import sys
 import time
 
@@ -65,74 +66,88 @@ from unicycle_tracking.core import validation
 from unicycle_tracking.core.limits import CommandLimits, from_parameter
 from unicycle_tracking.core.plausibility import MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION
 from unicycle_tracking.core.se2 import Pose
+from unicycle_tracking.core.settings import setting, settings_of
 from unicycle_tracking.core.sim_clock import LockstepClock, RealTimeClock, SimulatedClock
 from unicycle_tracking.core.unicycle_model import Impairments, UnicycleModel
 from unicycle_tracking.ros.cdr import encode_odometry
 from unicycle_tracking.ros.conversions import BadMessage, command_from_cdr, to_stamp
-from unicycle_tracking.ros.graph import SubscriberWait, WAIT_FOR_SUBSCRIBERS
+from unicycle_tracking.ros.graph import SubscriberWait, SubscriberWaitConfig
 from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
-from unicycle_tracking.ros.parameters import declare, ParameterError, ParameterSpec
+from unicycle_tracking.ros.parameters import declare, ParameterError
 from unicycle_tracking.ros.runner import ManagedNode, run
 
 RESEND_AFTER = 1.0  # s of wall time without an answer in lockstep
 ACK_TIMEOUT = 2.0  # s to wait at exit for subscribers to acknowledge the last messages
 
-SPECS = (
-    ParameterSpec('initial_pose', [0.0, 0.0, 0.0], '[x (m), y (m), theta (rad)] at start',
-                  validation.bounded_array(3, -MAX_POSITION, MAX_POSITION)),
-    ParameterSpec('rate_hz', 100.0, 'integration and odometry rate (Hz)',
-                  validation.bounded(0.0, 2000.0, low_open=True)),
-    ParameterSpec('cmd_timeout', 0.5, 'hold a command this long (s), then stop',
-                  validation.bounded(0.0, 10.0, low_open=True)),
-    ParameterSpec('max_linear_speed', 0.0, '|v| limit (m/s), 0 = none',
-                  validation.bounded(0.0, MAX_LINEAR_SPEED)),
-    ParameterSpec('max_angular_speed', 0.0, '|Omega| limit (rad/s), 0 = none',
-                  validation.bounded(0.0, MAX_ANGULAR_SPEED)),
-    ParameterSpec('max_linear_acceleration', 0.0, '|dv/dt| limit (m/s^2), 0 = none',
-                  validation.bounded(0.0, 1000.0)),
-    ParameterSpec('max_angular_acceleration', 0.0, '|dOmega/dt| limit (rad/s^2), 0 = none',
-                  validation.bounded(0.0, 1000.0)),
-    ParameterSpec('odom_noise_std', [0.0, 0.0, 0.0], 'std of the noise on the reported pose '
-                  '[x (m), y (m), theta (rad)]', validation.bounded_array(3, 0.0, 10.0)),
-    ParameterSpec('noise_seed', 0, 'seed of the odometry noise',
-                  validation.bounded_integer(0, 2**31 - 1)),
-    ParameterSpec('odom_rate_hz', 0.0, 'odometry rate (Hz), 0 = every step (rate_hz); in '
-                  'lockstep each answer then advances rate_hz / odom_rate_hz steps',
-                  validation.bounded(0.0, 2000.0)),
-    ParameterSpec('best_effort_odometry', False, 'publish odom best effort (sensor-data QoS), '
-                  'as many drivers do', validation.boolean),
-    ParameterSpec('latency', 0.0, 'command latency (s)', validation.bounded(0.0, 2.0)),
-    ParameterSpec('actuator_lag', 0.0, 'first-order actuator time constant (s), 0 = none',
-                  validation.bounded(0.0, 10.0)),
-    ParameterSpec('wheel_radius', 0.0, 'wheel radius (m), 0 = no wheel model',
-                  validation.bounded(0.0, 10.0)),
-    ParameterSpec('track', 0.5, 'distance between the wheels (m)',
-                  validation.bounded(0.0, 20.0, low_open=True)),
-    ParameterSpec('max_wheel_speed', 0.0, 'wheel speed limit (rad/s), 0 = none',
-                  validation.bounded(0.0, 1e4)),
-    ParameterSpec('max_wheel_acceleration', 0.0, 'wheel acceleration limit (rad/s^2), 0 = none',
-                  validation.bounded(0.0, 1e5)),
-    ParameterSpec('track_scale', 1.0, 'effective / nominal track: > 1 turns less than '
-                  'commanded (skid steering)', validation.bounded(0.1, 10.0)),
-    ParameterSpec('speed_scale', 1.0, 'actual / commanded forward speed',
-                  validation.bounded(0.1, 10.0)),
-    ParameterSpec('twist_noise_std', [0.0, 0.0], 'std of the noise on the reported twist '
-                  '[Omega (rad/s), v (m/s)]', validation.bounded_array(2, 0.0, 10.0)),
-    ParameterSpec('odometry_drift', False, 'report odometry dead-reckoned from the noisy wheel '
-                  'twist (it drifts from the truth) instead of truth + pose noise',
-                  validation.boolean),
-    ParameterSpec('publish_clock', False, 'own /clock (simulated time)', validation.boolean),
-    ParameterSpec('lockstep', False, 'advance /clock only once the controller answered',
-                  validation.boolean),
-    ParameterSpec('real_time_factor', 1.0, 'simulated seconds per wall second (not lockstep)',
-                  validation.bounded(0.0, 1000.0, low_open=True)),
-    ParameterSpec('stamped_cmd_vel', False, 'cmd_vel is TwistStamped', validation.boolean),
-    ParameterSpec('frame_id', 'odom', 'odometry frame', validation.text),
-    ParameterSpec('child_frame_id', 'base_link', 'robot body frame', validation.text),
-    ParameterSpec('duration', 0.0, 'exit after this much simulated time (s), 0 = run on',
-                  validation.bounded(0.0, 1e7)),
-    WAIT_FOR_SUBSCRIBERS,
-)
+
+@dataclass(frozen=True)
+class SimulatorConfig(SubscriberWaitConfig):
+    """The simulated robot, its base, its odometry and its time."""
+
+    initial_pose: list[float] = setting(
+        [0.0, 0.0, 0.0], '[x (m), y (m), theta (rad)] at start',
+        validation.bounded_array(3, -MAX_POSITION, MAX_POSITION))
+    rate_hz: float = setting(
+        100.0, 'integration and odometry rate (Hz)',
+        validation.bounded(0.0, 2000.0, low_open=True))
+    cmd_timeout: float = setting(
+        0.5, 'hold a command this long (s), then stop',
+        validation.bounded(0.0, 10.0, low_open=True))
+    max_linear_speed: float = setting(
+        0.0, '|v| limit (m/s), 0 = none', validation.bounded(0.0, MAX_LINEAR_SPEED))
+    max_angular_speed: float = setting(
+        0.0, '|Omega| limit (rad/s), 0 = none', validation.bounded(0.0, MAX_ANGULAR_SPEED))
+    max_linear_acceleration: float = setting(
+        0.0, '|dv/dt| limit (m/s^2), 0 = none', validation.bounded(0.0, 1000.0))
+    max_angular_acceleration: float = setting(
+        0.0, '|dOmega/dt| limit (rad/s^2), 0 = none', validation.bounded(0.0, 1000.0))
+    odom_noise_std: list[float] = setting(
+        [0.0, 0.0, 0.0], 'std of the noise on the reported pose [x (m), y (m), theta (rad)]',
+        validation.bounded_array(3, 0.0, 10.0))
+    noise_seed: int = setting(
+        0, 'seed of the odometry noise', validation.bounded_integer(0, 2**31 - 1))
+    odom_rate_hz: float = setting(
+        0.0, 'odometry rate (Hz), 0 = every step (rate_hz); in lockstep each answer then advances '
+        'rate_hz / odom_rate_hz steps', validation.bounded(0.0, 2000.0))
+    best_effort_odometry: bool = setting(
+        False, 'publish odom best effort (sensor-data QoS), as many drivers do',
+        validation.boolean)
+    latency: float = setting(0.0, 'command latency (s)', validation.bounded(0.0, 2.0))
+    actuator_lag: float = setting(
+        0.0, 'first-order actuator time constant (s), 0 = none', validation.bounded(0.0, 10.0))
+    wheel_radius: float = setting(
+        0.0, 'wheel radius (m), 0 = no wheel model', validation.bounded(0.0, 10.0))
+    track: float = setting(
+        0.5, 'distance between the wheels (m)', validation.bounded(0.0, 20.0, low_open=True))
+    max_wheel_speed: float = setting(
+        0.0, 'wheel speed limit (rad/s), 0 = none', validation.bounded(0.0, 1e4))
+    max_wheel_acceleration: float = setting(
+        0.0, 'wheel acceleration limit (rad/s^2), 0 = none', validation.bounded(0.0, 1e5))
+    track_scale: float = setting(
+        1.0, 'effective / nominal track: > 1 turns less than commanded (skid steering)',
+        validation.bounded(0.1, 10.0))
+    speed_scale: float = setting(
+        1.0, 'actual / commanded forward speed', validation.bounded(0.1, 10.0))
+    twist_noise_std: list[float] = setting(
+        [0.0, 0.0], 'std of the noise on the reported twist [Omega (rad/s), v (m/s)]',
+        validation.bounded_array(2, 0.0, 10.0))
+    odometry_drift: bool = setting(
+        False, 'report odometry dead-reckoned from the noisy wheel twist (it drifts from the '
+        'truth) instead of truth + pose noise', validation.boolean)
+    publish_clock: bool = setting(False, 'own /clock (simulated time)', validation.boolean)
+    lockstep: bool = setting(
+        False, 'advance /clock only once the controller answered', validation.boolean)
+    real_time_factor: float = setting(
+        1.0, 'simulated seconds per wall second (not lockstep)',
+        validation.bounded(0.0, 1000.0, low_open=True))
+    stamped_cmd_vel: bool = setting(False, 'cmd_vel is TwistStamped', validation.boolean)
+    frame_id: str = setting('odom', 'odometry frame', validation.text)
+    child_frame_id: str = setting('base_link', 'robot body frame', validation.text)
+    duration: float = setting(
+        0.0, 'exit after this much simulated time (s), 0 = run on', validation.bounded(0.0, 1e7))
+
+
+SETTINGS = settings_of(SimulatorConfig)
 
 
 class UnicycleSimulator(ManagedNode):
@@ -140,46 +155,45 @@ class UnicycleSimulator(ManagedNode):
 
     def __init__(self) -> None:
         super().__init__('unicycle_simulator')
-        p = self.params = declare(self, SPECS)
-        if p['lockstep'] and not p['publish_clock']:
+        p = self.config = declare(self, SimulatorConfig)
+        if p.lockstep and not p.publish_clock:
             raise ParameterError("parameter 'lockstep': got True, allowed: only with "
                                  'publish_clock: true')
         if self.get_parameter('use_sim_time').value:
             raise ParameterError("parameter 'use_sim_time': got True, allowed: false (the "
                                  'simulator is the clock; set publish_clock instead)')
-        limits = CommandLimits(*(from_parameter(p[name]) for name in (
-            'max_angular_speed', 'max_linear_speed', 'max_angular_acceleration',
-            'max_linear_acceleration')))
+        limits = CommandLimits(*(from_parameter(value) for value in (
+            p.max_angular_speed, p.max_linear_speed, p.max_angular_acceleration,
+            p.max_linear_acceleration)))
         impairments = Impairments(
-            p['latency'], p['actuator_lag'], p['wheel_radius'], p['track'],
-            from_parameter(p['max_wheel_speed']), from_parameter(p['max_wheel_acceleration']),
-            p['track_scale'], p['speed_scale'], tuple(p['twist_noise_std']),
-            p['odometry_drift'])
-        self.model = UnicycleModel(Pose(*p['initial_pose']), p['cmd_timeout'], limits,
-                                   tuple(p['odom_noise_std']), p['noise_seed'], impairments)
-        step_ns, duration_ns = round(1e9 / p['rate_hz']), round(p['duration'] * 1e9)
-        self.steps_per_odometry = (1 if p['odom_rate_hz'] == 0.0
-                                   else max(1, round(p['rate_hz'] / p['odom_rate_hz'])))
+            p.latency, p.actuator_lag, p.wheel_radius, p.track,
+            from_parameter(p.max_wheel_speed), from_parameter(p.max_wheel_acceleration),
+            p.track_scale, p.speed_scale, tuple(p.twist_noise_std), p.odometry_drift)
+        self.model = UnicycleModel(Pose(*p.initial_pose), p.cmd_timeout, limits,
+                                   tuple(p.odom_noise_std), p.noise_seed, impairments)
+        step_ns, duration_ns = round(1e9 / p.rate_hz), round(p.duration * 1e9)
+        self.steps_per_odometry = (1 if p.odom_rate_hz == 0.0
+                                   else max(1, round(p.rate_hz / p.odom_rate_hz)))
         self.steps_since_odometry = 0
-        depth = per_step_depth(p['publish_clock'])
+        depth = per_step_depth(p.publish_clock)
         self.odom_publisher = self.create_publisher(
-            Odometry, 'odom', ODOMETRY_QOS if p['best_effort_odometry'] else depth)
+            Odometry, 'odom', ODOMETRY_QOS if p.best_effort_odometry else depth)
         self.truth_publisher = self.create_publisher(Odometry, 'ground_truth', depth)
-        self.subscribers = SubscriberWait(self.odom_publisher, p['wait_for_subscribers'])
-        command_type = TwistStamped if p['stamped_cmd_vel'] else Twist
+        self.subscribers = SubscriberWait(self.odom_publisher, p.wait_for_subscribers)
+        command_type = TwistStamped if p.stamped_cmd_vel else Twist
         self.create_subscription(command_type, 'cmd_vel', self.on_command, 10, raw=True)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        if p['lockstep']:
+        if p.lockstep:
             self.clock = LockstepClock(step_ns, duration_ns, RESEND_AFTER)
             self.create_timer(0.1, self.resend_if_unanswered, clock=steady)
-        elif p['publish_clock']:
+        elif p.publish_clock:
             self.clock = SimulatedClock(step_ns, duration_ns)
-            self.create_timer(1.0 / (p['rate_hz'] * p['real_time_factor']), self.advance,
+            self.create_timer(1.0 / (p.rate_hz * p.real_time_factor), self.advance,
                               clock=steady)
         else:
-            self.clock = RealTimeClock(time.monotonic(), 1.0 / p['rate_hz'])
-            self.create_timer(1.0 / p['rate_hz'], self.tick_real_time)
-        if p['publish_clock']:
+            self.clock = RealTimeClock(time.monotonic(), 1.0 / p.rate_hz)
+            self.create_timer(1.0 / p.rate_hz, self.tick_real_time)
+        if p.publish_clock:
             self.clock_publisher = self.create_publisher(ClockMsg, '/clock', depth)
             if self.subscribers.check():
                 self.publish_state()
@@ -200,7 +214,7 @@ class UnicycleSimulator(ManagedNode):
             self.finished = self.clock.finished and not isinstance(self.clock, LockstepClock)
         if isinstance(self.clock, LockstepClock):
             self.clock.sent(time.monotonic())
-        frame, child = self.params['frame_id'], self.params['child_frame_id']
+        frame, child = self.config.frame_id, self.config.child_frame_id
         self.steps_since_odometry = 0
         self.odom_publisher.publish(encode_odometry(stamp, frame, child,
                                                     self.model.measured_pose(),
@@ -238,7 +252,7 @@ class UnicycleSimulator(ManagedNode):
     def on_command(self, data: bytes) -> None:
         """Hold a new command (taken raw); in lockstep, step once it answers the instant."""
         try:
-            command, stamp = command_from_cdr(data, self.params['stamped_cmd_vel'])
+            command, stamp = command_from_cdr(data, self.config.stamped_cmd_vel)
         except BadMessage as error:
             self.get_logger().error(f'dropped cmd_vel: {error}', throttle_duration_sec=2.0)
             return
@@ -259,7 +273,7 @@ class UnicycleSimulator(ManagedNode):
     def on_exit(self) -> None:
         """Let reliable subscribers (a recorder) acknowledge the last odometry and clock."""
         publishers = [self.odom_publisher]
-        if self.params['publish_clock']:
+        if self.config.publish_clock:
             publishers.append(self.clock_publisher)
         for publisher in publishers:
             publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))
@@ -274,7 +288,7 @@ class UnicycleSimulator(ManagedNode):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run('unicycle_simulator', UnicycleSimulator, __doc__, SPECS, argv)
+    return run('unicycle_simulator', UnicycleSimulator, __doc__, SETTINGS, argv)
 
 
 if __name__ == '__main__':

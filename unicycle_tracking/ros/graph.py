@@ -13,15 +13,22 @@ loses nothing of the first instant and never has to read anyone's log.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from rclpy.publisher import Publisher
 
 from unicycle_tracking.core import validation
-from unicycle_tracking.ros.parameters import ParameterSpec
+from unicycle_tracking.core.settings import setting
 
-WAIT_FOR_SUBSCRIBERS = ParameterSpec(
-    'wait_for_subscribers', 0, 'hold the first publication until the main topic has this many '
-    'matched subscriptions (e.g. 2: a recorder and a controller); 0 = start at once',
-    validation.bounded_integer(0, 1000))
+
+@dataclass(frozen=True)
+class SubscriberWaitConfig:
+    """The setting of a node whose first publication waits for subscriptions."""
+
+    wait_for_subscribers: int = setting(
+        0, 'hold the first publication until the main topic has this many matched subscriptions '
+        '(e.g. 2: a recorder and a controller); 0 = start at once',
+        validation.bounded_integer(0, 1000))
 
 
 class SubscriberWait:

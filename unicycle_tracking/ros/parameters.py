@@ -1,19 +1,20 @@
 # Copyright 2026 The unicycle_tracking authors
 # Licensed under the Apache License, Version 2.0 (see LICENSE)
 """
-Parameters declared from specs, with descriptors, checked at start and live.
+Parameters declared from typed settings, with descriptors, checked at start and live.
 
-A :class:`ParameterSpec` names a parameter, its default (which gives its
-type), a description and a check from :mod:`core.validation`. Values are
-read through the checks at start-up: the first bad one raises
-:class:`ParameterError`, which the runner prints as one line and exits 2.
-Specs marked ``live`` may be changed with ``ros2 param set``; the others are
-read-only.
+A node's configuration is a frozen dataclass of :mod:`core.settings`
+fields: each field is one parameter (name, default and type, description,
+check, live). :func:`declare` declares them with descriptors (``ros2 param
+describe`` shows the description and what is allowed) and returns the
+configuration, checked: the first bad value raises :class:`ParameterError`,
+which the runner prints as one line and exits 2. Live settings may be
+changed with ``ros2 param set``, through the same checks
+(:func:`live_update_callback`); the others are read-only.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Sequence
 
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
@@ -21,7 +22,8 @@ from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from unicycle_tracking.core.validation import Check
+from unicycle_tracking.core.settings import (
+    checked_value, Config, from_values, Setting, settings_of)
 
 _TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
           float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING}
@@ -31,84 +33,71 @@ class ParameterError(ValueError):
     """A parameter value that cannot be used; the message is one line."""
 
 
-@dataclass(frozen=True)
-class ParameterSpec:
-    """A parameter: name, default, description, check and whether it is live."""
-
-    name: str
-    default: Any
-    description: str
-    check: Check
-    live: bool = False
-
-    @property
-    def descriptor(self) -> ParameterDescriptor:
-        """Return the descriptor ``ros2 param describe`` shows."""
-        if isinstance(self.default, (list, tuple)) and all(
-                isinstance(item, str) for item in self.default):
-            kind = ParameterType.PARAMETER_STRING_ARRAY
-        elif isinstance(self.default, (list, tuple)):
-            kind = ParameterType.PARAMETER_DOUBLE_ARRAY
-        else:
-            kind = _TYPES[type(self.default)]
-        # Declared dynamically typed so that `1` is as good as `1.0` in a
-        # parameter file and a wrong type gets the same one-line complaint as a
-        # wrong value: the check enforces the type.
-        return ParameterDescriptor(
-            name=self.name, type=kind, description=self.description,
-            additional_constraints=_allowed(self), read_only=not self.live,
-            dynamic_typing=True)
+def descriptor(item: Setting) -> ParameterDescriptor:
+    """Return the descriptor ``ros2 param describe`` shows for a setting."""
+    if isinstance(item.default, (list, tuple)) and all(
+            isinstance(entry, str) for entry in item.default):
+        kind = ParameterType.PARAMETER_STRING_ARRAY
+    elif isinstance(item.default, (list, tuple)):
+        kind = ParameterType.PARAMETER_DOUBLE_ARRAY
+    else:
+        kind = _TYPES[type(item.default)]
+    # Declared dynamically typed so that `1` is as good as `1.0` in a
+    # parameter file and a wrong type gets the same one-line complaint as a
+    # wrong value: the check enforces the type.
+    return ParameterDescriptor(
+        name=item.name, type=kind, description=item.description,
+        additional_constraints=allowed(item), read_only=not item.live, dynamic_typing=True)
 
 
-def _allowed(spec: ParameterSpec) -> str:
+def allowed(item: Setting) -> str:
+    """Return what a setting allows, as its check words it ('allowed: ...')."""
     try:
-        spec.check(object())
+        item.check(object())
     except ValueError as error:
         return str(error)
     return ''
 
 
-def problem(name: str, value: Any, error: Exception) -> str:
-    """Format a one-line complaint about a parameter value."""
-    return f"parameter '{name}': got {value!r}, {error}"
+def declare(node: Node, cls: type[Config], prefix: str = '', **others: Any) -> Config:
+    """Declare the settings of ``cls`` on ``node``; return the configuration, checked."""
+    declare_only(node, settings_of(cls, prefix))
+    return read_config(node, cls, prefix, **others)
 
 
-def declare(node: Node, specs: Iterable[ParameterSpec]) -> dict[str, Any]:
-    """Declare the specs on ``node``; return their checked values by name."""
-    specs = list(specs)
-    declare_only(node, specs)
-    return read_declared(node, specs)
-
-
-def declare_only(node: Node, specs: Iterable[ParameterSpec]) -> None:
-    """Declare the specs on ``node`` (a lifecycle node reads them at configure)."""
-    for spec in specs:
+def declare_only(node: Node, settings: Iterable[Setting]) -> None:
+    """Declare settings on ``node`` (a lifecycle node reads them at configure)."""
+    for item in settings:
         try:
-            node.declare_parameter(spec.name, spec.default, spec.descriptor)
+            node.declare_parameter(item.name, item.default, descriptor(item))
         except ParameterException as error:
-            raise ParameterError(f"parameter '{spec.name}': {error}") from None
+            raise ParameterError(f"parameter '{item.name}': {error}") from None
 
 
-def read_declared(node: Node, specs: Iterable[ParameterSpec]) -> dict[str, Any]:
-    """Return the checked values of declared specs by name; ParameterError on the first bad one."""
-    return {spec.name: read(spec, node.get_parameter(spec.name).value) for spec in specs}
-
-
-def read(spec: ParameterSpec, value: Any) -> Any:
-    """Check one value against its spec; ParameterError on failure."""
-    if isinstance(value, tuple):
-        value = list(value)
+def read_config(node: Node, cls: type[Config], prefix: str = '', **others: Any) -> Config:
+    """Return the configuration of declared settings; ParameterError on the first bad one."""
+    values = {item.name: node.get_parameter(item.name).value
+              for item in settings_of(cls, prefix)}
     try:
-        return spec.check(value)
+        return from_values(cls, values, prefix, **others)
     except ValueError as error:
-        raise ParameterError(problem(spec.name, _plain(value), error)) from None
+        raise ParameterError(str(error)) from None
 
 
-def _plain(value: Any) -> Any:
-    return value.tolist() if hasattr(value, 'tolist') else value
+def read_declared(node: Node, settings: Iterable[Setting]) -> dict[str, Any]:
+    """Return the checked values of declared settings by name; ParameterError on a bad one."""
+    return {item.name: read(item, node.get_parameter(item.name).value) for item in settings}
 
 
-def live_update_callback(specs: Sequence[ParameterSpec], current: dict[str, Any],
+def read(item: Setting, value: Any) -> Any:
+    """Check one value against its setting; ParameterError on failure."""
+    try:
+        return checked_value(item, value)
+    except ValueError as error:
+        raise ParameterError(str(error)) from None
+
+
+def live_update_callback(settings: Sequence[Setting], current: dict[str, Any],
                          apply: Callable[[dict[str, Any]], None]
                          ) -> Callable[[list[Parameter]], SetParametersResult]:
     """
@@ -118,16 +107,16 @@ def live_update_callback(specs: Sequence[ParameterSpec], current: dict[str, Any]
     they would be; ``apply`` raises ValueError to refuse the whole change
     (the old values stay in force) or takes the new configuration.
     """
-    by_name = {spec.name: spec for spec in specs}
+    by_name = {item.name: item for item in settings}
 
     def callback(parameters: list[Parameter]) -> SetParametersResult:
         candidate = dict(current)
         for parameter in parameters:
-            spec = by_name.get(parameter.name)
-            if spec is None:
+            item = by_name.get(parameter.name)
+            if item is None:
                 continue  # e.g. use_sim_time, handled by rclpy
             try:
-                candidate[spec.name] = read(spec, parameter.value)
+                candidate[item.name] = read(item, parameter.value)
             except ParameterError as error:
                 return SetParametersResult(successful=False, reason=str(error))
         try:

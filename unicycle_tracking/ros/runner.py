@@ -28,6 +28,7 @@ Run a node as an executable: ``--help``, bad parameters, signals, exit codes.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import gc
 import os
 import signal
@@ -45,7 +46,8 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 from unicycle_tracking.core import validation
-from unicycle_tracking.ros.parameters import declare, ParameterError, ParameterSpec
+from unicycle_tracking.core.settings import Setting, setting, settings_of
+from unicycle_tracking.ros.parameters import allowed, declare, ParameterError
 
 
 SLICE = 0.05  # s the executor spins between two looks at rclpy.ok()
@@ -56,8 +58,15 @@ class StartupError(Exception):
     """A node that cannot start for a reason other than a parameter (exit 1)."""
 
 
-AUTOSTART = ParameterSpec('autostart', True, 'configure and activate at start-up (false: wait '
-                          'for a lifecycle manager or ros2 lifecycle set)', validation.boolean)
+@dataclass(frozen=True)
+class LifecycleConfig:
+    """What a lifecycle node reads before its configure transition."""
+
+    autostart: bool = setting(True, 'configure and activate at start-up (false: wait for a '
+                              'lifecycle manager or ros2 lifecycle set)', validation.boolean)
+
+
+AUTOSTART = settings_of(LifecycleConfig)
 
 
 class Managed:
@@ -111,7 +120,7 @@ class ManagedLifecycleNode(Managed, LifecycleNode):
     def __init__(self, name: str, **node_options: Any) -> None:
         super().__init__(name, **node_options)
         self.entities: list[Any] = []  # publishers, subscriptions, timers made by configure
-        self.autostart = declare(self, [AUTOSTART])['autostart']
+        self.autostart = declare(self, LifecycleConfig).autostart
         self.configure_error: ParameterError | StartupError | None = None
         self._autostarting = False  # the runner prints the error line itself
 
@@ -176,21 +185,20 @@ def _make_executor(default: str) -> object:
     return SingleThreadedExecutor()
 
 
-def help_text(name: str, description: str, specs: Sequence[ParameterSpec]) -> str:
+def help_text(name: str, description: str, settings: Sequence[Setting]) -> str:
     """Format the ``--help`` page of a node executable."""
     lines = [f'usage: ros2 run unicycle_tracking {name} [--ros-args -p NAME:=VALUE '
              '--params-file FILE -r FROM:=TO ...]', '', description.strip(), '',
              'parameters (live: can be changed with ros2 param set):']
-    for spec in specs:
-        live = ', live' if spec.live else ''
-        allowed = spec.descriptor.additional_constraints
-        lines.append(f'  {spec.name} (default {spec.default!r}{live})')
-        lines.append(f'      {spec.description}; {allowed}')
+    for item in settings:
+        live = ', live' if item.live else ''
+        lines.append(f'  {item.name} (default {item.default!r}{live})')
+        lines.append(f'      {item.description}; {allowed(item)}')
     return '\n'.join(lines) + '\n'
 
 
 def run(name: str, factory: Callable[[], Managed | Sequence[Managed]], description: str,
-        specs: Sequence[ParameterSpec], argv: Sequence[str] | None = None,
+        settings: Sequence[Setting], argv: Sequence[str] | None = None,
         executor: str = 'single_threaded', until_any: bool = False) -> int:
     """
     Run the node(s) built by ``factory`` until a signal or all are ``finished``.
@@ -203,7 +211,7 @@ def run(name: str, factory: Callable[[], Managed | Sequence[Managed]], descripti
     argv = list(sys.argv if argv is None else argv)
     own = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
     if '-h' in own or '--help' in own:
-        sys.stdout.write(help_text(name, description, specs))
+        sys.stdout.write(help_text(name, description, settings))
         return 0
     # A signal, or a node that finishes, completes the slice's future: the
     # executor's spin returns at once instead of at the end of the slice.

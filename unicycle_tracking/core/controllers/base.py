@@ -10,10 +10,12 @@ needs no time step: the only dt-dependent piece, the ``discrete``
 feed-forward, is computed from the reference by
 :mod:`unicycle_tracking.core.feedforward` and passed in as u_d.
 
-Gains are dataclass fields declared with :func:`gain`; their metadata (a
-description and the check of the allowed range, ``above < gain <= at_most``)
-is what the ROS node turns into parameter specs, so the node and the core
-apply the same check and cannot disagree on what is allowed.
+Gains are dataclass fields declared with :func:`gain`: settings of
+:mod:`core.settings` (a description and the check of the allowed range,
+``above < gain <= at_most``, live), the same kind of field as a node's
+configuration, which the ROS node declares as ``<controller>.<gain>``
+parameters; the node and the core apply the same check and cannot disagree
+on what is allowed.
 """
 
 from __future__ import annotations
@@ -25,20 +27,16 @@ from typing import Any, ClassVar, TypeVar
 
 from unicycle_tracking.core import validation
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.settings import setting, settings_of
 
 MAX_GAIN = 100.0  # beyond it a law commands hundreds of m/s for centimetres of error
 
 
 def gain(default: float, description: str, *, above: float = 0.0,
          at_most: float = MAX_GAIN) -> Any:
-    """Declare a gain field: a number in (``above``, ``at_most``]."""
-    return dataclasses.field(default=default, metadata={
-        'description': description, 'check': validation.bounded(above, at_most, low_open=True)})
-
-
-def gain_fields(cls: type[Controller]) -> list[dataclasses.Field]:
-    """Return the gain fields of a controller class, in declaration order."""
-    return [f for f in dataclasses.fields(cls) if 'check' in f.metadata]
+    """Declare a gain field: a live setting, a number in (``above``, ``at_most``]."""
+    return setting(default, description, validation.bounded(above, at_most, low_open=True),
+                   live=True)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -48,12 +46,13 @@ class Controller(ABC):
     name: ClassVar[str]
 
     def __post_init__(self) -> None:
-        for field in gain_fields(type(self)):
-            value = getattr(self, field.name)
+        for item in settings_of(type(self)):
+            value = getattr(self, item.name)
             try:
-                field.metadata['check'](value)
+                item.check(value)
             except ValueError as error:
-                raise ValueError(f'{self.name}.{field.name}: got {value!r}, {error}') from None
+                raise ValueError(f"parameter '{self.name}.{item.name}': got {value!r}, "
+                                 f'{error}') from None
 
     @abstractmethod
     def command(self, state: Pose, reference: Pose, reference_input: UnicycleInput,

@@ -36,7 +36,7 @@ class RamseteController(Controller):
     def __post_init__(self) -> None:
         super().__post_init__()
         if not self.zeta < 1.0:
-            raise ValueError(f'ramsete.zeta: got {self.zeta!r}, allowed: 0 < zeta < 1')
+            raise ValueError(f"parameter 'ramsete.zeta': got {self.zeta!r}, allowed: 0 < zeta < 1")
 
     def command(self, state: Pose, reference: Pose, reference_input: UnicycleInput,
                 m: Any = math) -> UnicycleInput:

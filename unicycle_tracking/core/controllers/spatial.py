@@ -64,7 +64,7 @@ class SpatialController(Controller):
     def __post_init__(self) -> None:
         super().__post_init__()
         if len(self.error_origin) != 2 or not all(math.isfinite(c) for c in self.error_origin):
-            raise ValueError(f'spatial.error_origin: got {self.error_origin!r}, '
+            raise ValueError(f"parameter 'spatial.error_origin': got {self.error_origin!r}, "
                              'allowed: two finite numbers [x, y]')
 
     def command(self, state: Pose, reference: Pose, reference_input: UnicycleInput,
