@@ -15,7 +15,9 @@ declared under the controller's name (``kanayama.k_x``).
 declares them as parameters with descriptors, and for ``--help``);
 :func:`from_values` builds the typed object from values by parameter name,
 after checking each, so a node reads ``config.rate_hz`` where it once read
-``params['rate_hz']``: a misspelt name fails at import, not at run time.
+``params['rate_hz']``: the name is written once, in the field, and a
+misspelt use is found by a type checker (or fails at its first use) instead
+of reading a key nobody declared.
 """
 
 from __future__ import annotations
