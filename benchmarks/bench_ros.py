@@ -379,7 +379,8 @@ def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: f
         fleets = [NodeProcess('fleet', '-p', f'robots:={share}', '-p',
                               f'first_robot:={sum(shares[:i])}', '-p', 'controller:=kanayama',
                               '-p', 'stamped_cmd_vel:=true',
-                              '-p', f'simulate:={str(not own_simulator).lower()}', *phased)
+                              '-p', f'simulate:={str(not own_simulator).lower()}', *phased,
+                              *_own_names(i, processes))
                   for i, share in enumerate(shares)]
         others = [simulator.process.pid] if simulator else []
         names = {f'/robot{i}/tracking_controller: tracking' for i in range(n)}
@@ -437,6 +438,14 @@ def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: f
     return rows
 
 
+def _own_names(index: int, processes: int) -> list[str]:
+    """Return the remaps that name the fleet's own nodes apart when there are several."""
+    if processes == 1:
+        return []
+    return [argument for node in ('fleet', 'fleet_simulator')
+            for argument in ('-r', f'{node}:__node:={node}_{index}')]
+
+
 def _cycle_windows(reports: list[tuple[float, float, object]], start: float,
                    end: float) -> list[tuple[dict[str, float], list[float]]]:
     """
@@ -446,7 +455,8 @@ def _cycle_windows(reports: list[tuple[float, float, object]], start: float,
     """
     by_fleet: dict[str, list[tuple[float, float, dict[str, str]]]] = {}
     for t, stamp, status in reports:
-        if status.name == '/fleet_simulator: cycles' and t <= end:
+        if (status.name.startswith('/fleet_simulator') and status.name.endswith(': cycles')
+                and t <= end):
             values = {kv.key: kv.value for kv in status.values}
             by_fleet.setdefault(values['namespaces'], []).append((t, stamp, values))
     windows = []

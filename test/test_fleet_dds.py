@@ -105,3 +105,39 @@ def test_a_fleet_drives_a_fleet_simulator_in_a_process_of_its_own():
             assert 'dropped cmd_vel: non-finite twist' in simulator.log()
             assert fleet.stop() == 0, fleet.log()
             assert simulator.stop() == 0, simulator.log()
+
+
+def test_two_fleet_processes_share_the_robots_under_names_of_their_own():
+    """first_robot splits the robots; node-targeted remaps keep every node name unique."""
+    halves = [('a', 0), ('b', 2)]
+    with Probe() as probe:
+        diagnostics = Diagnostics(probe)
+        fleets = [NodeProcess('fleet', '-p', 'robots:=2', '-p', f'first_robot:={first}',
+                              '-p', 'controller:=kanayama', '-p', 'stamped_cmd_vel:=true',
+                              '-r', f'fleet:__node:=fleet_{tag}',
+                              '-r', f'fleet_simulator:__node:=fleet_simulator_{tag}')
+                  for tag, first in halves]
+        try:
+            own = {f'/{node}_{tag}' for tag, _ in halves for node in ('fleet', 'fleet_simulator')}
+
+            def names():
+                return [f'{ns.rstrip("/")}/{name}'
+                        for name, ns in probe.node.get_node_names_and_namespaces()]
+            probe.wait_for(lambda: own <= set(names()), 20, 'both fleets in the graph')
+            diagnostics.wait_converged(4)
+            graph = names()
+            assert len(graph) == len(set(graph)), sorted(graph)
+            assert '/fleet' not in graph and '/fleet_simulator' not in graph
+            reports = [f'/fleet_simulator_{tag}: cycles' for tag, _ in halves]
+
+            def reported():
+                statuses = diagnostics.latest()
+                return all(int(statuses.get(name, {}).get('answered in cycle', 0)) > 0
+                           for name in reports)
+            probe.wait_for(reported, 10, 'answered cycles reported by both simulators')
+            statuses = diagnostics.latest()
+            for (tag, first), name in zip(halves, reports):
+                assert statuses[name]['namespaces'] == f'robot{first} ... robot{first + 1}'
+        finally:
+            codes = [fleet.stop() for fleet in fleets]
+        assert codes == [0, 0], [fleet.log() for fleet in fleets]

@@ -4,7 +4,7 @@
 
 import pytest
 from unicycle_tracking.core.settings import from_values
-from unicycle_tracking.ros.graph import SubscriberWait, SubscriberWaitConfig
+from unicycle_tracking.ros.graph import named_more_than_once, SubscriberWait, SubscriberWaitConfig
 
 
 class CountingPublisher:
@@ -36,3 +36,11 @@ def test_waits_for_the_count_then_latches():
 def test_parameter_refuses_negative_counts():
     with pytest.raises(ValueError, match=r'allowed: an integer in \[0, 1000\]'):
         from_values(SubscriberWaitConfig, {'wait_for_subscribers': -1})
+
+
+def test_a_name_the_graph_holds_twice_is_found_with_its_namespace():
+    graph = [('fleet', '/'), ('fleet_simulator', '/'), ('fleet', '/'),
+             ('tracking_controller', '/robot0'), ('tracking_controller', '/robot1')]
+    assert named_more_than_once(graph, ['/fleet', '/fleet_simulator']) == ['/fleet']
+    assert named_more_than_once(graph, ['/robot0/tracking_controller']) == []
+    assert named_more_than_once(graph + [('fleet_b', '/')], ['/fleet_b']) == []

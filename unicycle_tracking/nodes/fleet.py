@@ -28,6 +28,12 @@ takes too) simulates the N robots in this process; without it the stacks
 wait for the robots' odometry: real robots', or a ``fleet_simulator`` in a
 process of its own, as benchmark 7 runs it (the robots' time is then not
 taken from the controllers' core).
+
+Several fleet processes (``first_robot``) each have a ``fleet`` and a
+``fleet_simulator`` node of their own: name them apart with node-targeted
+remaps, ``-r fleet:__node:=fleet_b -r fleet_simulator:__node:=fleet_simulator_b``
+(``-r __node:=`` alone would rename every robot's nodes too). A fleet warns
+once when it finds its own names elsewhere in the graph (checked every 5 s).
 """
 
 from __future__ import annotations
@@ -46,6 +52,7 @@ from unicycle_tracking.nodes.fleet_simulator import (
 from unicycle_tracking.nodes.reference_publisher import ReferencePublisher, RESEND_AFTER
 from unicycle_tracking.nodes.tracking_controller import (
     DIAGNOSTICS_PERIOD, GRAPH_PERIOD, TrackingController, WATCHDOG_PERIOD)
+from unicycle_tracking.ros.graph import named_more_than_once
 from unicycle_tracking.ros.parameters import declare
 from unicycle_tracking.ros.runner import Managed, ManagedNode, run
 
@@ -87,11 +94,24 @@ class Fleet(ManagedNode):
             self.create_timer(period / len(calls), lambda turns=turns: next(turns)(),
                               clock=steady)
         nodes: list[Any] = [node for pair in zip(references, controllers) for node in pair]
-        if p.simulate:
-            nodes.append(FleetSimulator())
+        simulator = [FleetSimulator()] if p.simulate else []
+        self.own_names = [node.get_fully_qualified_name() for node in (self, *simulator)]
+        self.named_twice: set[str] = set()
+        self.create_timer(GRAPH_PERIOD, self.check_names, clock=steady)
         self.get_logger().info(f'{len(namespaces)} robots: {namespaces[0]} ... '
                                f'{namespaces[-1]}')
-        return nodes
+        return nodes + simulator
+
+    def check_names(self) -> None:
+        """Warn once for each of this process's own node names another process uses too."""
+        for name in named_more_than_once(self.get_node_names_and_namespaces(), self.own_names):
+            if name not in self.named_twice:
+                self.named_twice.add(name)
+                node = name.rsplit('/', 1)[1]
+                self.get_logger().warn(
+                    f'another node is named {name} (another fleet process?): ROS tools that '
+                    f'address it by name reach either; give each process its own names, e.g. '
+                    f'-r {node}:__node:={node}_b')
 
 
 def build() -> list[Managed]:

@@ -1,7 +1,7 @@
 # Copyright 2026 The unicycle_tracking authors
 # Licensed under the Apache License, Version 2.0 (see LICENSE)
 """
-Start publishing once the subscribers are there: a graph condition, not a log line.
+The ROS graph as the nodes read it: subscribers to wait for, names given twice.
 
 A publisher node with ``wait_for_subscribers`` = n holds its first
 publication until its main topic has n matched subscriptions, as its own
@@ -44,3 +44,17 @@ class SubscriberWait:
         if not self.ready:
             self.ready = self.publisher.get_subscription_count() >= self.wanted
         return self.ready
+
+
+def named_more_than_once(names_and_namespaces: list[tuple[str, str]],
+                         fully_qualified: list[str]) -> list[str]:
+    """
+    Return which of ``fully_qualified`` node names the graph holds more than once.
+
+    ``names_and_namespaces`` is what ``Node.get_node_names_and_namespaces``
+    returns. Two nodes of one name (two fleet processes started alike) make
+    ROS tools that address a node by name (``ros2 param``, lifecycle
+    managers) reach either of them.
+    """
+    seen = [f'{namespace.rstrip("/")}/{name}' for name, namespace in names_and_namespaces]
+    return [name for name in fully_qualified if seen.count(name) > 1]
