@@ -81,7 +81,7 @@ def test_error_origin_is_a_change_of_frame():
      r"'spatial.k_omega': got -1.0, allowed: a number in \(0, 100\]"),
     ('kanayama', {'k_x': math.nan}, r"'kanayama.k_x': got nan"),
     ('panteley', {'c3': -1.0}, r"'panteley.c3': got -1.0, allowed: a number in \(-1, 100\]"),
-    ('ramsete', {'zeta': 1.5}, r"'ramsete.zeta': got 1.5, allowed: 0 < zeta < 1"),
+    ('ramsete', {'zeta': 1.5}, r"'ramsete.zeta': got 1.5, allowed: a number in \(0, 1\)"),
     ('spatial', {'error_origin': (1.0,)}, r'spatial.error_origin'),
     ('kanayama', {'k_z': 1.0}, r'unknown gains'),
     ('pid', {}, r"controller: got 'pid', allowed: kanayama, panteley, ramsete, spatial"),

@@ -81,9 +81,10 @@ def test_gains_are_settings_of_the_same_kind_under_the_controller_name():
     assert config.laws['kanayama'].k_x == 3.0 and set(config.laws) == set(CONTROLLERS)
     gains = {item.name for item in tracking_controller.GAIN_SETTINGS}
     assert 'kanayama.k_x' in gains and all(item.live for item in tracking_controller.GAIN_SETTINGS)
-    values['ramsete.zeta'] = 1.5  # within its gain bounds, refused by the law itself
-    with pytest.raises(ValueError, match="parameter 'ramsete.zeta': got 1.5"):
+    values['ramsete.zeta'] = 1.0  # an open bound, as the descriptor says
+    with pytest.raises(ValueError) as error:
         tracking_controller.tracking_config(values)
+    assert str(error.value) == "parameter 'ramsete.zeta': got 1.0, allowed: a number in (0, 1)"
 
 
 @pytest.mark.parametrize('module', [

@@ -50,18 +50,13 @@ def setting(default: Any, description: str, check: Check, *, live: bool = False)
     return dataclasses.field(default=default, metadata=metadata)
 
 
-def is_setting(field: dataclasses.Field) -> bool:
-    """Return whether a dataclass field was declared with :func:`setting`."""
-    return _KEY in field.metadata
-
-
 def settings_of(cls: type, prefix: str = '') -> tuple[Setting, ...]:
     """Return the settings of a configuration class, in declaration order."""
     return tuple(
         Setting(prefix + f.name,
                 f.default_factory() if f.default is dataclasses.MISSING else f.default,
                 *f.metadata[_KEY])
-        for f in dataclasses.fields(cls) if is_setting(f))
+        for f in dataclasses.fields(cls) if _KEY in f.metadata)
 
 
 def from_values(cls: type[Config], values: Mapping[str, Any], prefix: str = '',

@@ -21,20 +21,22 @@ def _number(value: Any) -> float:
     return float(value)
 
 
-def _interval(low: float, high: float, low_open: bool) -> str:
-    return f'{"(" if low_open else "["}{low:g}, {high:g}]'
+def _interval(low: float, high: float, low_open: bool, high_open: bool = False) -> str:
+    return f'{"(" if low_open else "["}{low:g}, {high:g}{")" if high_open else "]"}'
 
 
-def bounded(low: float, high: float, *, low_open: bool = False) -> Check:
-    """Accept a number in [low, high], or (low, high] with ``low_open``."""
-    message = f'allowed: a number in {_interval(low, high, low_open)}'
+def bounded(low: float, high: float, *, low_open: bool = False, high_open: bool = False
+            ) -> Check:
+    """Accept a number in [low, high]; ``low_open`` / ``high_open`` leave an end out."""
+    message = f'allowed: a number in {_interval(low, high, low_open, high_open)}'
 
     def check(value: Any) -> float:
         try:
             number = _number(value)
         except ValueError:
             raise ValueError(message) from None
-        if not (low < number <= high if low_open else low <= number <= high):
+        if not ((low < number if low_open else low <= number)
+                and (number < high if high_open else number <= high)):
             raise ValueError(message)
         return number
     return check

@@ -33,10 +33,11 @@ MAX_GAIN = 100.0  # beyond it a law commands hundreds of m/s for centimetres of 
 
 
 def gain(default: float, description: str, *, above: float = 0.0,
-         at_most: float = MAX_GAIN) -> Any:
-    """Declare a gain field: a live setting, a number in (``above``, ``at_most``]."""
-    return setting(default, description, validation.bounded(above, at_most, low_open=True),
-                   live=True)
+         at_most: float = MAX_GAIN, below: float | None = None) -> Any:
+    """Declare a gain: a live setting in (``above``, ``at_most``], or (``above``, ``below``)."""
+    check = (validation.bounded(above, at_most, low_open=True) if below is None
+             else validation.bounded(above, below, low_open=True, high_open=True))
+    return setting(default, description, check, live=True)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -31,12 +31,7 @@ class RamseteController(Controller):
 
     name = 'ramsete'
     b: float = gain(2.0, 'b (1/m^2), aggressiveness')
-    zeta: float = gain(0.7, 'zeta (1), damping; below 1')
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if not self.zeta < 1.0:
-            raise ValueError(f"parameter 'ramsete.zeta': got {self.zeta!r}, allowed: 0 < zeta < 1")
+    zeta: float = gain(0.7, 'zeta (1), damping', below=1.0)
 
     def command(self, state: Pose, reference: Pose, reference_input: UnicycleInput,
                 m: Any = math) -> UnicycleInput:
