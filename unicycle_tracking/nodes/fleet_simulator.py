@@ -52,7 +52,7 @@ from unicycle_tracking.core.settings import setting, settings_of
 from unicycle_tracking.core.sim_clock import PhasedClock
 from unicycle_tracking.core.unicycle_model import UnicycleModel
 from unicycle_tracking.ros.cdr import encode_odometry
-from unicycle_tracking.ros.conversions import BadMessage, command_from_cdr
+from unicycle_tracking.ros.conversions import BadMessage, command_from_cdr, report_dropped
 from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
 from unicycle_tracking.ros.parameters import declare
 from unicycle_tracking.ros.runner import ManagedNode, run
@@ -162,7 +162,7 @@ class FleetSimulator(ManagedNode):
         try:
             command, stamp = command_from_cdr(data, self.stamped)
         except BadMessage as error:
-            self.get_logger().error(f'dropped cmd_vel: {error}', throttle_duration_sec=2.0)
+            report_dropped(self, 'cmd_vel', error)
             return
         with self.lock:
             wall = time.monotonic()

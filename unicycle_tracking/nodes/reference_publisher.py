@@ -71,7 +71,7 @@ from unicycle_tracking.core.time_scaling import TimeScaling
 from unicycle_tracking.core.timed_poses import load_timed_poses
 from unicycle_tracking.ros.cdr import encode_odometry
 from unicycle_tracking.ros.conversions import (
-    BadMessage, pose_stamped_msg, read_odometry, read_path, to_nanoseconds,
+    BadMessage, pose_stamped_msg, read_odometry, read_path, report_dropped, to_nanoseconds,
     to_stamp)
 from unicycle_tracking.ros.graph import SubscriberWait, SubscriberWaitConfig
 from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
@@ -262,7 +262,7 @@ class ReferencePublisher(ManagedLifecycleNode):
         try:
             _, pose, _ = read_odometry(msg, self.config.frame_id, None)
         except BadMessage as error:
-            self.get_logger().error(f'dropped odometry: {error}', throttle_duration_sec=2.0)
+            report_dropped(self, 'odometry', error)
             return
         stamp_ns = to_nanoseconds(msg.header.stamp)
         if self.waiting_for_robot:
@@ -343,7 +343,7 @@ class ReferencePublisher(ManagedLifecycleNode):
                 self.grid.start_ns = switch_ns
                 self.scaling.restart(rate=1.0)  # the braking piece starts at the speed sent
         except (BadMessage, ValueError) as error:
-            self.get_logger().error(f'dropped plan: {error}', throttle_duration_sec=2.0)
+            report_dropped(self, 'plan', error)
             return
         self.path_published = False
         self.get_logger().info(f'new plan: {len(msg.poses)} poses, '

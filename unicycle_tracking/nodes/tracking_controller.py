@@ -95,7 +95,8 @@ from unicycle_tracking.core.tracking import Status, TrackingLoop, TrackingOutput
 from unicycle_tracking.ros.cdr import (
     encode_pose_stamped, encode_twist, encode_twist_stamped, encode_vector3_stamped)
 from unicycle_tracking.ros.conversions import (
-    BadMessage, check_odometry, check_reference, odometry_from_cdr, read_timed_lap)
+    BadMessage, check_odometry, check_reference, odometry_from_cdr, read_timed_lap,
+    report_dropped)
 from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
 from unicycle_tracking.ros.graph import SubscriberWait
 from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
@@ -103,7 +104,6 @@ from unicycle_tracking.ros.parameters import (
     declare_only, live_update_callback, ParameterError, read_declared)
 from unicycle_tracking.ros.runner import AUTOSTART, ManagedLifecycleNode, run
 
-THROTTLE = 2.0  # s between repeats of the same complaint about a dropped message
 WATCHDOG_PERIOD = 0.05  # s of wall time
 DIAGNOSTICS_PERIOD = 1.0  # s of wall time
 GRAPH_PERIOD = 5.0  # s of wall time between two counts of cmd_vel's publishers
@@ -417,7 +417,7 @@ class TrackingController(ManagedLifecycleNode):
         try:
             sample = check_reference(odometry_from_cdr(data), self.config.odom_frame_id)
         except BadMessage as error:
-            self.get_logger().error(f'dropped reference: {error}', throttle_duration_sec=THROTTLE)
+            report_dropped(self, 'reference', error)
             return
         self.perform(self.gate.on_reference(sample, time.monotonic()))
 
@@ -428,7 +428,7 @@ class TrackingController(ManagedLifecycleNode):
             t, pose, _ = check_odometry(fields, self.config.odom_frame_id,
                                         self.config.base_frame_id)
         except BadMessage as error:
-            self.get_logger().error(f'dropped odometry: {error}', throttle_duration_sec=THROTTLE)
+            report_dropped(self, 'odometry', error)
             return
         self.perform(self.gate.on_odometry(t, fields.stamp_ns, pose, time.monotonic()))
 

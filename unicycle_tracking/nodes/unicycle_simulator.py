@@ -70,7 +70,8 @@ from unicycle_tracking.core.settings import setting, settings_of
 from unicycle_tracking.core.sim_clock import LockstepClock, RealTimeClock, SimulatedClock
 from unicycle_tracking.core.unicycle_model import Impairments, UnicycleModel
 from unicycle_tracking.ros.cdr import encode_odometry
-from unicycle_tracking.ros.conversions import BadMessage, command_from_cdr, to_stamp
+from unicycle_tracking.ros.conversions import (
+    BadMessage, command_from_cdr, report_dropped, to_stamp)
 from unicycle_tracking.ros.graph import SubscriberWait, SubscriberWaitConfig
 from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
 from unicycle_tracking.ros.parameters import declare, ParameterError
@@ -254,7 +255,7 @@ class UnicycleSimulator(ManagedNode):
         try:
             command, stamp = command_from_cdr(data, self.config.stamped_cmd_vel)
         except BadMessage as error:
-            self.get_logger().error(f'dropped cmd_vel: {error}', throttle_duration_sec=2.0)
+            report_dropped(self, 'cmd_vel', error)
             return
         if isinstance(self.clock, LockstepClock):
             if not self.subscribers.ready:

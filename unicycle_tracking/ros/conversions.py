@@ -16,6 +16,7 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Pose as PoseMsg, PoseStamped, Twist
 from nav_msgs.msg import Odometry, Path
 import numpy as np
+from rclpy.node import Node
 
 from unicycle_tracking.core import plausibility, se2
 from unicycle_tracking.core.path_timing import Waypoints
@@ -24,8 +25,16 @@ from unicycle_tracking.core.se2 import Pose, UnicycleInput
 from unicycle_tracking.ros.cdr import decode_odometry, decode_twist, OdometryFields
 
 
+DROPPED_THROTTLE = 2.0  # s between repeats of the same complaint about a dropped message
+
+
 class BadMessage(ValueError):
     """A message that must be dropped; the text says why."""
+
+
+def report_dropped(node: Node, what: str, error: BadMessage) -> None:
+    """Log a dropped message once per DROPPED_THROTTLE: 'dropped <what>: <why>'."""
+    node.get_logger().error(f'dropped {what}: {error}', throttle_duration_sec=DROPPED_THROTTLE)
 
 
 def to_seconds(stamp: Time) -> float:
