@@ -59,10 +59,10 @@ def allowed(item: Setting) -> str:
     return ''
 
 
-def declare(node: Node, cls: type[Config], prefix: str = '', **others: Any) -> Config:
+def declare(node: Node, cls: type[Config]) -> Config:
     """Declare the settings of ``cls`` on ``node``; return the configuration, checked."""
-    declare_only(node, settings_of(cls, prefix))
-    return read_config(node, cls, prefix, **others)
+    declare_only(node, settings_of(cls))
+    return read_config(node, cls)
 
 
 def declare_only(node: Node, settings: Iterable[Setting]) -> None:
@@ -74,12 +74,11 @@ def declare_only(node: Node, settings: Iterable[Setting]) -> None:
             raise ParameterError(f"parameter '{item.name}': {error}") from None
 
 
-def read_config(node: Node, cls: type[Config], prefix: str = '', **others: Any) -> Config:
+def read_config(node: Node, cls: type[Config]) -> Config:
     """Return the configuration of declared settings; ParameterError on the first bad one."""
-    values = {item.name: node.get_parameter(item.name).value
-              for item in settings_of(cls, prefix)}
+    values = {item.name: node.get_parameter(item.name).value for item in settings_of(cls)}
     try:
-        return from_values(cls, values, prefix, **others)
+        return from_values(cls, values)
     except ValueError as error:
         raise ParameterError(str(error)) from None
 

@@ -27,7 +27,7 @@ from typing import Any, ClassVar, TypeVar
 
 from unicycle_tracking.core import validation
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
-from unicycle_tracking.core.settings import setting, settings_of
+from unicycle_tracking.core.settings import checked_value, setting, settings_of
 
 MAX_GAIN = 100.0  # beyond it a law commands hundreds of m/s for centimetres of error
 
@@ -47,13 +47,9 @@ class Controller(ABC):
     name: ClassVar[str]
 
     def __post_init__(self) -> None:
-        for item in settings_of(type(self)):
-            value = getattr(self, item.name)
-            try:
-                item.check(value)
-            except ValueError as error:
-                raise ValueError(f"parameter '{self.name}.{item.name}': got {value!r}, "
-                                 f'{error}') from None
+        prefix = f'{self.name}.'  # as the node declares them
+        for item in settings_of(type(self), prefix):
+            checked_value(item, getattr(self, item.name[len(prefix):]))
 
     @abstractmethod
     def command(self, state: Pose, reference: Pose, reference_input: UnicycleInput,
