@@ -343,7 +343,7 @@ def _machine_stalls(window: float) -> subprocess.Popen:
 
 def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: float = 10.0,
                          processes: int = 1, own_simulator: bool = False,
-                         phases: int = 1) -> list[Row]:
+                         phases: int = 1, intra_process: bool = True) -> list[Row]:
     """
     Run ``fleet`` with N robots at 100 Hz in real time; judge it cycle by cycle.
 
@@ -357,9 +357,11 @@ def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: f
     controller's own report. With ``processes`` > 1 the robots are shared
     among that many fleet processes (``first_robot``), one core each; the CPU
     is their sum. Nothing subscribes to the robots' topics but the fleet
-    itself (the tracking_error topics are then not built). The baseline is
-    the machine's own: how late a bare process's 1 ms sleeps woke in the
-    same window (a cycle has 10 ms).
+    itself (the tracking_error topics are then not built), so the messages
+    between one process's nodes go without DDS unless ``intra_process`` is
+    false (``use_intra_process_comms``). The baseline is the machine's own:
+    how late a bare process's 1 ms sleeps woke in the same window (a cycle
+    has 10 ms).
     """
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
     rows = []
@@ -380,6 +382,7 @@ def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: f
                               f'first_robot:={sum(shares[:i])}', '-p', 'controller:=kanayama',
                               '-p', 'stamped_cmd_vel:=true',
                               '-p', f'simulate:={str(not own_simulator).lower()}', *phased,
+                              '-p', f'use_intra_process_comms:={str(intra_process).lower()}',
                               *_own_names(i, processes))
                   for i, share in enumerate(shares)]
         others = [simulator.process.pid] if simulator else []
@@ -423,6 +426,7 @@ def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: f
         missed = unanswered + lost
         where = 'one process' if processes == 1 else f'{processes} processes'
         where += ', simulator in its own' if own_simulator else ''
+        where += '' if intra_process else ', every message through DDS'
         rows.append(Row(f'7. fleet of {n} robot(s) in {where}, real time, 100 Hz',
                         f'{converged}/{n} converged (< 5 cm, all OK), {rate:.1f} odometry/s per '
                         f'robot, {unanswered} unanswered + {lost} simulator ticks lost of '

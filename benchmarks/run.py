@@ -31,7 +31,7 @@ def main(argv: list[str] | None = None) -> int:
             5: bench_ros.recorder_throughput, 6: bench_ros.fleet,
             7: lambda: bench_ros.fleet_in_one_process((1, 10, 20, 30, 40, 50))
             + bench_ros.fleet_in_one_process((50, 60), processes=2)
-            + bench_ros.fleet_in_one_process((50,), processes=2, phases=10)
+            + bench_ros.fleet_in_one_process((50,), processes=2, intra_process=False)
             + bench_ros.fleet_in_one_process((40,), own_simulator=True),
             8: bench_core.best_origin}
     rows = []

@@ -8,7 +8,9 @@ robots converge (read from each controller's /diagnostics, the controllers'
 own report); the fleet simulator's cycle count on /diagnostics adds up (every
 odometry sent is answered, unanswered, or the one still open per robot); on
 SIGINT every robot gets a zero command and the process exits 0. With
-TwistStamped and with Twist.
+TwistStamped and with Twist. Unobserved, the robots' messages go from node to
+node inside the process (``use_intra_process_comms``); a subscriber from
+outside gets them on DDS from then on.
 """
 
 import math
@@ -77,6 +79,27 @@ def test_a_fleet_in_one_process_tracks_and_stops_every_robot(stamped):
             for i in commands:
                 last = commands[i][-1]
                 assert read_twist(last.twist if stamped else last) == (0.0, 0.0), i
+
+
+def test_unobserved_robots_talk_in_process_and_an_outside_subscriber_then_hears_them():
+    with Probe() as probe:
+        diagnostics = Diagnostics(probe)
+        with NodeProcess('fleet', '-p', f'robots:={ROBOTS}', '-p', 'controller:=kanayama',
+                         '-p', 'stamped_cmd_vel:=true') as fleet:
+            diagnostics.wait_converged(ROBOTS)  # nobody outside subscribes to a robot's topic
+            heard = {topic: probe.record(msg_type, f'/robot0/{topic}') for topic, msg_type in (
+                ('odom', Odometry), ('reference', Odometry), ('cmd_vel', TwistStamped))}
+            probe.wait_for(lambda: all(len(messages) >= 50 for messages in heard.values()), 20,
+                           "robot0's odometry, reference and commands, heard from outside")
+            with probe.lock:
+                odometry = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+                            for m in heard['odom']}
+                answered = [m for m in heard['cmd_vel'][5:]
+                            if m.header.stamp.sec * 10**9 + m.header.stamp.nanosec in odometry]
+            assert answered  # the commands it hears answer the odometry it hears
+            diagnostics.wait_converged(ROBOTS)
+            diagnostics.assert_cycles_add_up(ROBOTS)
+            assert fleet.stop() == 0, fleet.log()
 
 
 def test_a_fleet_drives_a_fleet_simulator_in_a_process_of_its_own():

@@ -282,7 +282,14 @@ def test_an_output_that_cannot_be_created_is_one_line_at_start(tmp_path):
 
 
 def _experiment_interrupted(tmp_path, send):
-    """Start a two-run experiment, interrupt it during the second run; return what is left."""
+    """
+    Start a two-run experiment, interrupt it during the second run; return what is left.
+
+    The second run is under way once this probe has heard its /clock pass
+    1 s: it must discover the run's new simulator first. A run of 8 s ended
+    in lockstep (about 1.5 s of wall time) before that, once in the suite;
+    20 s give it about 3.5 s.
+    """
     output = tmp_path / 'out'
     stale = output / 'runs' / 'origin_0_0_spatial'  # an earlier invocation's leftover
     stale.mkdir(parents=True)
@@ -294,7 +301,7 @@ def _experiment_interrupted(tmp_path, send):
                                                       and msg.clock.sec >= 1), 10)
         process = subprocess.Popen(
             [executable('experiment'), '--output', str(output), '--origins', '3_3',
-             '--controllers', 'kanayama', 'ramsete', '--duration', '8',
+             '--controllers', 'kanayama', 'ramsete', '--duration', '20',
              '--domain-id', os.environ['ROS_DOMAIN_ID']],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
         try:

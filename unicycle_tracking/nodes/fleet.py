@@ -29,6 +29,14 @@ wait for the robots' odometry: real robots', or a ``fleet_simulator`` in a
 process of its own, as benchmark 7 runs it (the robots' time is then not
 taken from the controllers' core).
 
+With ``use_intra_process_comms`` (default true; rclcpp's name for its own
+such path, which rclpy lacks) a robot's reference samples, its commands and,
+with ``simulate``, its odometry go from node to node inside this process
+without DDS while nobody outside the process subscribes to that topic
+(:mod:`unicycle_tracking.ros.intra_process`): they were about half of a
+fleet's CPU. Whoever subscribes from outside -- a recorder, ``ros2 topic
+echo`` -- gets that topic's messages on DDS from then on, as without it.
+
 Several fleet processes (``first_robot``) each have a ``fleet`` and a
 ``fleet_simulator`` node of their own: name them apart with node-targeted
 remaps, ``-r fleet:__node:=fleet_b -r fleet_simulator:__node:=fleet_simulator_b``
@@ -53,6 +61,7 @@ from unicycle_tracking.nodes.reference_publisher import ReferencePublisher, RESE
 from unicycle_tracking.nodes.tracking_controller import (
     DIAGNOSTICS_PERIOD, GRAPH_PERIOD, TrackingController, WATCHDOG_PERIOD)
 from unicycle_tracking.ros.graph import named_more_than_once
+from unicycle_tracking.ros.intra_process import LocalTopics
 from unicycle_tracking.ros.parameters import declare
 from unicycle_tracking.ros.runner import Managed, ManagedNode, run
 
@@ -63,6 +72,10 @@ class FleetConfig(RobotsConfig):
 
     simulate: bool = setting(True, 'also simulate the robots (a fleet_simulator node in this '
                              'process)', validation.boolean)
+    use_intra_process_comms: bool = setting(
+        True, 'hand the reference samples, commands and (simulate) odometry from node to node '
+        'inside this process, without DDS, while nobody outside subscribes to them',
+        validation.boolean)
 
 
 SETTINGS = settings_of(FleetConfig) + SIMULATOR_SETTINGS  # its simulator reads them from /**
@@ -79,8 +92,11 @@ class Fleet(ManagedNode):
         """Return every robot's reference publisher and controller (and the simulator)."""
         p = self.config
         namespaces = robot_namespaces(p)
-        references = [ReferencePublisher(polled=True, namespace=ns) for ns in namespaces]
-        controllers = [TrackingController(polled=True, namespace=ns) for ns in namespaces]
+        local = LocalTopics() if p.use_intra_process_comms else None
+        references = [ReferencePublisher(polled=True, local=local, namespace=ns)
+                      for ns in namespaces]
+        controllers = [TrackingController(polled=True, local=local, namespace=ns)
+                       for ns in namespaces]
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         for period, calls, clock in (
                 (1.0 / p.rate_hz, [r.publish_due for r in references], None),
@@ -94,7 +110,7 @@ class Fleet(ManagedNode):
             self.create_timer(period / len(calls), lambda turns=turns: next(turns)(),
                               clock=steady)
         nodes: list[Any] = [node for pair in zip(references, controllers) for node in pair]
-        simulator = [FleetSimulator()] if p.simulate else []
+        simulator = [FleetSimulator(local)] if p.simulate else []
         self.own_names = [node.get_fully_qualified_name() for node in (self, *simulator)]
         self.named_twice: set[str] = set()
         self.create_timer(GRAPH_PERIOD, self.check_names, clock=steady)

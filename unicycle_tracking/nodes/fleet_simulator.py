@@ -54,6 +54,7 @@ from unicycle_tracking.core.unicycle_model import UnicycleModel
 from unicycle_tracking.ros.cdr import encode_odometry
 from unicycle_tracking.ros.conversions import BadMessage, command_from_cdr, report_dropped
 from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
+from unicycle_tracking.ros.intra_process import CrossThreadBatch, in_process, LocalTopics
 from unicycle_tracking.ros.parameters import declare
 from unicycle_tracking.ros.runner import ManagedNode, run
 
@@ -112,7 +113,8 @@ def robot_namespaces(robots: RobotsConfig) -> list[str]:
 class FleetSimulator(ManagedNode):
     """Wire N unicycle models, their phase groups and their tally to odom and cmd_vel."""
 
-    def __init__(self) -> None:
+    def __init__(self, local: LocalTopics | None = None) -> None:
+        """Declare the parameters; with ``local`` (a fleet) take its commands in process."""
         super().__init__('fleet_simulator')
         p = declare(self, FleetSimulatorConfig)
         namespaces = robot_namespaces(p)
@@ -121,11 +123,16 @@ class FleetSimulator(ManagedNode):
         self.models = [UnicycleModel(Pose(*p.initial_pose), p.cmd_timeout)
                        for _ in namespaces]
         self.tally = FleetTally(len(namespaces))
-        self.odom_publishers = [self.create_publisher(Odometry, f'/{ns}/odom', 10)
-                                for ns in namespaces]
+        self.odom_publishers = [in_process(local, self.create_publisher(
+            Odometry, f'/{ns}/odom', 10)) for ns in namespaces]
         for i, ns in enumerate(namespaces):
-            self.create_subscription(TwistStamped if self.stamped else Twist, f'/{ns}/cmd_vel',
-                                     lambda data, i=i: self.on_command(i, data), 10, raw=True)
+            def on_command(data: bytes, i: int = i) -> None:
+                self.on_command(i, data)
+            subscription = self.create_subscription(
+                TwistStamped if self.stamped else Twist, f'/{ns}/cmd_vel', on_command, 10,
+                raw=True)
+            if local is not None:
+                local.subscribe(subscription, on_command)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(DIAGNOSTICS_PERIOD, self.publish_cycles, clock=steady)
@@ -174,12 +181,14 @@ class FleetSimulator(ManagedNode):
         dt = self.clock.groups[group].tick(now)
         stamp = self.get_clock().now().nanoseconds
         robots = slice(group, None, self.phases)
+        batch = CrossThreadBatch()  # the controllers in this process take it in their thread
         for model, tally, publisher in zip(self.models[robots], self.tally.robots[robots],
                                            self.odom_publishers[robots]):
             model.step(now - dt, dt)
-            publisher.publish(encode_odometry(stamp, 'odom', 'base_link', model.pose,
-                                              model.applied))
+            batch.publish(publisher, encode_odometry(stamp, 'odom', 'base_link', model.pose,
+                                                     model.applied))
             tally.odometry(stamp, time.monotonic())
+        batch.post(self.executor)
 
     def publish_cycles(self) -> None:
         """Publish /diagnostics: how the robots' cycles were answered."""

@@ -74,6 +74,7 @@ from unicycle_tracking.ros.conversions import (
     BadMessage, pose_stamped_msg, read_odometry, read_path, report_dropped, to_nanoseconds,
     to_stamp)
 from unicycle_tracking.ros.graph import SubscriberWait, SubscriberWaitConfig
+from unicycle_tracking.ros.intra_process import in_process, LocalTopics
 from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
 from unicycle_tracking.ros.parameters import declare_only, ParameterError, read_config
 from unicycle_tracking.ros.runner import AUTOSTART, ManagedLifecycleNode, run
@@ -156,7 +157,8 @@ SETTINGS = AUTOSTART + settings_of(ReferenceConfig)
 class ReferencePublisher(ManagedLifecycleNode):
     """Publish the reference and its path."""
 
-    def __init__(self, polled: bool = False, **node_options: Any) -> None:
+    def __init__(self, polled: bool = False, local: LocalTopics | None = None,
+                 **node_options: Any) -> None:
         """
         Declare the parameters (``polled``: a fleet calls the periodic methods, no timers).
 
@@ -164,10 +166,13 @@ class ReferencePublisher(ManagedLifecycleNode):
         :meth:`resend_if_quiet` from one timer each: one timer event a step
         instead of one per robot (rclpy's timers cost a fleet of 40 robots a
         fifth of its core). The grid says what is due, so the samples are
-        the same.
+        the same. With ``local`` the samples go to the process's own
+        controller without DDS while nobody else subscribes
+        (:mod:`unicycle_tracking.ros.intra_process`).
         """
         super().__init__('reference_publisher', **node_options)
         self.polled = polled
+        self.local = local
         declare_only(self, settings_of(ReferenceConfig))
         self.grid: SampleGrid | None = None
         self.active = False
@@ -212,6 +217,7 @@ class ReferencePublisher(ManagedLifecycleNode):
         burst = int(p.lookahead * p.rate_hz) + 1
         depth = per_step_depth(bool(self.get_parameter('use_sim_time').value))
         self.publisher = self.create_publisher(Odometry, 'reference', max(depth, 2 * burst))
+        self.samples = in_process(self.local, self.publisher)
         self.subscribers = SubscriberWait(self.publisher, p.wait_for_subscribers)
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                              reliability=ReliabilityPolicy.RELIABLE)
@@ -370,7 +376,7 @@ class ReferencePublisher(ManagedLifecycleNode):
         self.last_publication = time.monotonic()
         tau, rate = self.scaling.at(self.grid.time_of(stamp_ns))
         pose, u = self.reference.pose(tau), self.reference.control_input(tau)
-        self.publisher.publish(encode_odometry(  # CDR bytes: 6x cheaper than a message
+        self.samples.publish(encode_odometry(  # CDR bytes: 6x cheaper than a message
             stamp_ns, self.config.frame_id, self.config.child_frame_id,
             Pose(float(pose.x), float(pose.y), float(pose.theta)),
             UnicycleInput(rate * float(u.omega), rate * float(u.v))))

@@ -99,6 +99,7 @@ from unicycle_tracking.ros.conversions import (
     report_dropped)
 from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
 from unicycle_tracking.ros.graph import SubscriberWait
+from unicycle_tracking.ros.intra_process import in_process, LocalTopics
 from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
 from unicycle_tracking.ros.parameters import (
     declare_only, live_update_callback, ParameterError, read_declared)
@@ -261,15 +262,20 @@ def gate_config(config: TrackingConfig, sim_time: bool) -> GateConfig:
 class TrackingController(ManagedLifecycleNode):
     """Wire the command gate to odom, reference, cmd_vel and the diagnostics."""
 
-    def __init__(self, polled: bool = False, **node_options: Any) -> None:
+    def __init__(self, polled: bool = False, local: LocalTopics | None = None,
+                 **node_options: Any) -> None:
         """
         Declare the parameters (``polled``: no timers, a fleet calls the periodic methods).
 
         Those are :meth:`watchdog`, :meth:`publish_health` and
-        :meth:`count_cmd_vel_publishers`.
+        :meth:`count_cmd_vel_publishers`. With ``local`` (a fleet) the
+        reference samples and the commands go to and from the process's own
+        nodes without DDS while nobody else subscribes
+        (:mod:`unicycle_tracking.ros.intra_process`).
         """
         super().__init__('tracking_controller', **node_options)
         self.polled = polled
+        self.local = local
         declare_only(self, CONFIGURED)
         self.values: dict[str, Any] = {}
         self.gate: CommandGate | None = None
@@ -298,6 +304,7 @@ class TrackingController(ManagedLifecycleNode):
         command_type = TwistStamped if config.stamped_cmd_vel else Twist
         depth = per_step_depth(self.sim_time())
         self.cmd_publisher = self.create_publisher(command_type, 'cmd_vel', depth)
+        self.commands = in_process(self.local, self.cmd_publisher)
         self.subscribers = SubscriberWait(self.cmd_publisher,
                                           config.wait_for_cmd_vel_subscribers)
         self.hold = AnswerHold()
@@ -310,6 +317,9 @@ class TrackingController(ManagedLifecycleNode):
         # deep enough for a publisher's lookahead burst (reference_publisher: 11 samples)
         self.reference_subscription = self.create_subscription(
             Odometry, 'reference', self.on_reference, REFERENCE_DEPTH, raw=True)
+        if self.local is not None:
+            self.local.subscribe(self.odom_subscription, self.on_odometry)
+            self.local.subscribe(self.reference_subscription, self.on_reference)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.entities = [self.cmd_publisher, self.error_publisher, self.metrics_publisher,
                          self.odom_subscription, self.reference_subscription]
@@ -340,14 +350,21 @@ class TrackingController(ManagedLifecycleNode):
 
     def on_cleanup(self, state: object) -> TransitionCallbackReturn:
         """Destroy the topics and timers; forget the configuration."""
-        self.gate = None
+        self.forget()
         return super().on_cleanup(state)
 
     def on_shutdown(self, state: object) -> TransitionCallbackReturn:
         """Leave the robot stopped and end the process."""
         self.on_exit()
-        self.gate = None
+        self.forget()
         return super().on_shutdown(state)
+
+    def forget(self) -> None:
+        """Forget the configuration and the subscriptions it made."""
+        if self.local is not None and self.gate is not None:
+            self.local.forget(self.odom_subscription)
+            self.local.forget(self.reference_subscription)
+        self.gate = None
 
     def apply_parameters(self, values: dict[str, Any]) -> None:
         """Take a live parameter change (raises ValueError to refuse it)."""
@@ -477,10 +494,10 @@ class TrackingController(ManagedLifecycleNode):
     def publish_command(self, event: Publish) -> None:
         """Publish a (finite) command on cmd_vel (as CDR bytes: no message objects)."""
         if self.config.stamped_cmd_vel:
-            self.cmd_publisher.publish(encode_twist_stamped(event.command, event.stamp_ns,
-                                                            self.config.base_frame_id))
+            self.commands.publish(encode_twist_stamped(event.command, event.stamp_ns,
+                                                       self.config.base_frame_id))
         else:
-            self.cmd_publisher.publish(encode_twist(event.command))
+            self.commands.publish(encode_twist(event.command))
 
     def publish_errors(self, output: TrackingOutput, stamp_ns: int) -> None:
         """

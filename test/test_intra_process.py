@@ -1,0 +1,185 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+In-process delivery's decisions, with stand-ins for rclpy's endpoints (no DDS).
+
+A publication goes to the local callbacks only while the publisher's
+matched count is exactly its local subscriptions; anyone else matched sends
+it to DDS, for good; a subscription of another type or an incompatible QoS
+is not local; a batch from another thread reaches the callbacks subscribed
+when it is delivered. ``test_fleet_dds`` covers it live, and the one fact
+it rests on (Fast DDS matches one participant's endpoints as they are made).
+"""
+
+from geometry_msgs.msg import Twist, TwistStamped
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from unicycle_tracking.ros.intra_process import CrossThreadBatch, in_process, LocalTopics
+
+RELIABLE = QoSProfile(depth=10)
+BEST_EFFORT = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+
+class Endpoint:
+    """A publisher's or a subscription's topic, type and QoS; a publisher's matches."""
+
+    def __init__(self, topic='/robot0/cmd_vel', msg_type=Twist, qos=RELIABLE):
+        self.topic_name, self.msg_type, self.qos_profile = topic, msg_type, qos
+        self.matched = 0
+        self.sent = []
+
+    def get_subscription_count(self):
+        return self.matched
+
+    def publish(self, data):
+        self.sent.append(data)
+
+
+class Executor:
+    """Keeps the tasks posted to it; runs them when told."""
+
+    def __init__(self):
+        self.tasks = []
+
+    def create_task(self, callback, *args):
+        self.tasks.append((callback, args))
+
+    def run(self):
+        for callback, args in self.tasks:
+            callback(*args)
+        self.tasks = []
+
+
+def subscribed(local, received, **endpoint):
+    subscription = Endpoint(**endpoint)
+    local.subscribe(subscription, received.append)
+    return subscription
+
+
+def test_without_a_registry_the_publisher_is_rclpys_own():
+    publisher = Endpoint()
+    assert in_process(None, publisher) is publisher
+
+
+def test_the_only_matched_subscription_being_local_gets_the_bytes_without_dds():
+    local, received = LocalTopics(), []
+    subscribed(local, received)
+    publisher = Endpoint()
+    publisher.matched = 1
+    out = in_process(local, publisher)
+    out.publish(b'command')
+    assert received == [b'command']
+    assert publisher.sent == []
+
+
+def test_every_local_subscription_gets_it_and_nobody_is_called_twice():
+    local, first, second = LocalTopics(), [], []
+    subscribed(local, first)
+    subscribed(local, second)
+    publisher = Endpoint()
+    publisher.matched = 2
+    in_process(local, publisher).publish(b'x')
+    assert (first, second, publisher.sent) == ([b'x'], [b'x'], [])
+
+
+def test_someone_else_matched_sends_it_on_dds_for_good():
+    local, received = LocalTopics(), []
+    subscribed(local, received)
+    publisher = Endpoint()
+    publisher.matched = 2  # ours and a recorder's
+    out = in_process(local, publisher)
+    out.publish(b'1')
+    publisher.matched = 1  # the recorder left: older messages may still be queued in DDS
+    out.publish(b'2')
+    assert publisher.sent == [b'1', b'2']
+    assert received == []  # the local subscription takes them from DDS like everyone's
+
+
+def test_nothing_local_or_a_local_subscription_not_yet_matched_goes_to_dds():
+    local, received = LocalTopics(), []
+    publisher = Endpoint()
+    out = in_process(local, publisher)
+    out.publish(b'nobody')
+    subscribed(local, received)
+    out.publish(b'not matched')  # cannot happen in one participant; DDS decides then
+    publisher.matched = 1
+    out.publish(b'matched')
+    assert publisher.sent == [b'nobody', b'not matched']
+    assert received == [b'matched']
+
+
+def test_another_type_another_topic_or_an_incompatible_qos_is_not_local():
+    local, received = LocalTopics(), []
+    subscribed(local, received, msg_type=TwistStamped)
+    subscribed(local, received, topic='/robot1/cmd_vel')
+    publisher = Endpoint(qos=BEST_EFFORT)
+    subscribed(local, received)  # reliable: a best-effort writer cannot match it
+    publisher.matched = 1  # whoever that is, it is none of ours
+    in_process(local, publisher).publish(b'x')
+    assert received == []
+    assert publisher.sent == [b'x']
+
+
+def test_a_best_effort_subscription_takes_a_reliable_publishers_messages():
+    local, received = LocalTopics(), []
+    subscribed(local, received, qos=BEST_EFFORT)  # the controllers' odometry QoS
+    publisher = Endpoint()
+    publisher.matched = 1
+    in_process(local, publisher).publish(b'odometry')
+    assert received == [b'odometry']
+
+
+def test_a_forgotten_subscription_gets_nothing_more():
+    local, received = LocalTopics(), []
+    subscription = subscribed(local, received)
+    publisher = Endpoint()
+    publisher.matched = 1
+    out = in_process(local, publisher)
+    out.publish(b'1')
+    local.forget(subscription)
+    publisher.matched = 0  # destroyed
+    out.publish(b'2')
+    assert received == [b'1']
+    assert publisher.sent == [b'2']
+
+
+def test_a_batch_reaches_the_executors_thread_in_one_task_in_order():
+    local, received = LocalTopics(), []
+    subscribed(local, received)
+    publisher = Endpoint()
+    publisher.matched = 1
+    out, executor, batch = in_process(local, publisher), Executor(), CrossThreadBatch()
+    batch.publish(out, b'1')
+    batch.publish(out, b'2')
+    assert received == []  # nothing runs in the publishing thread
+    batch.post(executor)
+    batch.post(executor)  # an empty batch posts nothing
+    assert len(executor.tasks) == 1
+    executor.run()
+    assert received == [b'1', b'2']
+    assert publisher.sent == []
+
+
+def test_a_batch_publishes_on_dds_at_once_what_is_not_in_process():
+    local, received = LocalTopics(), []
+    subscribed(local, received)
+    shared, plain = Endpoint(), Endpoint(topic='/robot0/odom')
+    shared.matched = 2
+    executor, batch = Executor(), CrossThreadBatch()
+    batch.publish(in_process(local, shared), b'shared')
+    batch.publish(in_process(None, plain), b'plain')
+    batch.post(executor)
+    assert (shared.sent, plain.sent, executor.tasks) == ([b'shared'], [b'plain'], [])
+
+
+def test_a_subscription_forgotten_before_its_batch_is_delivered_gets_nothing():
+    local, received = LocalTopics(), []
+    subscription = subscribed(local, received)
+    publisher = Endpoint()
+    publisher.matched = 1
+    executor, batch = Executor(), CrossThreadBatch()
+    batch.publish(in_process(local, publisher), b'late')
+    batch.post(executor)
+    local.forget(subscription)  # the controller was cleaned up meanwhile
+    executor.run()
+    assert received == []
