@@ -11,7 +11,7 @@ PACKAGE = 'unicycle_tracking'
 setup(
     name=PACKAGE,
     version='0.1.0',
-    packages=find_packages(exclude=['test']),
+    packages=find_packages(include=[PACKAGE, PACKAGE + '.*']),  # not benchmarks/, test/
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),

@@ -27,6 +27,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from typing import NamedTuple
 
 from benchmarks.timing import Row, verdict
 from geometry_msgs.msg import TwistStamped
@@ -325,18 +326,26 @@ def fleet(sizes: tuple[int, ...] = (1, 5, 10), window: float = 10.0) -> list[Row
 
 STALL = """
 import sys, time
-window, late = float(sys.argv[1]), []
+window, late, stalled = float(sys.argv[1]), [], []
 end = time.monotonic() + window
 while time.monotonic() < end:
     start = time.monotonic()
     time.sleep(0.001)
     late.append(time.monotonic() - start - 0.001)
-print(max(late), sum(x > 0.01 for x in late))
-"""  # a bare process's 1 ms sleeps: how late the machine wakes it
+    if late[-1] > 0.01:
+        stalled.append(start)
+print(max(late), *stalled)
+"""  # a bare process's 1 ms sleeps: how late the machine wakes it, and when it lost a cycle
 
 
 def _machine_stalls(window: float) -> subprocess.Popen:
-    """Start a bare process that measures, over ``window`` s, how late its 1 ms sleeps wake."""
+    """
+    Start a bare process that measures, over ``window`` s, how late its 1 ms sleeps wake.
+
+    It prints the latest wake (s), then the monotonic time (one clock for
+    every process of the machine) of each sleep that woke more than a 10 ms
+    cycle late.
+    """
     return subprocess.Popen([sys.executable, '-c', STALL, str(window)], stdout=subprocess.PIPE,
                             text=True)
 
@@ -395,7 +404,7 @@ def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: f
         simulator_cpu0 = sum(_cpu_seconds(pid) for pid in others)
         stalls = _machine_stalls(window)
         time.sleep(window)
-        worst_stall, stalls_over_10ms = stalls.communicate()[0].split()
+        worst_stall, *stalled = (float(x) for x in stalls.communicate()[0].split())
         cpu = (sum(_cpu_seconds(f.process.pid) for f in fleets) - cpu0) / window
         simulator_cpu = (sum(_cpu_seconds(pid) for pid in others) - simulator_cpu0) / window
         end = time.monotonic()
@@ -414,15 +423,17 @@ def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: f
             if values and all(s.level == DiagnosticStatus.OK for s in per_robot[name]) and max(
                     float(v['position error (m)']) for v in values) < 0.05:
                 converged += 1
-        sent = unanswered = lost = 0
+        sent = unanswered = lost = in_stalled_seconds = 0
         rate = 0.0
         slowest: list[float] = []
-        for totals, seconds_slowest in _cycle_windows(reports, start, end):
+        for totals, seconds in _cycle_windows(reports, start, end):
             sent += totals['odometry sent']
             unanswered += totals['unanswered']
             lost += totals['simulator ticks lost']
             rate += totals['odometry sent'] / totals['seconds'] / n
-            slowest += seconds_slowest
+            slowest += [second.slowest for second in seconds]
+            in_stalled_seconds += sum(second.missed for second in seconds if any(
+                second.since - 0.05 < t <= second.until for t in stalled))
         missed = unanswered + lost
         where = 'one process' if processes == 1 else f'{processes} processes'
         where += ', simulator in its own' if own_simulator else ''
@@ -435,9 +446,11 @@ def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: f
                         f'{max(slowest, default=math.nan):.1f} ms, CPU {100 * cpu:.0f}% of a core'
                         + (f' (+ the simulator {100 * simulator_cpu:.0f}%)' if simulator else ''),
                         f'100 odometry/s per robot, each answered in its cycle; a bare '
-                        f'process woken up to {1e3 * float(worst_stall):.1f} ms late '
-                        f'({stalls_over_10ms} times > 10 ms)',
-                        f'{missed / max(sent, 1):.2%} missed', 'all converge, 0 missed',
+                        f'process woken up to {1e3 * worst_stall:.1f} ms late '
+                        f'({len(stalled)} times > 10 ms)',
+                        f'{missed / max(sent, 1):.2%} missed ({in_stalled_seconds} of them in '
+                        f'the reports of a second in which the bare process lost a cycle)',
+                        'all converge, 0 missed',
                         verdict(converged == n and sent > 0 and missed == 0)))
     return rows
 
@@ -450,12 +463,24 @@ def _own_names(index: int, processes: int) -> list[str]:
             for argument in ('-r', f'{node}:__node:={node}_{index}')]
 
 
+class Second(NamedTuple):
+    """One fleet simulator report's second: when, what it missed, its slowest answer (ms)."""
+
+    since: float
+    until: float
+    missed: int
+    slowest: float
+
+
 def _cycle_windows(reports: list[tuple[float, float, object]], start: float,
-                   end: float) -> list[tuple[dict[str, float], list[float]]]:
+                   end: float) -> list[tuple[dict[str, float], list[Second]]]:
     """
     Return each fleet simulator's counts between its last reports before start and end.
 
-    With them, the slowest answer (ms) of every report in between.
+    With them, every report in between as a :class:`Second`: the span
+    since the report before (received times, this process's monotonic
+    clock), the cycles missed in it (unanswered and simulator ticks lost)
+    and its slowest answer.
     """
     by_fleet: dict[str, list[tuple[float, float, dict[str, str]]]] = {}
     for t, stamp, status in reports:
@@ -471,7 +496,10 @@ def _cycle_windows(reports: list[tuple[float, float, object]], start: float,
         (_, stamp0, first), (_, stamp1, last) = before[-1], series[-1]
         totals = {key: int(last[key]) - int(first[key]) for key in (
             'odometry sent', 'unanswered', 'simulator ticks lost')}
-        slowest = [float(values['slowest answer since the last report (ms)'])
-                   for t, _, values in series if before[-1][0] < t]
-        windows.append(({**totals, 'seconds': stamp1 - stamp0}, slowest))
+        within = series[series.index(before[-1]):]
+        seconds = [Second(t0, t1, sum(int(now[key]) - int(then[key]) for key in (
+            'unanswered', 'simulator ticks lost')),
+            float(now['slowest answer since the last report (ms)']))
+            for (t0, _, then), (t1, _, now) in zip(within, within[1:])]
+        windows.append(({**totals, 'seconds': stamp1 - stamp0}, seconds))
     return windows

@@ -10,8 +10,9 @@ space, and every parameter the config files set must be one the node declares.
 
 import ast
 from pathlib import Path
+import sys
 
-from ament_index_python.packages import get_package_share_directory
+from ament_index_python.packages import get_package_prefix, get_package_share_directory
 import pytest
 from ros_harness import CONFIG, executable, ROOT
 from unicycle_tracking.nodes import reference_publisher, tracking_controller, unicycle_simulator
@@ -40,6 +41,14 @@ def test_launch_file_executables_and_configs_are_installed():
     for origin in ('0_0', '3_3'):  # the names the launch file builds
         assert (share / 'config' / f'paper_origin_{origin}.yaml').is_file()
     assert (share / 'config' / 'real_robot.yaml').is_file()
+
+
+def test_the_install_puts_no_python_package_but_ours_on_the_path():
+    """The benchmarks and tests stay in the source tree: a top-level `benchmarks` clashes."""
+    python = f'python{sys.version_info.major}.{sys.version_info.minor}'
+    site = Path(get_package_prefix('unicycle_tracking')) / 'lib' / python / 'site-packages'
+    packages = sorted(p.name for p in site.iterdir() if (p / '__init__.py').is_file())
+    assert packages == ['unicycle_tracking']
 
 
 @pytest.mark.parametrize('path', sorted(CONFIG.glob('*.yaml')), ids=lambda p: p.name)

@@ -16,7 +16,10 @@ period, as N bases' odometry comes on their own clocks whatever the
 controllers' process is doing: not in a timer of the executor, which a busy
 fleet in the same process serves late, so that the odometry would wait for
 the controllers and hide their overload. The commands arrive through the
-executor; a lock keeps them apart from a step. Robot i is in group i mod
+executor; a lock keeps them apart from a step. Inside a fleet the odometry
+and the commands go from node to node without DDS while nobody outside
+subscribes (:mod:`unicycle_tracking.ros.intra_process`): a tick's odometry is
+handed to the executor's thread as one task. Robot i is in group i mod
 ``odometry_phases``, each group on its own grid, the grids spread evenly
 over the period (:class:`PhasedClock`; default 1: every robot at one instant,
 as one simulated world steps them, the worst case for the controllers). A
@@ -114,7 +117,7 @@ class FleetSimulator(ManagedNode):
     """Wire N unicycle models, their phase groups and their tally to odom and cmd_vel."""
 
     def __init__(self, local: LocalTopics | None = None) -> None:
-        """Declare the parameters; with ``local`` (a fleet) take its commands in process."""
+        """Declare the parameters; with ``local`` (a fleet) odometry and commands in process."""
         super().__init__('fleet_simulator')
         p = declare(self, FleetSimulatorConfig)
         namespaces = robot_namespaces(p)
