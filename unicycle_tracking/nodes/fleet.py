@@ -37,6 +37,18 @@ without DDS while nobody outside the process subscribes to that topic
 fleet's CPU. Whoever subscribes from outside -- a recorder, ``ros2 topic
 echo`` -- gets that topic's messages on DDS from then on, as without it.
 
+Every ``FREEZE_PERIOD`` (0.1 s) the fleet moves what Python's garbage
+collector tracks into its permanent generation (``gc.freeze``), so that a
+collection walks only what the last 0.1 s made. Every robot's reference
+buffer keeps 2 s of samples, tracked objects that live long enough to reach
+the collector's older generations: at 25 robots each generation-1 collection
+(about one a second) took 5-7 ms, a pause that made the whole process's
+answers late, and frozen it takes about 0.4 ms. The cost would be garbage
+in reference cycles frozen before it is collected, never freed (a frozen
+object still goes when its last reference does): in steady state a fleet
+makes none, frozen or not (every collection of a 75 s run of 25 robots
+found 0).
+
 Several fleet processes (``first_robot``) each have a ``fleet`` and a
 ``fleet_simulator`` node of their own: name them apart with node-targeted
 remaps, ``-r fleet:__node:=fleet_b -r fleet_simulator:__node:=fleet_simulator_b``
@@ -47,6 +59,7 @@ once when it finds its own names elsewhere in the graph (checked every 5 s).
 from __future__ import annotations
 
 from dataclasses import dataclass
+import gc
 import itertools
 import sys
 from typing import Any
@@ -79,6 +92,7 @@ class FleetConfig(RobotsConfig):
 
 
 SETTINGS = settings_of(FleetConfig) + SIMULATOR_SETTINGS  # its simulator reads them from /**
+FREEZE_PERIOD = 0.1  # s: how young the objects a garbage collection walks are kept
 
 
 class Fleet(ManagedNode):
@@ -114,6 +128,7 @@ class Fleet(ManagedNode):
         self.own_names = [node.get_fully_qualified_name() for node in (self, *simulator)]
         self.named_twice: set[str] = set()
         self.create_timer(GRAPH_PERIOD, self.check_names, clock=steady)
+        self.create_timer(FREEZE_PERIOD, gc.freeze, clock=steady)
         self.get_logger().info(f'{len(namespaces)} robots: {namespaces[0]} ... '
                                f'{namespaces[-1]}')
         return nodes + simulator
