@@ -17,7 +17,6 @@ reference_publisher:
     origin: [0.0, 0.0]
     rate_hz: 100.0
     start_time: 0.0  # t = 0 at simulated time 0
-    lookahead: 0.01  # one step ahead: the controller never waits for the reference
 
 unicycle_simulator:
   ros__parameters:

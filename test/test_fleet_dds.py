@@ -52,7 +52,10 @@ class Diagnostics:
 
     def assert_cycles_add_up(self, robots):
         """Every odometry is answered, unanswered, or the one still open per robot."""
-        cycles = self.latest()['/fleet_simulator: cycles']
+        name = '/fleet_simulator: cycles'
+        # its own report, once a second: the controllers may have converged before the first
+        self.probe.wait_for(lambda: name in self.latest(), 10, "the fleet simulator's cycles")
+        cycles = self.latest()[name]
         sent, answered, unanswered = (int(cycles[key]) for key in (
             'odometry sent', 'answered in cycle', 'unanswered'))
         assert cycles['namespaces'] == f'robot0 ... robot{robots - 1}'

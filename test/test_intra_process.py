@@ -6,15 +6,16 @@ In-process delivery's decisions, with stand-ins for rclpy's endpoints (no DDS).
 A publication goes to the local callbacks only while the publisher's
 matched count is exactly its local subscriptions; anyone else matched sends
 it to DDS, for good; a subscription of another type or an incompatible QoS
-is not local; a batch from another thread reaches the callbacks subscribed
-when it is delivered. ``test_fleet_dds`` covers it live, and the one fact
-it rests on (Fast DDS matches one participant's endpoints as they are made).
+is not local; what another thread publishes reaches the callbacks subscribed
+when it is delivered, at most the newest of each history's depth.
+``test_fleet_dds`` covers it live, and the one fact it rests on (Fast DDS
+matches one participant's endpoints as they are made).
 """
 
 from geometry_msgs.msg import Twist, TwistStamped
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from unicycle_tracking.ros.intra_process import CrossThreadBatch, in_process, LocalTopics
+from unicycle_tracking.ros.intra_process import CrossThreadDelivery, in_process, LocalTopics
 
 RELIABLE = QoSProfile(depth=10)
 BEST_EFFORT = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -45,9 +46,9 @@ class Executor:
         self.tasks.append((callback, args))
 
     def run(self):
-        for callback, args in self.tasks:
+        tasks, self.tasks = self.tasks, []
+        for callback, args in tasks:
             callback(*args)
-        self.tasks = []
 
 
 def subscribed(local, received, **endpoint):
@@ -143,43 +144,64 @@ def test_a_forgotten_subscription_gets_nothing_more():
     assert publisher.sent == [b'2']
 
 
-def test_a_batch_reaches_the_executors_thread_in_one_task_in_order():
+def test_another_threads_messages_reach_the_executors_thread_in_one_task_in_order():
     local, received = LocalTopics(), []
     subscribed(local, received)
     publisher = Endpoint()
     publisher.matched = 1
-    out, executor, batch = in_process(local, publisher), Executor(), CrossThreadBatch()
-    batch.publish(out, b'1')
-    batch.publish(out, b'2')
+    out, executor, delivery = in_process(local, publisher), Executor(), CrossThreadDelivery()
+    delivery.publish(out, b'1')
+    delivery.publish(out, b'2')
     assert received == []  # nothing runs in the publishing thread
-    batch.post(executor)
-    batch.post(executor)  # an empty batch posts nothing
+    delivery.post(executor)
     assert len(executor.tasks) == 1
     executor.run()
+    delivery.post(executor)  # nothing kept: nothing posted
+    assert executor.tasks == []
     assert received == [b'1', b'2']
     assert publisher.sent == []
 
 
-def test_a_batch_publishes_on_dds_at_once_what_is_not_in_process():
+def test_an_executor_behind_gets_one_task_with_the_newest_messages_its_histories_keep():
+    local, shallow, deep = LocalTopics(), [], []
+    subscribed(local, shallow, qos=QoSProfile(depth=2))
+    subscribed(local, deep, qos=QoSProfile(depth=50))
+    publisher = Endpoint(qos=QoSProfile(depth=3))
+    publisher.matched = 2
+    out, executor, delivery = in_process(local, publisher), Executor(), CrossThreadDelivery()
+    for tick in range(1, 8):  # the executor's thread is busy for seven ticks
+        delivery.publish(out, b'%d' % tick)
+        delivery.post(executor)
+    assert len(executor.tasks) == 1  # no queue of tasks growing while it is behind
+    executor.run()
+    assert shallow == [b'6', b'7']  # a reader's history: its newest two
+    assert deep == [b'5', b'6', b'7']  # the writer's history: its newest three
+    delivery.publish(out, b'8')
+    delivery.post(executor)
+    executor.run()
+    assert (shallow[-1], deep[-1]) == (b'8', b'8')
+
+
+def test_another_thread_publishes_on_dds_at_once_what_is_not_in_process():
     local, received = LocalTopics(), []
     subscribed(local, received)
     shared, plain = Endpoint(), Endpoint(topic='/robot0/odom')
     shared.matched = 2
-    executor, batch = Executor(), CrossThreadBatch()
-    batch.publish(in_process(local, shared), b'shared')
-    batch.publish(in_process(None, plain), b'plain')
-    batch.post(executor)
+    executor, delivery = Executor(), CrossThreadDelivery()
+    delivery.publish(in_process(local, shared), b'shared')
+    delivery.publish(in_process(None, plain), b'plain')
+    delivery.post(executor)
     assert (shared.sent, plain.sent, executor.tasks) == ([b'shared'], [b'plain'], [])
 
 
-def test_a_subscription_forgotten_before_its_batch_is_delivered_gets_nothing():
+def test_a_subscription_forgotten_before_its_messages_are_delivered_gets_nothing():
     local, received = LocalTopics(), []
     subscription = subscribed(local, received)
     publisher = Endpoint()
     publisher.matched = 1
-    executor, batch = Executor(), CrossThreadBatch()
-    batch.publish(in_process(local, publisher), b'late')
-    batch.post(executor)
+    executor, delivery = Executor(), CrossThreadDelivery()
+    delivery.publish(in_process(local, publisher), b'late')
+    delivery.post(executor)
     local.forget(subscription)  # the controller was cleaned up meanwhile
     executor.run()
     assert received == []

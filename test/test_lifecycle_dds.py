@@ -327,9 +327,12 @@ def test_stop_and_start_services_hold_and_run_the_reference_and_a_lost_robot_hol
                 want = speeds.get(k - 1, (Ellipse().pose(0.0), 0.0))[0]
                 odom.publish(odometry_msg(stamp, 'odom', 'base_link', want,
                                           UnicycleInput(0.0, 0.0)))
-            clock.publish(Clock(clock=to_stamp(stamp)))
+            sent = [-math.inf]
 
             def arrived():
+                if time.monotonic() - sent[0] > 0.5:  # best effort, as a simulator re-sends
+                    clock.publish(Clock(clock=to_stamp(stamp)))
+                    sent[0] = time.monotonic()
                 for msg in list(samples):
                     t_ns = to_nanoseconds(msg.header.stamp)
                     if t_ns % (SECOND // 100) == 0 and t_ns // (SECOND // 100) not in speeds:

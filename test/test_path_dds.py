@@ -10,7 +10,7 @@ commands within the base's limits, and the robot stays on the reference.
 
 import math
 
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 import pytest
@@ -107,13 +107,21 @@ def test_a_plan_is_driven_in_real_time():
     with Probe() as probe:
         odometry = probe.record(Odometry, 'odom')
         reference = probe.record(Odometry, 'reference')
+        commands = probe.record(Twist, 'cmd_vel')
         plan = probe.publisher(Path, 'plan')
+        # matched before the plan's clock starts, whatever discovery's delays on a loaded
+        # machine (NOTES, round 4: 2-3 s): the reference waits for its two subscribers (the
+        # probe, the controller); the controller holds its answers until cmd_vel has its two
+        # (the probe, the simulator), so a command the probe sees reaches the simulator too
         with NodeProcess('reference_publisher', '-p', 'trajectory:=path',
-                         '-p', f'path_limits:={LIMITS}') as publisher, \
+                         '-p', f'path_limits:={LIMITS}',
+                         '-p', 'wait_for_subscribers:=2') as publisher, \
                 NodeProcess('unicycle_simulator') as simulator, \
-                NodeProcess('tracking_controller', '-p', 'controller:=kanayama', *BASE):
+                NodeProcess('tracking_controller', '-p', 'controller:=kanayama', *BASE,
+                            '-p', 'wait_for_cmd_vel_subscribers:=2'):
             probe.wait_for(lambda: plan.get_subscription_count() > 0, 30, 'the plan subscriber')
             probe.wait_for(lambda: len(odometry) > 0, 30, 'odometry')
+            probe.wait_for(lambda: len(commands) > 0, 30, 'a command (zero until a plan)')
             plan.publish(plan_msg(SHORT))
             probe.wait_for(lambda: at_goal_and_stopped(reference, SHORT[-1]), 120,
                            'the reference to reach the goal')

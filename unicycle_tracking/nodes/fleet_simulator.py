@@ -57,7 +57,7 @@ from unicycle_tracking.core.unicycle_model import UnicycleModel
 from unicycle_tracking.ros.cdr import encode_odometry
 from unicycle_tracking.ros.conversions import BadMessage, command_from_cdr, report_dropped
 from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
-from unicycle_tracking.ros.intra_process import CrossThreadBatch, in_process, LocalTopics
+from unicycle_tracking.ros.intra_process import CrossThreadDelivery, in_process, LocalTopics
 from unicycle_tracking.ros.parameters import declare
 from unicycle_tracking.ros.runner import ManagedNode, run
 
@@ -126,6 +126,7 @@ class FleetSimulator(ManagedNode):
         self.models = [UnicycleModel(Pose(*p.initial_pose), p.cmd_timeout)
                        for _ in namespaces]
         self.tally = FleetTally(len(namespaces))
+        self.delivery = CrossThreadDelivery()  # to this process's controllers, in their thread
         self.odom_publishers = [in_process(local, self.create_publisher(
             Odometry, f'/{ns}/odom', 10)) for ns in namespaces]
         for i, ns in enumerate(namespaces):
@@ -184,14 +185,13 @@ class FleetSimulator(ManagedNode):
         dt = self.clock.groups[group].tick(now)
         stamp = self.get_clock().now().nanoseconds
         robots = slice(group, None, self.phases)
-        batch = CrossThreadBatch()  # the controllers in this process take it in their thread
         for model, tally, publisher in zip(self.models[robots], self.tally.robots[robots],
                                            self.odom_publishers[robots]):
             model.step(now - dt, dt)
-            batch.publish(publisher, encode_odometry(stamp, 'odom', 'base_link', model.pose,
-                                                     model.applied))
+            self.delivery.publish(publisher, encode_odometry(
+                stamp, 'odom', 'base_link', model.pose, model.applied))
             tally.odometry(stamp, time.monotonic())
-        batch.post(self.executor)
+        self.delivery.post(self.executor)
 
     def publish_cycles(self) -> None:
         """Publish /diagnostics: how the robots' cycles were answered."""

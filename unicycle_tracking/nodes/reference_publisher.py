@@ -32,7 +32,12 @@ message (sensor-data QoS: best-effort and reliable drivers alike) and moves
 the whole curve rigidly so that it starts at the robot's pose (for a real
 robot, wherever it stands); t = 0 is then that odometry's stamp. Otherwise
 t = 0 is the first publication unless ``start_time`` (node-clock seconds)
-says otherwise; with ``use_sim_time`` the node follows ``/clock``. While the
+says otherwise; with ``use_sim_time`` the node follows ``/clock`` and
+publishes nothing before it has heard ``/clock`` once (ROS time reads 0
+until then; a /clock reader that discovery matches late would miss the
+first steps of a lockstep simulator, whose controller waits for the first
+reference sample however long it takes, and only ``reference_wait`` for
+each one after it). While the
 clock stands still (a lockstep simulator waiting for its first command) the
 current samples are re-sent every 0.1 s of wall time, so a controller that
 starts late still gets the sample it waits for. With ``wait_for_subscribers``
@@ -55,6 +60,7 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
 
 from unicycle_tracking.bag.errors import BagError
@@ -75,7 +81,7 @@ from unicycle_tracking.ros.conversions import (
     to_stamp)
 from unicycle_tracking.ros.graph import SubscriberWait, SubscriberWaitConfig
 from unicycle_tracking.ros.intra_process import in_process, LocalTopics
-from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
+from unicycle_tracking.ros.messages import CLOCK_QOS, ODOMETRY_QOS, per_step_depth
 from unicycle_tracking.ros.parameters import declare_only, ParameterError, read_config
 from unicycle_tracking.ros.runner import AUTOSTART, ManagedLifecycleNode, run
 
@@ -215,7 +221,8 @@ class ReferencePublisher(ManagedLifecycleNode):
         # keep a whole lookahead burst (11 samples by default) until acknowledged: with the
         # default depth of 10 a fast burst overwrote its own first sample
         burst = int(p.lookahead * p.rate_hz) + 1
-        depth = per_step_depth(bool(self.get_parameter('use_sim_time').value))
+        sim_time = bool(self.get_parameter('use_sim_time').value)
+        depth = per_step_depth(sim_time)
         self.publisher = self.create_publisher(Odometry, 'reference', max(depth, 2 * burst))
         self.samples = in_process(self.local, self.publisher)
         self.subscribers = SubscriberWait(self.publisher, p.wait_for_subscribers)
@@ -230,6 +237,10 @@ class ReferencePublisher(ManagedLifecycleNode):
         if self.waiting_for_robot or self.watching_lag:
             self.entities.append(self.create_subscription(
                 Odometry, 'odom', self.on_odometry, ODOMETRY_QOS))
+        self.clock_heard = not sim_time
+        if sim_time:
+            self.entities.append(self.create_subscription(
+                ClockMsg, '/clock', self.on_clock, CLOCK_QOS, raw=True))
         self.entities += [self.create_service(Trigger, 'start', self.on_start),
                           self.create_service(Trigger, 'stop', self.on_stop)]
         if p.trajectory == 'path':
@@ -261,6 +272,10 @@ class ReferencePublisher(ManagedLifecycleNode):
         return super().on_shutdown(state)
 
     # --- input ------------------------------------------------------------
+    def on_clock(self, _: bytes) -> None:
+        """Note that /clock has been heard (simulated time)."""
+        self.clock_heard = True
+
     def on_odometry(self, msg: Odometry) -> None:
         """Anchor the curve at the robot (start_at_robot); hold it while the robot lags."""
         if not self.active:
@@ -358,8 +373,8 @@ class ReferencePublisher(ManagedLifecycleNode):
     # --- output -----------------------------------------------------------
     def publish_due(self) -> bool:
         """Publish every sample the grid says is due; return whether anything was sent."""
-        if (not self.active or self.waiting_for_robot or self.reference is None
-                or not self.subscribers.check()):
+        if (not self.active or not self.clock_heard or self.waiting_for_robot
+                or self.reference is None or not self.subscribers.check()):
             return False
         now_ns = self.get_clock().now().nanoseconds
         if self.watching_lag:
@@ -383,7 +398,7 @@ class ReferencePublisher(ManagedLifecycleNode):
 
     def resend_if_quiet(self) -> None:
         """Re-send the samples from now to now + lookahead while the clock stands still."""
-        if (self.active and self.subscribers.check()
+        if (self.active and self.clock_heard and self.subscribers.check()
                 and time.monotonic() - self.last_publication > RESEND_AFTER
                 and not self.publish_due()):
             for stamp_ns in self.grid.repeat(self.get_clock().now().nanoseconds):

@@ -29,20 +29,39 @@ every message from its matching on (volatile QoS).
 Only for volatile topics taken raw: the fleet's reference samples and, with
 its simulator, its commands (both published in the executor's thread, the
 callbacks called at once) and its odometry (published in the simulator's
-thread: a :class:`CrossThreadBatch` hands a tick's messages to the
-executor's thread).
+thread: a :class:`CrossThreadDelivery` hands it to the executor's thread).
+
+What is kept for a subscription that has not taken it yet is what DDS keeps:
+the newest ``depth`` messages of each publisher (its QoS history), the
+oldest overwritten. A process that falls behind therefore answers its newest
+messages, as it would through DDS, instead of a queue growing without bound.
 """
 
 from __future__ import annotations
 
-from typing import Callable
+from collections import deque
+from itertools import islice
+import threading
+from typing import Callable, NamedTuple
 
 from rclpy.executors import Executor
 from rclpy.publisher import Publisher
-from rclpy.qos import qos_check_compatible, QoSCompatibility
+from rclpy.qos import HistoryPolicy, qos_check_compatible, QoSCompatibility, QoSProfile
 from rclpy.subscription import Subscription
 
 RawCallback = Callable[[bytes], None]
+
+
+def history_depth(qos: QoSProfile) -> int | None:
+    """Return how many messages an endpoint with ``qos`` keeps (None: all)."""
+    return None if qos.history == HistoryPolicy.KEEP_ALL else qos.depth
+
+
+class LocalCallback(NamedTuple):
+    """A local subscription's callback and its history depth (None: keep all)."""
+
+    callback: RawCallback
+    depth: int | None
 
 
 class LocalTopics:
@@ -65,7 +84,7 @@ class LocalTopics:
             entry for entry in entries if entry[0] is not subscription]
         self.version += 1
 
-    def callbacks_for(self, publisher: Publisher) -> list[RawCallback]:
+    def callbacks_for(self, publisher: Publisher) -> list[LocalCallback]:
         """
         Return the callbacks of the local subscriptions ``publisher`` can match.
 
@@ -73,8 +92,8 @@ class LocalTopics:
         policy left at the system default, which one process's one RMW
         resolves alike on both sides.
         """
-        return [callback for subscription, callback in
-                self._subscriptions.get(publisher.topic_name, [])
+        return [LocalCallback(callback, history_depth(subscription.qos_profile))
+                for subscription, callback in self._subscriptions.get(publisher.topic_name, [])
                 if subscription.msg_type is publisher.msg_type and qos_check_compatible(
                     publisher.qos_profile, subscription.qos_profile)[0]
                 != QoSCompatibility.ERROR]
@@ -87,10 +106,11 @@ class LocalPublisher:
         self.topics = topics
         self.publisher = publisher
         self.shared = False  # someone outside the process has been matched: DDS for good
+        self.depth = history_depth(publisher.qos_profile)
         self._version = -1
-        self._callbacks: list[RawCallback] = []
+        self._callbacks: list[LocalCallback] = []
 
-    def callbacks(self) -> list[RawCallback]:
+    def callbacks(self) -> list[LocalCallback]:
         """Return the callbacks of the local subscriptions this publisher matches now."""
         if self._version != self.topics.version:
             self._callbacks = self.topics.callbacks_for(self.publisher)
@@ -109,47 +129,61 @@ class LocalPublisher:
     def publish(self, data: bytes) -> None:
         """Publish ``data`` (CDR bytes): to the local callbacks only, or on DDS."""
         if self.in_process():
-            for callback in self._callbacks:
+            for callback, _ in self._callbacks:
                 callback(data)
         else:
             self.publisher.publish(data)
 
 
-class CrossThreadBatch:
+class CrossThreadDelivery:
     """
-    Messages published in another thread, handed to the executor's thread in one task.
+    Messages published in another thread, taken in the executor's thread.
 
     The fleet simulator steps in a thread of its own; its subscribers'
-    callbacks must run in the executor's. A batch collects a tick's
-    publications and posts them as one task (rclpy's EventsExecutor takes
-    tasks from any thread and wakes for them); the callbacks are those
-    subscribed when the task runs, so a subscription forgotten meanwhile
-    gets nothing.
+    callbacks must run in the executor's. What a tick publishes is kept, and
+    :meth:`post` hands it over as one task (rclpy's EventsExecutor takes tasks
+    from any thread and wakes for them). While that task waits, later ticks
+    add to what it will deliver, and each publisher keeps only its newest
+    ``depth`` messages, each subscription takes at most its own newest
+    ``depth``: what DDS's histories would hold for a reader that has fallen
+    behind. The callbacks are those subscribed when the task runs, so a
+    subscription forgotten meanwhile gets nothing.
     """
 
     def __init__(self) -> None:
-        self.items: list[tuple[LocalPublisher, bytes]] = []
+        self._lock = threading.Lock()  # the publishing thread against the executor's
+        self._kept: dict[LocalPublisher, deque[bytes]] = {}
+        self._posted = False  # a task that will deliver what is kept is waiting
 
     def publish(self, publisher: Publisher | LocalPublisher, data: bytes) -> None:
         """Keep ``data`` for the executor's thread, or publish it on DDS now."""
         if isinstance(publisher, LocalPublisher):
             if publisher.in_process():
-                self.items.append((publisher, data))
+                with self._lock:
+                    kept = self._kept.get(publisher)
+                    if kept is None:
+                        kept = self._kept[publisher] = deque(maxlen=publisher.depth)
+                    kept.append(data)
                 return
             publisher = publisher.publisher
         publisher.publish(data)
 
     def post(self, executor: Executor) -> None:
-        """Hand what was kept to ``executor``'s thread."""
-        if self.items:
-            executor.create_task(_deliver, self.items)
-            self.items = []
+        """Hand what is kept to ``executor``'s thread, unless a task for it already waits."""
+        with self._lock:
+            if not self._kept or self._posted:
+                return
+            self._posted = True
+        executor.create_task(self._deliver)
 
-
-def _deliver(items: list[tuple[LocalPublisher, bytes]]) -> None:
-    for publisher, data in items:
-        for callback in publisher.callbacks():
-            callback(data)
+    def _deliver(self) -> None:
+        with self._lock:
+            kept, self._kept, self._posted = self._kept, {}, False
+        for publisher, messages in kept.items():
+            for callback, depth in publisher.callbacks():
+                skip = 0 if depth is None else max(0, len(messages) - depth)
+                for data in islice(messages, skip, None):
+                    callback(data)
 
 
 def in_process(local: LocalTopics | None, publisher: Publisher) -> Publisher | LocalPublisher:

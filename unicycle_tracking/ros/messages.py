@@ -6,6 +6,7 @@ Message classes from type names, QoS profiles as plain dictionaries, and the odo
 Every odometry subscription uses :data:`ODOMETRY_QOS`, the sensor-data
 profile (best effort, keep last 5) REP 2003 advises for consumers of sensor
 data: it matches best-effort publishers (many drivers) and reliable ones alike.
+A node's own ``/clock`` reader uses :data:`CLOCK_QOS`, rclpy's time source's.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from rclpy.qos import (
 from unicycle_tracking.bag.metadata import INFINITE
 
 ODOMETRY_QOS = qos_profile_sensor_data
+CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)  # rclpy.time_source
 _INFINITE_NS = INFINITE['sec'] * 1_000_000_000 + INFINITE['nsec']
 
 
