@@ -273,6 +273,12 @@ def _cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
+def _machine_ticks() -> tuple[int, int]:
+    """Return the machine's CPU time (all cores) and its steal time, in clock ticks."""
+    fields = [int(x) for x in Path('/proc/stat').read_text().split('\n', 1)[0].split()[1:9]]
+    return sum(fields), fields[7]  # user nice system idle iowait irq softirq steal
+
+
 def fleet(sizes: tuple[int, ...] = (1, 5, 10), window: float = 10.0) -> list[Row]:
     from unicycle_tracking.core.reference_buffer import ReferenceBuffer
     from unicycle_tracking.core.references import Ellipse
@@ -370,7 +376,8 @@ def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: f
     between one process's nodes go without DDS unless ``intra_process`` is
     false (``use_intra_process_comms``). The baseline is the machine's own:
     how late a bare process's 1 ms sleeps woke in the same window (a cycle
-    has 10 ms).
+    has 10 ms), and the share of the machine's CPU time its hypervisor took
+    (steal, from /proc/stat).
     """
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
     rows = []
@@ -402,9 +409,11 @@ def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: f
         time.sleep(8.0)  # convergence from the initial offset
         cpu0, start = sum(_cpu_seconds(f.process.pid) for f in fleets), time.monotonic()
         simulator_cpu0 = sum(_cpu_seconds(pid) for pid in others)
-        stalls = _machine_stalls(window)
+        stalls, ticks0 = _machine_stalls(window), _machine_ticks()
         time.sleep(window)
         worst_stall, *stalled = (float(x) for x in stalls.communicate()[0].split())
+        ticks1 = _machine_ticks()
+        steal = (ticks1[1] - ticks0[1]) / max(ticks1[0] - ticks0[0], 1)
         cpu = (sum(_cpu_seconds(f.process.pid) for f in fleets) - cpu0) / window
         simulator_cpu = (sum(_cpu_seconds(pid) for pid in others) - simulator_cpu0) / window
         end = time.monotonic()
@@ -447,7 +456,8 @@ def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: f
                         + (f' (+ the simulator {100 * simulator_cpu:.0f}%)' if simulator else ''),
                         f'100 odometry/s per robot, each answered in its cycle; a bare '
                         f'process woken up to {1e3 * worst_stall:.1f} ms late '
-                        f'({len(stalled)} times > 10 ms)',
+                        f'({len(stalled)} times > 10 ms); the hypervisor took '
+                        f"{steal:.1%} of the machine's CPU time (steal)",
                         f'{missed / max(sent, 1):.2%} missed ({in_stalled_seconds} of them in '
                         f'the reports of a second in which the bare process lost a cycle)',
                         'all converge, 0 missed',
