@@ -273,6 +273,23 @@ def _cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
+STOP_TIMEOUT = 60.0  # s: a 50-robot fleet destroys about 5,000 DDS endpoints on exit
+
+
+def _stop_all(processes: list[NodeProcess]) -> None:
+    """
+    Stop every process (SIGINT; SIGKILL after ``STOP_TIMEOUT``), each whatever the others do.
+
+    One that had to be killed is reported in one line: a benchmark must not
+    leave a process running to load the machine of every later measurement.
+    """
+    for process in processes:
+        try:
+            process.stop(timeout=STOP_TIMEOUT)
+        except RuntimeError as error:
+            print(f'bench: {str(error).splitlines()[0]} (killed)', file=sys.stderr, flush=True)
+
+
 def _machine_ticks() -> tuple[int, int]:
     """Return the machine's CPU time (all cores) and its steal time, in clock ticks."""
     fields = [int(x) for x in Path('/proc/stat').read_text().split('\n', 1)[0].split()[1:9]]
@@ -308,8 +325,7 @@ def fleet(sizes: tuple[int, ...] = (1, 5, 10), window: float = 10.0) -> list[Row
         cpu1 = sum(_cpu_seconds(p.process.pid) for p in processes)
         counts1 = {ns: len(odom[ns]) for ns in names}
         probe.close()
-        for p in processes:
-            p.stop()
+        _stop_all(processes)
         converged = 0
         for ns in names:
             buffer = ReferenceBuffer(horizon=math.inf)
@@ -417,10 +433,7 @@ def fleet_in_one_process(sizes: tuple[int, ...] = (1, 10, 20, 30, 50), window: f
         cpu = (sum(_cpu_seconds(f.process.pid) for f in fleets) - cpu0) / window
         simulator_cpu = (sum(_cpu_seconds(pid) for pid in others) - simulator_cpu0) / window
         end = time.monotonic()
-        for fleet_process in fleets:
-            fleet_process.stop()
-        if simulator:
-            simulator.stop()
+        _stop_all([*fleets, *([simulator] if simulator else [])])
         probe.close()
         per_robot: dict[str, list] = {}
         for t, _, status in reports:
