@@ -37,6 +37,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+from typing import NamedTuple
 
 from unicycle_tracking.core.limits import ZERO
 from unicycle_tracking.core.reference_buffer import ReferenceSample
@@ -57,8 +58,7 @@ class GateConfig:
     sim_time: bool = False  # the node runs on /clock: staleness needs the clock to move too
 
 
-@dataclass(frozen=True)
-class Publish:
+class Publish(NamedTuple):
     """Publish ``command`` stamped ``stamp_ns``; ``output`` is None for a stop (no law)."""
 
     command: UnicycleInput
@@ -94,8 +94,7 @@ class AnswerHold:
         return [held]
 
 
-@dataclass(frozen=True)
-class Notice:
+class Notice(NamedTuple):
     """Something the node should log (a warning), keyed by what it is about."""
 
     key: str
@@ -105,8 +104,7 @@ class Notice:
 Event = Publish | Notice
 
 
-@dataclass(frozen=True)
-class Odometry:
+class Odometry(NamedTuple):
     """The latest good odometry: stamp (s and ns) and pose."""
 
     t: float

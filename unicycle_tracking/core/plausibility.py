@@ -50,9 +50,9 @@ def check_twist(v: float, omega: float) -> None:
 
 def check_quaternion(qx: float, qy: float, qz: float, qw: float) -> None:
     """Raise ValueError unless the quaternion is finite and of unit norm within 1 %."""
-    values = (qx, qy, qz, qw)
-    if not all(math.isfinite(q) for q in values):
-        raise ValueError(f'non-finite quaternion {values}')
-    norm = math.sqrt(sum(q * q for q in values))
+    if not (math.isfinite(qx) and math.isfinite(qy) and math.isfinite(qz)
+            and math.isfinite(qw)):
+        raise ValueError(f'non-finite quaternion {(qx, qy, qz, qw)}')
+    norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
     if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
-        raise ValueError(f'quaternion {values} has norm {norm:.6g}, not 1')
+        raise ValueError(f'quaternion {(qx, qy, qz, qw)} has norm {norm:.6g}, not 1')

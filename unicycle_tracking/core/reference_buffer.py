@@ -27,25 +27,20 @@ new one.
 from __future__ import annotations
 
 from bisect import bisect_left
-from collections import deque
 from dataclasses import dataclass
 import math
+from typing import NamedTuple
 
 from unicycle_tracking.core import se2
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
 
 
-@dataclass(frozen=True)
-class ReferenceSample:
+class ReferenceSample(NamedTuple):
     """One reference message: stamp (s), pose X_d and input u_d."""
 
     t: float
     pose: Pose
     control_input: UnicycleInput
-
-
-def _stamp(sample: ReferenceSample) -> float:
-    return sample.t
 
 
 def propagate(sample: ReferenceSample, t: float) -> ReferenceSample:
@@ -99,7 +94,8 @@ class ReferenceBuffer:
     def __init__(self, horizon: float = 2.0, continuity: Continuity = Continuity()) -> None:
         self.horizon = horizon
         self.continuity = continuity
-        self._samples: deque[ReferenceSample] = deque()
+        self._samples: list[ReferenceSample] = []
+        self._stamps: list[float] = []  # the samples' stamps: bisected without a key
         self.discontinuity: tuple[float, float] | None = None  # until a sample continues it
 
     def __len__(self) -> int:
@@ -108,6 +104,7 @@ class ReferenceBuffer:
     def clear(self) -> None:
         """Forget every sample (after time went backwards)."""
         self._samples.clear()
+        self._stamps.clear()
         self.discontinuity = None
 
     @property
@@ -128,62 +125,67 @@ class ReferenceBuffer:
         replacing one with the same stamp; only a sample older than the oldest
         one means that time went backwards.
         """
-        samples = self._samples
-        if samples and sample.t < samples[0].t:
+        samples, stamps = self._samples, self._stamps
+        if samples and sample.t < stamps[0]:
             return False
-        if not samples or sample.t > samples[-1].t:
+        if not samples or sample.t > stamps[-1]:
             index = len(samples)
             samples.append(sample)
+            stamps.append(sample.t)
         else:
-            index = bisect_left(samples, sample.t, key=_stamp)
-            if samples[index].t == sample.t:
+            index = bisect_left(stamps, sample.t)
+            if stamps[index] == sample.t:
                 samples[index] = sample
             else:
                 samples.insert(index, sample)
+                stamps.insert(index, sample.t)
         size = departure(samples[index - 1], sample, self.continuity) if index > 0 else None
         if size is not None and (size[0] > self.continuity.position
                                  or size[1] > self.continuity.heading):
-            for _ in range(index):
-                samples.popleft()
+            self._drop(index)
             self.discontinuity = size
         elif size is not None and index == len(samples) - 1:
             self.discontinuity = None  # the newest sample continues the one before
-        while self._samples[-1].t - self._samples[0].t > self.horizon:
-            self._samples.popleft()
+        old = 0
+        while stamps[-1] - stamps[old] > self.horizon:
+            old += 1
+        self._drop(old)
         return True
+
+    def _drop(self, count: int) -> None:
+        """Forget the ``count`` oldest samples."""
+        del self._samples[:count]
+        del self._stamps[:count]
 
     def spacing_after(self, t: float) -> float:
         """Return the stamp distance from a sample at t to the next one (NaN if none)."""
-        samples = self._samples
-        index = bisect_left(samples, t, key=_stamp)
-        if index < len(samples) and samples[index].t == t and index + 1 < len(samples):
-            return samples[index + 1].t - t
+        stamps = self._stamps
+        index = bisect_left(stamps, t)
+        if index < len(stamps) and stamps[index] == t and index + 1 < len(stamps):
+            return stamps[index + 1] - t
         return math.nan
 
     def offset(self, t: float) -> float:
         """Return t minus the stamp of the nearest sample (> 0: the samples are older)."""
-        samples = self._samples
-        if t >= samples[-1].t:
-            return t - samples[-1].t
-        if t <= samples[0].t:
-            return t - samples[0].t
-        index = bisect_left(samples, t, key=_stamp)
-        before, after = t - samples[index - 1].t, t - samples[index].t
+        stamps = self._stamps
+        if t >= stamps[-1]:
+            return t - stamps[-1]
+        if t <= stamps[0]:
+            return t - stamps[0]
+        index = bisect_left(stamps, t)
+        before, after = t - stamps[index - 1], t - stamps[index]
         return before if before <= -after else after
 
     def at(self, t: float) -> ReferenceSample | None:
         """Return the reference at time t (None without samples)."""
-        if not self._samples:
+        samples, stamps = self._samples, self._stamps
+        if not samples:
             return None
-        samples = self._samples
-        newest = samples[-1]
-        if t >= newest.t:  # the common case: odometry at or after the newest sample
-            return newest if t == newest.t else propagate(newest, t)
-        index = bisect_left(samples, t, key=_stamp)
-        if index < len(samples) and samples[index].t == t:
+        if t >= stamps[-1]:  # odometry at or after the newest sample
+            return samples[-1] if t == stamps[-1] else propagate(samples[-1], t)
+        index = bisect_left(stamps, t)
+        if stamps[index] == t:
             return samples[index]
         if index == 0:
             return propagate(samples[0], t)
-        if index == len(samples):
-            return propagate(samples[-1], t)
         return interpolate(samples[index - 1], samples[index], t)

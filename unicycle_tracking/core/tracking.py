@@ -30,9 +30,9 @@ controller's own, fixed.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
 import enum
 import math
+from typing import NamedTuple
 
 from unicycle_tracking.core.controllers.base import Controller
 from unicycle_tracking.core.error_origin import FollowingOrigin
@@ -58,8 +58,7 @@ class Status(enum.Enum):
     NON_FINITE = 'the law gave a non-finite command'
 
 
-@dataclass(frozen=True)
-class TrackingOutput:
+class TrackingOutput(NamedTuple):
     """A command and what it was computed from (diagnostics are NaN unless OK)."""
 
     status: Status
