@@ -70,6 +70,7 @@ from unicycle_tracking.core import validation
 from unicycle_tracking.core.settings import setting, settings_of
 from unicycle_tracking.nodes.fleet_simulator import (
     FleetSimulator, robot_namespaces, RobotsConfig, SIMULATOR_SETTINGS)
+from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.nodes.reference_publisher import ReferencePublisher, RESEND_AFTER
 from unicycle_tracking.nodes.tracking_controller import (
     DIAGNOSTICS_PERIOD, GRAPH_PERIOD, TrackingController, WATCHDOG_PERIOD)
@@ -152,7 +153,8 @@ def build() -> list[Managed]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run('fleet', build, __doc__, SETTINGS, argv, executor='events')
+    return run('fleet', build, __doc__, SETTINGS, argv, executor='events',
+               package_parameters=package_parameter_names())
 
 
 if __name__ == '__main__':

@@ -54,6 +54,7 @@ from unicycle_tracking.core.se2 import Pose
 from unicycle_tracking.core.settings import setting, settings_of
 from unicycle_tracking.core.sim_clock import PhasedClock
 from unicycle_tracking.core.unicycle_model import UnicycleModel
+from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.cdr import encode_odometry
 from unicycle_tracking.ros.conversions import BadMessage, command_from_cdr, report_dropped
 from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
@@ -202,7 +203,8 @@ class FleetSimulator(ManagedNode):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run('fleet_simulator', FleetSimulator, __doc__, SETTINGS, argv, executor='events')
+    return run('fleet_simulator', FleetSimulator, __doc__, SETTINGS, argv, executor='events',
+               package_parameters=package_parameter_names())
 
 
 if __name__ == '__main__':

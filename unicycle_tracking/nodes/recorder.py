@@ -48,6 +48,7 @@ from unicycle_tracking.bag.writer import BagWriter, DEFAULT_CHUNK_SIZE
 from unicycle_tracking.core import validation
 from unicycle_tracking.core.health import HealthReport, Level
 from unicycle_tracking.core.settings import setting, settings_of
+from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
 from unicycle_tracking.ros.messages import message_class, qos_to_dict
 from unicycle_tracking.ros.parameters import declare, ParameterError
@@ -221,7 +222,8 @@ def open_bag(output: Path, overwrite: bool, chunk_size: int) -> BagWriter:
 def main(argv: list[str] | None = None) -> int:
     # rclpy's EventsExecutor: benchmark 5 keeps 3x the messages a second the
     # SingleThreadedExecutor keeps (its wait set is rebuilt for every message).
-    return run('recorder', Recorder, __doc__, SETTINGS, argv, executor='events')
+    return run('recorder', Recorder, __doc__, SETTINGS, argv, executor='events',
+               package_parameters=package_parameter_names())
 
 
 if __name__ == '__main__':

@@ -75,6 +75,7 @@ from unicycle_tracking.core.se2 import Pose, UnicycleInput
 from unicycle_tracking.core.settings import setting, settings_of
 from unicycle_tracking.core.time_scaling import TimeScaling
 from unicycle_tracking.core.timed_poses import load_timed_poses
+from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.cdr import encode_odometry
 from unicycle_tracking.ros.conversions import (
     BadMessage, pose_stamped_msg, read_odometry, read_path, report_dropped, to_nanoseconds,
@@ -425,7 +426,8 @@ class ReferencePublisher(ManagedLifecycleNode):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run('reference_publisher', ReferencePublisher, __doc__, SETTINGS, argv)
+    return run('reference_publisher', ReferencePublisher, __doc__, SETTINGS, argv,
+               package_parameters=package_parameter_names())
 
 
 if __name__ == '__main__':

@@ -28,6 +28,7 @@ from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
 
 from unicycle_tracking.bag.reader import Bag, BagError, RawMessage
+from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.conversions import to_stamp
 from unicycle_tracking.ros.messages import message_class, qos_from_dict
 from unicycle_tracking.ros.runner import ManagedNode, run, StartupError
@@ -135,7 +136,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         except (BagError, ValueError) as error:
             raise StartupError(str(error)) from None
 
-    return run('replay', factory, __doc__, (), [argv[0], *argv[len(own) + 1:]])
+    return run('replay', factory, __doc__, (), [argv[0], *argv[len(own) + 1:]],
+               package_parameters=package_parameter_names())
 
 
 if __name__ == '__main__':

@@ -22,6 +22,7 @@ import sys
 
 from unicycle_tracking.core import validation
 from unicycle_tracking.core.settings import setting, settings_of
+from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.nodes.recorder import Recorder
 from unicycle_tracking.nodes.reference_publisher import ReferencePublisher
 from unicycle_tracking.nodes.tracking_controller import TrackingController
@@ -64,7 +65,8 @@ def build() -> list[Managed]:
 
 def main(argv: list[str] | None = None) -> int:
     # the first finished node ends the stack: the simulator at its duration
-    return run('stack', build, __doc__, SETTINGS, argv, executor='events', until_any=True)
+    return run('stack', build, __doc__, SETTINGS, argv, executor='events', until_any=True,
+               package_parameters=package_parameter_names())
 
 
 if __name__ == '__main__':

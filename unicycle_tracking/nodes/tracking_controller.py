@@ -92,6 +92,7 @@ from unicycle_tracking.core.plausibility import MAX_ANGULAR_SPEED, MAX_LINEAR_SP
 from unicycle_tracking.core.reference_buffer import Continuity
 from unicycle_tracking.core.settings import from_values, setting, settings_of
 from unicycle_tracking.core.tracking import Status, TrackingLoop, TrackingOutput
+from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.cdr import (
     encode_pose_stamped, encode_twist, encode_twist_stamped, encode_vector3_stamped)
 from unicycle_tracking.ros.conversions import (
@@ -558,7 +559,8 @@ class TrackingController(ManagedLifecycleNode):
 
 def main(argv: list[str] | None = None) -> int:
     return run('tracking_controller', TrackingController, __doc__, SETTINGS, argv,
-               executor='events')
+               executor='events',
+               package_parameters=package_parameter_names())
 
 
 if __name__ == '__main__':

@@ -69,6 +69,7 @@ from unicycle_tracking.core.se2 import Pose
 from unicycle_tracking.core.settings import setting, settings_of
 from unicycle_tracking.core.sim_clock import LockstepClock, RealTimeClock, SimulatedClock
 from unicycle_tracking.core.unicycle_model import Impairments, UnicycleModel
+from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.cdr import encode_odometry
 from unicycle_tracking.ros.conversions import (
     BadMessage, command_from_cdr, report_dropped, to_stamp)
@@ -289,7 +290,8 @@ class UnicycleSimulator(ManagedNode):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run('unicycle_simulator', UnicycleSimulator, __doc__, SETTINGS, argv)
+    return run('unicycle_simulator', UnicycleSimulator, __doc__, SETTINGS, argv,
+               package_parameters=package_parameter_names())
 
 
 if __name__ == '__main__':

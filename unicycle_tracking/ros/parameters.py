@@ -11,11 +11,21 @@ configuration, checked: the first bad value raises :class:`ParameterError`,
 which the runner prints as one line and exits 2. Live settings may be
 changed with ``ros2 param set``, through the same checks
 (:func:`live_update_callback`); the others are read-only.
+
+rclpy ignores a ``-p`` or parameter-file value for a name no node declares,
+so a misspelt gain (``-p k_omga:=2.0``) would run with the default and say
+nothing. :func:`unknown_parameters` finds such names for the runner to warn
+about. A warning, not a refusal: a ``-p`` value reaches every node of the
+process and a file's ``/**`` section every node that reads the file, so a
+name meant for another of the package's nodes (``controller`` reaching the
+reference publisher) is no mistake; only a name that no node of the package
+declares is.
 """
 
 from __future__ import annotations
 
-from typing import Any, Callable, Iterable, Sequence
+import difflib
+from typing import Any, Callable, Collection, Iterable, Sequence
 
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.exceptions import ParameterException
@@ -94,6 +104,47 @@ def read(item: Setting, value: Any) -> Any:
         return checked_value(item, value)
     except ValueError as error:
         raise ParameterError(str(error)) from None
+
+
+def unknown_parameters(nodes: Sequence[Node], package_names: Collection[str]) -> list[str]:
+    """
+    Return one line for each parameter given to ``nodes`` that nobody declares.
+
+    Given: the overrides rclpy resolved for each node from ``-p`` and
+    parameter files (the node's ``_parameter_overrides``, which rclpy keeps
+    for ``declare_parameter`` to read; it has no public accessor). Declared:
+    by one of ``nodes`` or by any node of the package (``package_names``).
+    ``qos_overrides.*`` names are ROS's own, declared only for a publisher
+    that allows them, and are left alone. Each line names the closest
+    declared name, if one is close.
+    """
+    declared = set(package_names)
+    for node in nodes:
+        declared.update(node.list_parameters([], 0).names)  # depth 0: every name
+    given = sorted({name for node in nodes for name in node._parameter_overrides})
+    lines = []
+    for name in given:
+        if name in declared or name.startswith('qos_overrides.'):
+            continue
+        close = closest_name(name, declared)
+        hint = f" (did you mean '{close}'?)" if close else ''
+        lines.append(f"parameter '{name}' is not a parameter of any node here: ignored{hint}")
+    return lines
+
+
+def closest_name(name: str, declared: Collection[str]) -> str | None:
+    """
+    Return the declared name ``name`` most likely misspells, if any is close.
+
+    A gain is declared under its law's name (``spatial.k_omega``): ``k_omega``
+    or ``k_omga`` is compared with the part after the dot as well.
+    """
+    by_spelling: dict[str, str] = {}
+    for full in sorted(declared):
+        by_spelling.setdefault(full, full)
+        by_spelling.setdefault(full.rpartition('.')[2], full)
+    close = difflib.get_close_matches(name, by_spelling, n=1)
+    return by_spelling[close[0]] if close else None
 
 
 def live_update_callback(settings: Sequence[Setting], current: dict[str, Any],

@@ -35,7 +35,7 @@ import signal
 import sys
 import threading
 import time
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Collection, Sequence
 
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
@@ -47,7 +47,8 @@ from rclpy.task import Future
 
 from unicycle_tracking.core import validation
 from unicycle_tracking.core.settings import Setting, setting, settings_of
-from unicycle_tracking.ros.parameters import allowed, declare, ParameterError
+from unicycle_tracking.ros.parameters import (
+    allowed, declare, ParameterError, unknown_parameters)
 
 
 SLICE = 0.05  # s the executor spins between two looks at rclpy.ok()
@@ -199,14 +200,17 @@ def help_text(name: str, description: str, settings: Sequence[Setting]) -> str:
 
 def run(name: str, factory: Callable[[], Managed | Sequence[Managed]], description: str,
         settings: Sequence[Setting], argv: Sequence[str] | None = None,
-        executor: str = 'single_threaded', until_any: bool = False) -> int:
+        executor: str = 'single_threaded', until_any: bool = False,
+        package_parameters: Collection[str] = frozenset()) -> int:
     """
     Run the node(s) built by ``factory`` until a signal or all are ``finished``.
 
     Several nodes (the fleet, the stack) share one executor and one DDS
     participant; with ``until_any`` the first finished node ends the run (the
-    stack's simulator at its duration, a recorder that failed). Return the
-    exit code.
+    stack's simulator at its duration, a recorder that failed). A parameter
+    given that neither these nodes nor ``package_parameters`` (the other
+    executables' names) declare is warned about, once, by the first node.
+    Return the exit code.
     """
     argv = list(sys.argv if argv is None else argv)
     own = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
@@ -244,6 +248,8 @@ def run(name: str, factory: Callable[[], Managed | Sequence[Managed]], descripti
         print(f'{name}: {error}', file=sys.stderr, flush=True)
         rclpy.try_shutdown()
         return 2 if isinstance(error, ParameterError) else 1
+    for line in unknown_parameters(nodes, package_parameters):
+        nodes[0].get_logger().warn(line)
     spinner = _make_executor(executor)
     for node in nodes:
         spinner.add_node(node)
