@@ -182,6 +182,22 @@ def test_an_executor_behind_gets_one_task_with_the_newest_messages_its_histories
     assert (shallow[-1], deep[-1]) == (b'8', b'8')
 
 
+def test_a_job_after_the_delivery_runs_at_once_unless_a_delivery_waits():
+    local, received, jobs = LocalTopics(), [], []
+    subscribed(local, received)
+    publisher = Endpoint()
+    publisher.matched = 1
+    out, executor, delivery = in_process(local, publisher), Executor(), CrossThreadDelivery()
+    delivery.after(executor, lambda: jobs.append(len(received)))
+    assert (jobs, executor.tasks) == ([0], [])  # nothing waits: now
+    delivery.publish(out, b'odometry')
+    delivery.post(executor)
+    delivery.after(executor, lambda: jobs.append(len(received)))
+    assert jobs == [0]
+    executor.run()
+    assert jobs == [0, 1]  # behind the waiting delivery: after its message
+
+
 def test_another_thread_publishes_on_dds_at_once_what_is_not_in_process():
     local, received = LocalTopics(), []
     subscribed(local, received)

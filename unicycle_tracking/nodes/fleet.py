@@ -18,7 +18,9 @@ periodic work is polled by one timer each, not one timer per robot (rclpy's
 timers cost a fleet of 40 robots a fifth of its core): at ``rate_hz`` every
 reference publisher sends what its own grid says is due (at its own
 ``rate_hz``; a faster one publishes in bursts), and the controllers'
-watchdogs and the publishers' re-sends run at their own periods. The slow
+watchdogs and the publishers' re-sends run at their own periods. While the
+simulator's odometry waits in the executor's queue these bursts go behind it
+(:meth:`CrossThreadDelivery.after`): the answers first. The slow
 jobs (each controller's /diagnostics every second, its count of cmd_vel's
 publishers every 5 s, a graph query of about 1 ms) go round the robots one
 at a time over their period, so that they never come as one burst. With
@@ -62,7 +64,7 @@ from dataclasses import dataclass
 import gc
 import itertools
 import sys
-from typing import Any
+from typing import Any, Callable
 
 from rclpy.clock import Clock, ClockType
 
@@ -112,12 +114,14 @@ class Fleet(ManagedNode):
                       for ns in namespaces]
         controllers = [TrackingController(polled=True, local=local, namespace=ns)
                        for ns in namespaces]
+        simulator = [FleetSimulator(local)] if p.simulate else []
+        self.delivery = simulator[0].delivery if simulator else None
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         for period, calls, clock in (
                 (1.0 / p.rate_hz, [r.publish_due for r in references], None),
                 (RESEND_AFTER, [r.resend_if_quiet for r in references], steady),
                 (WATCHDOG_PERIOD, [c.watchdog for c in controllers], steady)):
-            self.create_timer(period, lambda calls=calls: [call() for call in calls],
+            self.create_timer(period, lambda calls=calls: self.after_odometry(calls),
                               clock=clock)
         for period, calls in ((DIAGNOSTICS_PERIOD, [c.publish_health for c in controllers]),
                               (GRAPH_PERIOD, [c.count_cmd_vel_publishers for c in controllers])):
@@ -125,7 +129,6 @@ class Fleet(ManagedNode):
             self.create_timer(period / len(calls), lambda turns=turns: next(turns)(),
                               clock=steady)
         nodes: list[Any] = [node for pair in zip(references, controllers) for node in pair]
-        simulator = [FleetSimulator(local)] if p.simulate else []
         self.own_names = [node.get_fully_qualified_name() for node in (self, *simulator)]
         self.named_twice: set[str] = set()
         self.create_timer(GRAPH_PERIOD, self.check_names, clock=steady)
@@ -133,6 +136,25 @@ class Fleet(ManagedNode):
         self.get_logger().info(f'{len(namespaces)} robots: {namespaces[0]} ... '
                                f'{namespaces[-1]}')
         return nodes + simulator
+
+    def after_odometry(self, calls: list[Callable[[], object]]) -> None:
+        """
+        Make every robot's periodic call, behind the simulator's odometry if it waits.
+
+        The reference publications and watchdogs of all robots are one burst
+        (about a quarter of a robot-step each: 2 ms and more at 20 robots);
+        run while the simulator's odometry waited in the executor's queue,
+        they made every answer that much later, and the batch's last answer
+        is what meets the cycle's deadline or misses it. Nothing in them is
+        due within a cycle (the samples go out ``lookahead`` ahead).
+        """
+        def call_all() -> None:
+            for call in calls:
+                call()
+        if self.delivery is None:
+            call_all()
+        else:
+            self.delivery.after(self.executor, call_all)
 
     def check_names(self) -> None:
         """Warn once for each of this process's own node names another process uses too."""

@@ -168,6 +168,20 @@ class CrossThreadDelivery:
             publisher = publisher.publisher
         publisher.publish(data)
 
+    def after(self, executor: Executor, job: Callable[[], None]) -> None:
+        """
+        Run ``job`` now, or, while a delivery waits in ``executor``'s queue, as a task behind it.
+
+        For work in the executor's thread that is due less urgently than the
+        answers to what the delivery brings (a fleet's reference publications
+        and watchdogs, all robots' at once: run first, they made every answer
+        of the batch that much later).
+        """
+        if self._posted:
+            executor.create_task(job)
+        else:
+            job()
+
     def post(self, executor: Executor) -> None:
         """Hand what is kept to ``executor``'s thread, unless a task for it already waits."""
         with self._lock:
