@@ -61,6 +61,7 @@ once when it finds its own names elsewhere in the graph (checked every 5 s).
 from __future__ import annotations
 
 from dataclasses import dataclass
+import functools
 import gc
 import itertools
 import sys
@@ -121,8 +122,8 @@ class Fleet(ManagedNode):
                 (1.0 / p.rate_hz, [r.publish_due for r in references], None),
                 (RESEND_AFTER, [r.resend_if_quiet for r in references], steady),
                 (WATCHDOG_PERIOD, [c.watchdog for c in controllers], steady)):
-            self.create_timer(period, lambda calls=calls: self.after_odometry(calls),
-                              clock=clock)
+            job = functools.partial(_call_each, calls)
+            self.create_timer(period, lambda job=job: self.after_odometry(job), clock=clock)
         for period, calls in ((DIAGNOSTICS_PERIOD, [c.publish_health for c in controllers]),
                               (GRAPH_PERIOD, [c.count_cmd_vel_publishers for c in controllers])):
             turns = itertools.cycle(calls)
@@ -137,9 +138,9 @@ class Fleet(ManagedNode):
                                f'{namespaces[-1]}')
         return nodes + simulator
 
-    def after_odometry(self, calls: list[Callable[[], object]]) -> None:
+    def after_odometry(self, job: Callable[[], None]) -> None:
         """
-        Make every robot's periodic call, behind the simulator's odometry if it waits.
+        Run a burst of every robot's periodic calls, behind the simulator's odometry if it waits.
 
         The reference publications and watchdogs of all robots are one burst
         (about a quarter of a robot-step each: 2 ms and more at 20 robots);
@@ -148,13 +149,10 @@ class Fleet(ManagedNode):
         is what meets the cycle's deadline or misses it. Nothing in them is
         due within a cycle (the samples go out ``lookahead`` ahead).
         """
-        def call_all() -> None:
-            for call in calls:
-                call()
         if self.delivery is None:
-            call_all()
+            job()
         else:
-            self.delivery.after(self.executor, call_all)
+            self.delivery.after(self.executor, job)
 
     def check_names(self) -> None:
         """Warn once for each of this process's own node names another process uses too."""
@@ -166,6 +164,12 @@ class Fleet(ManagedNode):
                     f'another node is named {name} (another fleet process?): ROS tools that '
                     f'address it by name reach either; give each process its own names, e.g. '
                     f'-r {node}:__node:={node}_b')
+
+
+def _call_each(calls: list[Callable[[], object]]) -> None:
+    """Make each call in turn (one timer's burst over the robots)."""
+    for call in calls:
+        call()
 
 
 def build() -> list[Managed]:
