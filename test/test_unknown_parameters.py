@@ -36,7 +36,7 @@ def test_only_a_name_declared_nowhere_is_reported(context):
     publisher = node_given(context, 'publisher', ['lookahead'],
                            **{'spatial.k_omega': 2.0, 'lookahead': 0.2, 'k_omga': 2.0,
                               'qos_overrides./odom.subscription.depth': 3})
-    lines = unknown_parameters([controller, publisher], {'duration'})
+    lines = unknown_parameters([controller, publisher], lambda: {'duration'})
     assert lines == ["parameter 'k_omga' is not a parameter of any node here: ignored "
                      "(did you mean 'spatial.k_omega'?)"]
     for node in (controller, publisher):
@@ -45,7 +45,7 @@ def test_only_a_name_declared_nowhere_is_reported(context):
 
 def test_rclpy_s_own_parameters_are_declared(context):
     node = node_given(context, 'node', [], use_sim_time=True)
-    assert unknown_parameters([node], frozenset()) == []
+    assert unknown_parameters([node], frozenset) == []
     node.destroy_node()
 
 

@@ -180,7 +180,7 @@ def build() -> list[Managed]:
 
 def main(argv: list[str] | None = None) -> int:
     return run('fleet', build, __doc__, SETTINGS, argv, executor='events',
-               package_parameters=package_parameter_names())
+               package_parameters=package_parameter_names)
 
 
 if __name__ == '__main__':

@@ -204,7 +204,7 @@ class FleetSimulator(ManagedNode):
 
 def main(argv: list[str] | None = None) -> int:
     return run('fleet_simulator', FleetSimulator, __doc__, SETTINGS, argv, executor='events',
-               package_parameters=package_parameter_names())
+               package_parameters=package_parameter_names)
 
 
 if __name__ == '__main__':

@@ -223,7 +223,7 @@ def main(argv: list[str] | None = None) -> int:
     # rclpy's EventsExecutor: benchmark 5 keeps 3x the messages a second the
     # SingleThreadedExecutor keeps (its wait set is rebuilt for every message).
     return run('recorder', Recorder, __doc__, SETTINGS, argv, executor='events',
-               package_parameters=package_parameter_names())
+               package_parameters=package_parameter_names)
 
 
 if __name__ == '__main__':

@@ -427,7 +427,7 @@ class ReferencePublisher(ManagedLifecycleNode):
 
 def main(argv: list[str] | None = None) -> int:
     return run('reference_publisher', ReferencePublisher, __doc__, SETTINGS, argv,
-               package_parameters=package_parameter_names())
+               package_parameters=package_parameter_names)
 
 
 if __name__ == '__main__':

@@ -137,7 +137,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise StartupError(str(error)) from None
 
     return run('replay', factory, __doc__, (), [argv[0], *argv[len(own) + 1:]],
-               package_parameters=package_parameter_names())
+               package_parameters=package_parameter_names)
 
 
 if __name__ == '__main__':

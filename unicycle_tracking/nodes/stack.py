@@ -66,7 +66,7 @@ def build() -> list[Managed]:
 def main(argv: list[str] | None = None) -> int:
     # the first finished node ends the stack: the simulator at its duration
     return run('stack', build, __doc__, SETTINGS, argv, executor='events', until_any=True,
-               package_parameters=package_parameter_names())
+               package_parameters=package_parameter_names)
 
 
 if __name__ == '__main__':

@@ -560,7 +560,7 @@ class TrackingController(ManagedLifecycleNode):
 def main(argv: list[str] | None = None) -> int:
     return run('tracking_controller', TrackingController, __doc__, SETTINGS, argv,
                executor='events',
-               package_parameters=package_parameter_names())
+               package_parameters=package_parameter_names)
 
 
 if __name__ == '__main__':

@@ -291,7 +291,7 @@ class UnicycleSimulator(ManagedNode):
 
 def main(argv: list[str] | None = None) -> int:
     return run('unicycle_simulator', UnicycleSimulator, __doc__, SETTINGS, argv,
-               package_parameters=package_parameter_names())
+               package_parameters=package_parameter_names)
 
 
 if __name__ == '__main__':

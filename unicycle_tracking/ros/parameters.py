@@ -106,7 +106,8 @@ def read(item: Setting, value: Any) -> Any:
         raise ParameterError(str(error)) from None
 
 
-def unknown_parameters(nodes: Sequence[Node], package_names: Collection[str]) -> list[str]:
+def unknown_parameters(nodes: Sequence[Node],
+                       package_names: Callable[[], Collection[str]]) -> list[str]:
     """
     Return one line for each parameter given to ``nodes`` that nobody declares.
 
@@ -118,10 +119,13 @@ def unknown_parameters(nodes: Sequence[Node], package_names: Collection[str]) ->
     that allows them, and are left alone. Each line names the closest
     declared name, if one is close.
     """
-    declared = set(package_names)
+    declared: set[str] = set()
     for node in nodes:
         declared.update(node.list_parameters([], 0).names)  # depth 0: every name
-    given = sorted({name for node in nodes for name in node._parameter_overrides})
+    given = sorted({name for node in nodes for name in node._parameter_overrides}
+                   - declared)
+    if given:  # only then: the package's names import every node module (slow)
+        declared.update(package_names())
     lines = []
     for name in given:
         if name in declared or name.startswith('qos_overrides.'):

@@ -201,16 +201,16 @@ def help_text(name: str, description: str, settings: Sequence[Setting]) -> str:
 def run(name: str, factory: Callable[[], Managed | Sequence[Managed]], description: str,
         settings: Sequence[Setting], argv: Sequence[str] | None = None,
         executor: str = 'single_threaded', until_any: bool = False,
-        package_parameters: Collection[str] = frozenset()) -> int:
+        package_parameters: Callable[[], Collection[str]] = frozenset) -> int:
     """
     Run the node(s) built by ``factory`` until a signal or all are ``finished``.
 
     Several nodes (the fleet, the stack) share one executor and one DDS
     participant; with ``until_any`` the first finished node ends the run (the
     stack's simulator at its duration, a recorder that failed). A parameter
-    given that neither these nodes nor ``package_parameters`` (the other
-    executables' names) declare is warned about, once, by the first node.
-    Return the exit code.
+    given that neither these nodes nor ``package_parameters()`` (the other
+    executables' names, asked for only then: it imports them all) declare
+    is warned about, once, by the first node. Return the exit code.
     """
     argv = list(sys.argv if argv is None else argv)
     own = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
