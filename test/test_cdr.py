@@ -6,15 +6,17 @@ import math
 
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
+import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
 from unicycle_tracking.ros.cdr import (
-    decode_odometry, encode_odometry, encode_pose_stamped, encode_twist, encode_twist_stamped,
-    encode_vector3_stamped)
+    decode_odometry, decode_twist, encode_odometry, encode_odometry_fields, encode_pose_stamped,
+    encode_twist, encode_twist_fields, encode_twist_stamped, encode_vector3_stamped,
+    OdometryFields, TwistFields)
 from unicycle_tracking.ros.conversions import (
-    BadMessage, check_odometry, command_from_cdr, odometry_fields, odometry_from_cdr,
+    BadMessage, check_odometry, command_from, odometry_fields, odometry_from,
     odometry_msg, read_odometry)
 
 CASES = [(stamp, frame, child) for stamp in (0, 1, 999_999_999, 1_234_567_890_123)
@@ -28,6 +30,36 @@ def test_encoded_bytes_are_the_message_rclpy_would_send(stamp, frame, child):
     # rclpy leaves its padding bytes uninitialised, so compare what the bytes mean
     assert deserialize_message(encode_odometry(stamp, frame, child, pose, twist), Odometry) == \
         odometry_msg(stamp, frame, child, pose, twist)
+
+
+@pytest.mark.parametrize('stamp, frame, child', CASES)
+def test_the_fields_handed_over_in_process_are_what_decoding_the_bytes_reads(stamp, frame, child):
+    # numpy scalars, as a model or a reference may give them: the same values, Python floats
+    pose = Pose(np.float64(1.5), -2.25, np.float64(-3.1))
+    twist = UnicycleInput(np.float64(0.3), -1.2)
+    fields = OdometryFields.from_planar(stamp, frame, child, pose, twist)
+    decoded = decode_odometry(encode_odometry_fields(fields))
+    assert decoded == fields
+    assert [type(value) for value in decoded] == [type(value) for value in fields]
+    assert [type(q) for q in fields.orientation] == [float] * 4
+    assert encode_odometry_fields(fields) == encode_odometry(stamp, frame, child, pose, twist)
+    assert odometry_from(fields) is fields  # in process: nothing to decode
+    command = TwistFields.of(UnicycleInput(np.float64(-0.4), 0.25), stamp)
+    for stamped in (command, TwistFields.of(command.command, None)):
+        data = encode_twist_fields(stamped, frame)
+        assert decode_twist(data, stamped.stamp_ns is not None) == stamped
+        assert command_from(stamped, stamped.stamp_ns is not None) == command_from(
+            data, stamped.stamp_ns is not None) == stamped
+        assert type(stamped.command.omega) is float
+
+
+def test_non_finite_fields_handed_over_in_process_are_refused_as_bytes_are():
+    with pytest.raises(BadMessage, match='non-finite'):
+        command_from(TwistFields.of(UnicycleInput(math.nan, 0.0), None), stamped=False)
+    fields = OdometryFields.from_planar(5, 'odom', 'base_link', Pose(math.inf, 0.0, 0.0),
+                                        UnicycleInput(0.0, 0.0))
+    with pytest.raises(BadMessage, match='non-finite'):
+        check_odometry(odometry_from(fields), 'odom', 'base_link')
 
 
 @pytest.mark.parametrize('stamp, frame, child', CASES)
@@ -58,7 +90,7 @@ def test_implausible_values_are_still_refused_by_the_same_checks():
                                   serialize_message(Odometry())[:40]])
 def test_malformed_bytes_are_one_line(data):
     with pytest.raises(BadMessage) as raised:
-        odometry_from_cdr(data)
+        odometry_from(data)
     assert '\n' not in str(raised.value)
 
 
@@ -99,10 +131,10 @@ def test_the_controllers_other_messages_are_what_rclpy_would_send(stamp, frame):
 @pytest.mark.parametrize('stamp, frame', FRAMES)
 def test_commands_taken_raw_read_as_the_message(stamp, frame):
     plain = _twist(UnicycleInput(-0.4, 0.25))
-    assert command_from_cdr(serialize_message(plain), stamped=False) == ((-0.4, 0.25), None)
+    assert command_from(serialize_message(plain), stamped=False) == ((-0.4, 0.25), None)
     stamped = _header(TwistStamped(), stamp, frame)
     stamped.twist = plain
-    assert command_from_cdr(serialize_message(stamped), stamped=True) == ((-0.4, 0.25), stamp)
+    assert command_from(serialize_message(stamped), stamped=True) == ((-0.4, 0.25), stamp)
 
 
 @pytest.mark.parametrize('data, stamped', [
@@ -110,10 +142,10 @@ def test_commands_taken_raw_read_as_the_message(stamp, frame):
     (serialize_message(TwistStamped())[:20], True)])
 def test_malformed_commands_are_one_line(data, stamped):
     with pytest.raises(BadMessage) as raised:
-        command_from_cdr(data, stamped)
+        command_from(data, stamped)
     assert '\n' not in str(raised.value)
 
 
 def test_a_non_finite_command_taken_raw_is_refused():
     with pytest.raises(BadMessage, match='non-finite'):
-        command_from_cdr(encode_twist(UnicycleInput(math.nan, 0.0)), stamped=False)
+        command_from(encode_twist(UnicycleInput(math.nan, 0.0)), stamped=False)

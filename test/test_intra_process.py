@@ -4,7 +4,8 @@
 In-process delivery's decisions, with stand-ins for rclpy's endpoints (no DDS).
 
 A publication goes to the local callbacks only while the publisher's
-matched count is exactly its local subscriptions; anyone else matched sends
+matched count is exactly its local subscriptions, as its fields (strings
+here), encoded (to bytes here) only for DDS; anyone else matched sends
 it to DDS, for good; a subscription of another type or an incompatible QoS
 is not local; what another thread publishes reaches the callbacks subscribed
 when it is delivered, at most the newest of each history's depth.
@@ -57,19 +58,20 @@ def subscribed(local, received, **endpoint):
     return subscription
 
 
-def test_without_a_registry_the_publisher_is_rclpys_own():
+def test_without_a_registry_every_message_is_encoded_for_dds():
     publisher = Endpoint()
-    assert in_process(None, publisher) is publisher
+    in_process(None, publisher, str.encode).publish('command')
+    assert publisher.sent == [b'command']
 
 
-def test_the_only_matched_subscription_being_local_gets_the_bytes_without_dds():
+def test_the_only_matched_subscription_being_local_gets_the_fields_without_dds():
     local, received = LocalTopics(), []
     subscribed(local, received)
     publisher = Endpoint()
     publisher.matched = 1
-    out = in_process(local, publisher)
-    out.publish(b'command')
-    assert received == [b'command']
+    out = in_process(local, publisher, str.encode)
+    out.publish('command')
+    assert received == ['command']
     assert publisher.sent == []
 
 
@@ -79,8 +81,8 @@ def test_every_local_subscription_gets_it_and_nobody_is_called_twice():
     subscribed(local, second)
     publisher = Endpoint()
     publisher.matched = 2
-    in_process(local, publisher).publish(b'x')
-    assert (first, second, publisher.sent) == ([b'x'], [b'x'], [])
+    in_process(local, publisher, str.encode).publish('x')
+    assert (first, second, publisher.sent) == (['x'], ['x'], [])
 
 
 def test_someone_else_matched_sends_it_on_dds_for_good():
@@ -88,10 +90,10 @@ def test_someone_else_matched_sends_it_on_dds_for_good():
     subscribed(local, received)
     publisher = Endpoint()
     publisher.matched = 2  # ours and a recorder's
-    out = in_process(local, publisher)
-    out.publish(b'1')
+    out = in_process(local, publisher, str.encode)
+    out.publish('1')
     publisher.matched = 1  # the recorder left: older messages may still be queued in DDS
-    out.publish(b'2')
+    out.publish('2')
     assert publisher.sent == [b'1', b'2']
     assert received == []  # the local subscription takes them from DDS like everyone's
 
@@ -99,14 +101,14 @@ def test_someone_else_matched_sends_it_on_dds_for_good():
 def test_nothing_local_or_a_local_subscription_not_yet_matched_goes_to_dds():
     local, received = LocalTopics(), []
     publisher = Endpoint()
-    out = in_process(local, publisher)
-    out.publish(b'nobody')
+    out = in_process(local, publisher, str.encode)
+    out.publish('nobody')
     subscribed(local, received)
-    out.publish(b'not matched')  # cannot happen in one participant; DDS decides then
+    out.publish('not matched')  # cannot happen in one participant; DDS decides then
     publisher.matched = 1
-    out.publish(b'matched')
+    out.publish('matched')
     assert publisher.sent == [b'nobody', b'not matched']
-    assert received == [b'matched']
+    assert received == ['matched']
 
 
 def test_another_type_another_topic_or_an_incompatible_qos_is_not_local():
@@ -116,7 +118,7 @@ def test_another_type_another_topic_or_an_incompatible_qos_is_not_local():
     publisher = Endpoint(qos=BEST_EFFORT)
     subscribed(local, received)  # reliable: a best-effort writer cannot match it
     publisher.matched = 1  # whoever that is, it is none of ours
-    in_process(local, publisher).publish(b'x')
+    in_process(local, publisher, str.encode).publish('x')
     assert received == []
     assert publisher.sent == [b'x']
 
@@ -126,8 +128,8 @@ def test_a_best_effort_subscription_takes_a_reliable_publishers_messages():
     subscribed(local, received, qos=BEST_EFFORT)  # the controllers' odometry QoS
     publisher = Endpoint()
     publisher.matched = 1
-    in_process(local, publisher).publish(b'odometry')
-    assert received == [b'odometry']
+    in_process(local, publisher, str.encode).publish('odometry')
+    assert received == ['odometry']
 
 
 def test_a_forgotten_subscription_gets_nothing_more():
@@ -135,12 +137,12 @@ def test_a_forgotten_subscription_gets_nothing_more():
     subscription = subscribed(local, received)
     publisher = Endpoint()
     publisher.matched = 1
-    out = in_process(local, publisher)
-    out.publish(b'1')
+    out = in_process(local, publisher, str.encode)
+    out.publish('1')
     local.forget(subscription)
     publisher.matched = 0  # destroyed
-    out.publish(b'2')
-    assert received == [b'1']
+    out.publish('2')
+    assert received == ['1']
     assert publisher.sent == [b'2']
 
 
@@ -149,16 +151,17 @@ def test_another_threads_messages_reach_the_executors_thread_in_one_task_in_orde
     subscribed(local, received)
     publisher = Endpoint()
     publisher.matched = 1
-    out, executor, delivery = in_process(local, publisher), Executor(), CrossThreadDelivery()
-    delivery.publish(out, b'1')
-    delivery.publish(out, b'2')
+    out = in_process(local, publisher, str.encode)
+    executor, delivery = Executor(), CrossThreadDelivery()
+    delivery.publish(out, '1')
+    delivery.publish(out, '2')
     assert received == []  # nothing runs in the publishing thread
     delivery.post(executor)
     assert len(executor.tasks) == 1
     executor.run()
     delivery.post(executor)  # nothing kept: nothing posted
     assert executor.tasks == []
-    assert received == [b'1', b'2']
+    assert received == ['1', '2']
     assert publisher.sent == []
 
 
@@ -168,18 +171,19 @@ def test_an_executor_behind_gets_one_task_with_the_newest_messages_its_histories
     subscribed(local, deep, qos=QoSProfile(depth=50))
     publisher = Endpoint(qos=QoSProfile(depth=3))
     publisher.matched = 2
-    out, executor, delivery = in_process(local, publisher), Executor(), CrossThreadDelivery()
+    out = in_process(local, publisher, str.encode)
+    executor, delivery = Executor(), CrossThreadDelivery()
     for tick in range(1, 8):  # the executor's thread is busy for seven ticks
-        delivery.publish(out, b'%d' % tick)
+        delivery.publish(out, '%d' % tick)
         delivery.post(executor)
     assert len(executor.tasks) == 1  # no queue of tasks growing while it is behind
     executor.run()
-    assert shallow == [b'6', b'7']  # a reader's history: its newest two
-    assert deep == [b'5', b'6', b'7']  # the writer's history: its newest three
-    delivery.publish(out, b'8')
+    assert shallow == ['6', '7']  # a reader's history: its newest two
+    assert deep == ['5', '6', '7']  # the writer's history: its newest three
+    delivery.publish(out, '8')
     delivery.post(executor)
     executor.run()
-    assert (shallow[-1], deep[-1]) == (b'8', b'8')
+    assert (shallow[-1], deep[-1]) == ('8', '8')
 
 
 def test_a_job_after_the_delivery_runs_at_once_unless_a_delivery_waits():
@@ -187,10 +191,11 @@ def test_a_job_after_the_delivery_runs_at_once_unless_a_delivery_waits():
     subscribed(local, received)
     publisher = Endpoint()
     publisher.matched = 1
-    out, executor, delivery = in_process(local, publisher), Executor(), CrossThreadDelivery()
+    out = in_process(local, publisher, str.encode)
+    executor, delivery = Executor(), CrossThreadDelivery()
     delivery.after(executor, lambda: jobs.append(len(received)))
     assert (jobs, executor.tasks) == ([0], [])  # nothing waits: now
-    delivery.publish(out, b'odometry')
+    delivery.publish(out, 'odometry')
     delivery.post(executor)
     delivery.after(executor, lambda: jobs.append(len(received)))
     assert jobs == [0]
@@ -204,8 +209,8 @@ def test_another_thread_publishes_on_dds_at_once_what_is_not_in_process():
     shared, plain = Endpoint(), Endpoint(topic='/robot0/odom')
     shared.matched = 2
     executor, delivery = Executor(), CrossThreadDelivery()
-    delivery.publish(in_process(local, shared), b'shared')
-    delivery.publish(in_process(None, plain), b'plain')
+    delivery.publish(in_process(local, shared, str.encode), 'shared')
+    delivery.publish(in_process(None, plain, str.encode), 'plain')
     delivery.post(executor)
     assert (shared.sent, plain.sent, executor.tasks) == ([b'shared'], [b'plain'], [])
 
@@ -216,7 +221,7 @@ def test_a_subscription_forgotten_before_its_messages_are_delivered_gets_nothing
     publisher = Endpoint()
     publisher.matched = 1
     executor, delivery = Executor(), CrossThreadDelivery()
-    delivery.publish(in_process(local, publisher), b'late')
+    delivery.publish(in_process(local, publisher, str.encode), 'late')
     delivery.post(executor)
     local.forget(subscription)  # the controller was cleaned up meanwhile
     executor.run()

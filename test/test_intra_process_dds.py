@@ -12,13 +12,15 @@ else listens; DDS for everyone, the local subscription included, from the
 moment another participant's subscription is matched.
 """
 
+import functools
+
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 import pytest
 from ros_harness import Probe
 
 from unicycle_tracking.core.se2 import UnicycleInput
-from unicycle_tracking.ros.cdr import encode_twist
+from unicycle_tracking.ros.cdr import encode_twist_fields, TwistFields
 from unicycle_tracking.ros.intra_process import in_process, LocalTopics
 from unicycle_tracking.ros.messages import ODOMETRY_QOS
 
@@ -51,10 +53,12 @@ def test_commands_go_in_process_until_another_participant_subscribes():
         subscription = fleet.node.create_subscription(Twist, '/robot0/cmd_vel', take, 10,
                                                       raw=True)
         local.subscribe(subscription, handed.append)
-        commands = in_process(local, fleet.node.create_publisher(Twist, '/robot0/cmd_vel', 10))
-        data = [encode_twist(UnicycleInput(0.1 * i, 0.5)) for i in range(4)]
+        encode = functools.partial(encode_twist_fields, frame_id='')
+        commands = in_process(local, fleet.node.create_publisher(Twist, '/robot0/cmd_vel', 10),
+                              encode)
+        data = [TwistFields(UnicycleInput(0.1 * i, 0.5), None) for i in range(4)]
         commands.publish(data[0])
-        assert handed == [data[0]]  # at once, in this thread
+        assert handed == [data[0]]  # at once, in this thread, its fields
         heard = outsider.record(Twist, '/robot0/cmd_vel')
         outsider.wait_for(lambda: commands.publisher.get_subscription_count() == 2, 20,
                           "the outsider's subscription matched")
@@ -63,5 +67,5 @@ def test_commands_go_in_process_until_another_participant_subscribes():
         outsider.wait_for(lambda: len(heard) == 3 and len(through_dds) == 3, 20,
                           'the three later commands, on DDS')
         assert handed == [data[0]]
-        assert through_dds == data[1:]
+        assert through_dds == [encode(item) for item in data[1:]]
         assert [(m.angular.z, m.linear.x) for m in heard] == [(0.1 * i, 0.5) for i in (1, 2, 3)]

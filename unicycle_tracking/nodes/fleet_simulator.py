@@ -55,8 +55,8 @@ from unicycle_tracking.core.settings import setting, settings_of
 from unicycle_tracking.core.sim_clock import PhasedClock
 from unicycle_tracking.core.unicycle_model import UnicycleModel
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
-from unicycle_tracking.ros.cdr import encode_odometry
-from unicycle_tracking.ros.conversions import BadMessage, command_from_cdr, report_dropped
+from unicycle_tracking.ros.cdr import encode_odometry_fields, OdometryFields, TwistFields
+from unicycle_tracking.ros.conversions import BadMessage, command_from, report_dropped
 from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
 from unicycle_tracking.ros.intra_process import CrossThreadDelivery, in_process, LocalTopics
 from unicycle_tracking.ros.parameters import declare
@@ -129,9 +129,9 @@ class FleetSimulator(ManagedNode):
         self.tally = FleetTally(len(namespaces))
         self.delivery = CrossThreadDelivery()  # to this process's controllers, in their thread
         self.odom_publishers = [in_process(local, self.create_publisher(
-            Odometry, f'/{ns}/odom', 10)) for ns in namespaces]
+            Odometry, f'/{ns}/odom', 10), encode_odometry_fields) for ns in namespaces]
         for i, ns in enumerate(namespaces):
-            def on_command(data: bytes, i: int = i) -> None:
+            def on_command(data: bytes | TwistFields, i: int = i) -> None:
                 self.on_command(i, data)
             subscription = self.create_subscription(
                 TwistStamped if self.stamped else Twist, f'/{ns}/cmd_vel', on_command, 10,
@@ -169,10 +169,10 @@ class FleetSimulator(ManagedNode):
         if self.thread.is_alive():
             self.thread.join()
 
-    def on_command(self, robot: int, data: bytes) -> None:
-        """Hold a robot's new command (taken raw) and count what it answers."""
+    def on_command(self, robot: int, data: bytes | TwistFields) -> None:
+        """Hold a robot's new command (taken raw, or in process) and count what it answers."""
         try:
-            command, stamp = command_from_cdr(data, self.stamped)
+            command, stamp = command_from(data, self.stamped)
         except BadMessage as error:
             report_dropped(self, 'cmd_vel', error)
             return
@@ -189,7 +189,7 @@ class FleetSimulator(ManagedNode):
         for model, tally, publisher in zip(self.models[robots], self.tally.robots[robots],
                                            self.odom_publishers[robots]):
             model.step(now - dt, dt)
-            self.delivery.publish(publisher, encode_odometry(
+            self.delivery.publish(publisher, OdometryFields.from_planar(
                 stamp, 'odom', 'base_link', model.pose, model.applied))
             tally.odometry(stamp, time.monotonic())
         self.delivery.post(self.executor)

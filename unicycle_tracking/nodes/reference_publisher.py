@@ -76,7 +76,7 @@ from unicycle_tracking.core.settings import setting, settings_of
 from unicycle_tracking.core.time_scaling import TimeScaling
 from unicycle_tracking.core.timed_poses import load_timed_poses
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
-from unicycle_tracking.ros.cdr import encode_odometry
+from unicycle_tracking.ros.cdr import encode_odometry_fields, OdometryFields
 from unicycle_tracking.ros.conversions import (
     BadMessage, pose_stamped_msg, read_odometry, read_path, report_dropped, to_nanoseconds,
     to_stamp)
@@ -225,7 +225,7 @@ class ReferencePublisher(ManagedLifecycleNode):
         sim_time = bool(self.get_parameter('use_sim_time').value)
         depth = per_step_depth(sim_time)
         self.publisher = self.create_publisher(Odometry, 'reference', max(depth, 2 * burst))
-        self.samples = in_process(self.local, self.publisher)
+        self.samples = in_process(self.local, self.publisher, encode_odometry_fields)
         self.subscribers = SubscriberWait(self.publisher, p.wait_for_subscribers)
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                              reliability=ReliabilityPolicy.RELIABLE)
@@ -392,9 +392,8 @@ class ReferencePublisher(ManagedLifecycleNode):
         self.last_publication = time.monotonic()
         tau, rate = self.scaling.at(self.grid.time_of(stamp_ns))
         pose, u = self.reference.pose(tau), self.reference.control_input(tau)
-        self.samples.publish(encode_odometry(  # CDR bytes: 6x cheaper than a message
-            stamp_ns, self.config.frame_id, self.config.child_frame_id,
-            Pose(float(pose.x), float(pose.y), float(pose.theta)),
+        self.samples.publish(OdometryFields.from_planar(  # no message object: 6x cheaper
+            stamp_ns, self.config.frame_id, self.config.child_frame_id, pose,
             UnicycleInput(rate * float(u.omega), rate * float(u.v))))
 
     def resend_if_quiet(self) -> None:

@@ -66,6 +66,7 @@ from __future__ import annotations
 
 import concurrent.futures
 from dataclasses import dataclass, field
+import functools
 import math
 import sys
 import time
@@ -94,9 +95,9 @@ from unicycle_tracking.core.settings import from_values, setting, settings_of
 from unicycle_tracking.core.tracking import Status, TrackingLoop, TrackingOutput
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.cdr import (
-    encode_pose_stamped, encode_twist, encode_twist_stamped, encode_vector3_stamped)
+    encode_pose_stamped, encode_twist_fields, encode_vector3_stamped, OdometryFields, TwistFields)
 from unicycle_tracking.ros.conversions import (
-    BadMessage, check_odometry, check_reference, odometry_from_cdr, read_timed_lap,
+    BadMessage, check_odometry, check_reference, odometry_from, read_timed_lap,
     report_dropped)
 from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
 from unicycle_tracking.ros.graph import SubscriberWait
@@ -305,7 +306,8 @@ class TrackingController(ManagedLifecycleNode):
         command_type = TwistStamped if config.stamped_cmd_vel else Twist
         depth = per_step_depth(self.sim_time())
         self.cmd_publisher = self.create_publisher(command_type, 'cmd_vel', depth)
-        self.commands = in_process(self.local, self.cmd_publisher)
+        self.commands = in_process(self.local, self.cmd_publisher, functools.partial(
+            encode_twist_fields, frame_id=config.base_frame_id))
         self.subscribers = SubscriberWait(self.cmd_publisher,
                                           config.wait_for_cmd_vel_subscribers)
         self.hold = AnswerHold()
@@ -430,19 +432,19 @@ class TrackingController(ManagedLifecycleNode):
         self.get_logger().warn(f'error origin auto: {reason}; keeping follow')
 
     # --- input ------------------------------------------------------------
-    def on_reference(self, data: bytes) -> None:
-        """Hand a reference sample (taken raw, decoded by ros.cdr) to the gate."""
+    def on_reference(self, data: bytes | OdometryFields) -> None:
+        """Hand a reference sample (raw, decoded by ros.cdr; or its fields) to the gate."""
         try:
-            sample = check_reference(odometry_from_cdr(data), self.config.odom_frame_id)
+            sample = check_reference(odometry_from(data), self.config.odom_frame_id)
         except BadMessage as error:
             report_dropped(self, 'reference', error)
             return
         self.perform(self.gate.on_reference(sample, time.monotonic()))
 
-    def on_odometry(self, data: bytes) -> None:
-        """Hand an odometry message (taken raw, decoded by ros.cdr) to the gate."""
+    def on_odometry(self, data: bytes | OdometryFields) -> None:
+        """Hand an odometry message (raw, decoded by ros.cdr; or its fields) to the gate."""
         try:
-            fields = odometry_from_cdr(data)
+            fields = odometry_from(data)
             t, pose, _ = check_odometry(fields, self.config.odom_frame_id,
                                         self.config.base_frame_id)
         except BadMessage as error:
@@ -493,12 +495,9 @@ class TrackingController(ManagedLifecycleNode):
             self.publish_errors(event.output, event.stamp_ns)
 
     def publish_command(self, event: Publish) -> None:
-        """Publish a (finite) command on cmd_vel (as CDR bytes: no message objects)."""
-        if self.config.stamped_cmd_vel:
-            self.commands.publish(encode_twist_stamped(event.command, event.stamp_ns,
-                                                       self.config.base_frame_id))
-        else:
-            self.commands.publish(encode_twist(event.command))
+        """Publish a (finite) command on cmd_vel (its fields; CDR bytes for DDS, no message)."""
+        self.commands.publish(TwistFields.of(
+            event.command, event.stamp_ns if self.config.stamped_cmd_vel else None))
 
     def publish_errors(self, output: TrackingOutput, stamp_ns: int) -> None:
         """

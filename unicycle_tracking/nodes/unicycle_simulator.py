@@ -72,7 +72,7 @@ from unicycle_tracking.core.unicycle_model import Impairments, UnicycleModel
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.cdr import encode_odometry
 from unicycle_tracking.ros.conversions import (
-    BadMessage, command_from_cdr, report_dropped, to_stamp)
+    BadMessage, command_from, report_dropped, to_stamp)
 from unicycle_tracking.ros.graph import SubscriberWait, SubscriberWaitConfig
 from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
 from unicycle_tracking.ros.parameters import declare, ParameterError
@@ -254,7 +254,7 @@ class UnicycleSimulator(ManagedNode):
     def on_command(self, data: bytes) -> None:
         """Hold a new command (taken raw); in lockstep, step once it answers the instant."""
         try:
-            command, stamp = command_from_cdr(data, self.config.stamped_cmd_vel)
+            command, stamp = command_from(data, self.config.stamped_cmd_vel)
         except BadMessage as error:
             report_dropped(self, 'cmd_vel', error)
             return

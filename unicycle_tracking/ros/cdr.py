@@ -25,7 +25,14 @@ The controller's other per-step messages are written the same way:
 geometry_msgs/Twist (six
 doubles), TwistStamped, PoseStamped and Vector3Stamped (a header, then
 8-aligned doubles); Twist and TwistStamped are also read back
-(:func:`decode_twist`), for the simulators' raw ``cmd_vel``.
+(:func:`decode_twist`, a :class:`TwistFields`), for the simulators' raw
+``cmd_vel``.
+
+Inside one process the fields themselves are handed from publisher to
+subscriber (:mod:`unicycle_tracking.ros.intra_process`):
+:meth:`OdometryFields.from_planar` and :meth:`TwistFields.of` build what
+decoding the bytes would read, the same values as Python floats (tested),
+so a subscriber cannot tell which way a message came.
 """
 
 from __future__ import annotations
@@ -44,6 +51,47 @@ _POSE = struct.Struct('<7d')
 _TWIST = struct.Struct('<6d')
 _VECTOR3 = struct.Struct('<3d')
 _COVARIANCE = bytes(36 * 8)
+
+
+class OdometryFields(NamedTuple):
+    """What the nodes read of a nav_msgs/Odometry: stamp, frames, planar pose, body twist."""
+
+    stamp_ns: int
+    frame_id: str
+    child_frame_id: str
+    x: float
+    y: float
+    orientation: tuple[float, float, float, float]  # quaternion (x, y, z, w)
+    v: float  # twist.linear.x
+    omega: float  # twist.angular.z
+
+    @classmethod
+    def from_planar(cls, stamp_ns: int, frame_id: str, child_frame_id: str, pose: Pose,
+                    control_input: UnicycleInput) -> OdometryFields:
+        """
+        Return the fields of a planar pose and body input, as decoding their CDR bytes reads them.
+
+        Python floats and the quaternion of the yaw, exactly what
+        :func:`decode_odometry` returns for :func:`encode_odometry`'s bytes (tested):
+        what a process's own subscriptions are handed instead of those bytes.
+        """
+        qx, qy, qz, qw = se2.quaternion_from_yaw(pose.theta)
+        return cls(int(stamp_ns), frame_id, child_frame_id, float(pose.x), float(pose.y),
+                   (float(qx), float(qy), float(qz), float(qw)), float(control_input.v),
+                   float(control_input.omega))
+
+
+class TwistFields(NamedTuple):
+    """What the nodes read of a Twist or TwistStamped: (Omega, v) and the stamp (None: a Twist)."""
+
+    command: UnicycleInput
+    stamp_ns: int | None
+
+    @classmethod
+    def of(cls, command: UnicycleInput, stamp_ns: int | None) -> TwistFields:
+        """Return a command's fields as decoding its CDR bytes reads them (Python floats)."""
+        return cls(UnicycleInput(float(command.omega), float(command.v)),
+                   None if stamp_ns is None else int(stamp_ns))
 
 
 def _string(text: str, offset: int) -> tuple[bytes, int]:
@@ -84,8 +132,15 @@ def _twist(command: UnicycleInput) -> bytes:
 def encode_odometry(stamp_ns: int, frame_id: str, child_frame_id: str, pose: Pose,
                     control_input: UnicycleInput) -> bytes:
     """Return the CDR bytes of the Odometry :func:`conversions.odometry_msg` would build."""
-    return b''.join([*_stamped(stamp_ns, frame_id, child_frame_id), _pose(pose), _COVARIANCE,
-                     _twist(control_input), _COVARIANCE])
+    return encode_odometry_fields(OdometryFields.from_planar(stamp_ns, frame_id, child_frame_id,
+                                                             pose, control_input))
+
+
+def encode_odometry_fields(fields: OdometryFields) -> bytes:
+    """Return the CDR bytes of an Odometry with these fields (z, roll, pitch and the rest 0)."""
+    return b''.join([*_stamped(fields.stamp_ns, fields.frame_id, fields.child_frame_id),
+                     _POSE.pack(fields.x, fields.y, 0.0, *fields.orientation), _COVARIANCE,
+                     _TWIST.pack(fields.v, 0.0, 0.0, 0.0, 0.0, fields.omega), _COVARIANCE])
 
 
 def encode_twist(command: UnicycleInput) -> bytes:
@@ -96,6 +151,13 @@ def encode_twist(command: UnicycleInput) -> bytes:
 def encode_twist_stamped(command: UnicycleInput, stamp_ns: int, frame_id: str) -> bytes:
     """Return the CDR bytes of a geometry_msgs/TwistStamped (the twist as in Twist)."""
     return b''.join([*_stamped(stamp_ns, frame_id), _twist(command)])
+
+
+def encode_twist_fields(fields: TwistFields, frame_id: str) -> bytes:
+    """Return a TwistStamped in ``frame_id`` for stamped fields, else a Twist."""
+    if fields.stamp_ns is None:
+        return encode_twist(fields.command)
+    return encode_twist_stamped(fields.command, fields.stamp_ns, frame_id)
 
 
 def encode_pose_stamped(pose: Pose, stamp_ns: int, frame_id: str) -> bytes:
@@ -109,12 +171,13 @@ def encode_vector3_stamped(vector: tuple[float, float, float], stamp_ns: int,
     return b''.join([*_stamped(stamp_ns, frame_id), _VECTOR3.pack(*map(float, vector))])
 
 
-def decode_twist(data: bytes, stamped: bool) -> tuple[int | None, float, float]:
+def decode_twist(data: bytes, stamped: bool) -> TwistFields:
     """
-    Return a Twist's (or TwistStamped's) stamp in ns (None: unstamped), v and Omega.
+    Return a Twist's (or TwistStamped's) fields: (Omega, v) and the stamp in ns.
 
-    v is linear.x and Omega angular.z. ValueError (one line) on bytes that
-    are not a little-endian CDR message of that type.
+    v is linear.x and Omega angular.z; the stamp is None unless ``stamped``.
+    ValueError (one line) on bytes that are not a little-endian CDR message
+    of that type.
     """
     if len(data) < 4 or data[:4] != HEADER:
         raise ValueError('not a little-endian CDR message')
@@ -129,20 +192,7 @@ def decode_twist(data: bytes, stamped: bool) -> tuple[int | None, float, float]:
         v, _, _, _, _, omega = _TWIST.unpack_from(data, 4 + offset)
     except struct.error as error:
         raise ValueError(f'truncated or malformed Twist: {error}') from None
-    return stamp_ns, v, omega
-
-
-class OdometryFields(NamedTuple):
-    """What the nodes read of a nav_msgs/Odometry: stamp, frames, planar pose, body twist."""
-
-    stamp_ns: int
-    frame_id: str
-    child_frame_id: str
-    x: float
-    y: float
-    orientation: tuple[float, float, float, float]  # quaternion (x, y, z, w)
-    v: float  # twist.linear.x
-    omega: float  # twist.angular.z
+    return TwistFields(UnicycleInput(omega, v), stamp_ns)
 
 
 def decode_odometry(data: bytes) -> OdometryFields:

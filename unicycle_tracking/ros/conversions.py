@@ -22,7 +22,8 @@ from unicycle_tracking.core import plausibility, se2
 from unicycle_tracking.core.path_timing import Waypoints
 from unicycle_tracking.core.reference_buffer import ReferenceSample
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
-from unicycle_tracking.ros.cdr import decode_odometry, decode_twist, OdometryFields
+from unicycle_tracking.ros.cdr import (
+    decode_odometry, decode_twist, OdometryFields, TwistFields)
 
 
 DROPPED_THROTTLE = 2.0  # s between repeats of the same complaint about a dropped message
@@ -100,8 +101,16 @@ def odometry_fields(msg: Odometry) -> OdometryFields:
                           twist.linear.x, twist.angular.z)
 
 
-def odometry_from_cdr(data: bytes) -> OdometryFields:
-    """Return what the nodes read of a raw-taken Odometry (:mod:`ros.cdr`); BadMessage."""
+def odometry_from(data: bytes | OdometryFields) -> OdometryFields:
+    """
+    Return what the nodes read of an Odometry taken raw or handed over in process; BadMessage.
+
+    ``data`` is its CDR bytes, as DDS delivers a raw subscription's
+    messages (:mod:`ros.cdr`), or already its fields, as a publisher in the
+    same process hands them over (:mod:`ros.intra_process`).
+    """
+    if isinstance(data, OdometryFields):
+        return data
     try:
         return decode_odometry(data)
     except ValueError as error:
@@ -157,18 +166,20 @@ def _finite_command(v: float, omega: float) -> UnicycleInput:
     return UnicycleInput(omega, v)
 
 
-def command_from_cdr(data: bytes, stamped: bool) -> tuple[UnicycleInput, int | None]:
+def command_from(data: bytes | TwistFields, stamped: bool) -> TwistFields:
     """
-    Return (Omega, v) and the stamp in ns of a raw-taken Twist or TwistStamped.
+    Return (Omega, v) and the stamp in ns of a Twist or TwistStamped taken raw or in process.
 
-    The stamp is None for a plain Twist; BadMessage on malformed bytes or
-    NaN/Inf (:mod:`ros.cdr`).
+    ``data`` is its CDR bytes or its fields (:func:`odometry_from`); the
+    stamp is None for a plain Twist. BadMessage on malformed bytes or NaN/Inf
+    (:mod:`ros.cdr`).
     """
-    try:
-        stamp_ns, v, omega = decode_twist(data, stamped)
-    except ValueError as error:
-        raise BadMessage(str(error)) from None
-    return _finite_command(v, omega), stamp_ns
+    if not isinstance(data, TwistFields):
+        try:
+            data = decode_twist(data, stamped)
+        except ValueError as error:
+            raise BadMessage(str(error)) from None
+    return TwistFields(_finite_command(data.command.v, data.command.omega), data.stamp_ns)
 
 
 def pose_stamped_msg(pose: Pose, stamp_ns: int, frame_id: str) -> PoseStamped:

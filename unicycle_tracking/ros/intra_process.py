@@ -1,7 +1,7 @@
 # Copyright 2026 The unicycle_tracking authors
 # Licensed under the Apache License, Version 2.0 (see LICENSE)
 """
-In-process delivery: a process's own publisher hands its CDR bytes to its own subscriptions.
+In-process delivery: a process's own publisher hands a message's fields to its own subscriptions.
 
 rclpy has no intra-process path (rclcpp has one): a message published and
 taken inside one process still goes through Fast DDS -- the writer's
@@ -10,8 +10,17 @@ the take -- and in a fleet the reference sample and the command that every
 robot-step sends inside the process were about half of its CPU (NOTES,
 round 6). A :class:`LocalTopics` joins the raw publishers and raw
 subscriptions that one process creates on one topic: a publication calls the
-local subscriptions' callbacks with the same bytes DDS would have delivered,
-in the publisher's thread, and skips DDS, while nobody else is matched.
+local subscriptions' callbacks in the publisher's thread and skips DDS, while
+nobody else is matched.
+
+What a local callback is handed is the message's fields
+(:class:`~unicycle_tracking.ros.cdr.OdometryFields`,
+:class:`~unicycle_tracking.ros.cdr.TwistFields`): what decoding the CDR
+bytes DDS would have delivered reads, without writing and reading them
+(about a fifth of a fleet's work per robot-step, round 10). Each raw
+callback therefore takes either, its CDR bytes from DDS or its fields in
+process (``conversions.odometry_from``, ``conversions.command_from``); a
+publisher encodes the fields only for DDS.
 
 When is nobody else matched? When the publisher's matched-subscription
 count equals the number of its local subscriptions that can match it (same
@@ -42,14 +51,16 @@ from __future__ import annotations
 from collections import deque
 from itertools import islice
 import threading
-from typing import Callable, NamedTuple
+from typing import Any, Callable, NamedTuple
 
 from rclpy.executors import Executor
 from rclpy.publisher import Publisher
 from rclpy.qos import HistoryPolicy, qos_check_compatible, QoSCompatibility, QoSProfile
 from rclpy.subscription import Subscription
 
-RawCallback = Callable[[bytes], None]
+Message = Any  # a message's fields (:mod:`ros.cdr`), handed over in process
+RawCallback = Callable[[Any], None]  # takes a message's CDR bytes (DDS) or its fields
+Encoder = Callable[[Any], bytes]  # a message's fields to its CDR bytes
 
 
 def history_depth(qos: QoSProfile) -> int | None:
@@ -99,12 +110,24 @@ class LocalTopics:
                 != QoSCompatibility.ERROR]
 
 
-class LocalPublisher:
-    """A raw publisher that hands its bytes over in process while nobody else is matched."""
+class EncodingPublisher:
+    """A raw publisher given a message's fields: it publishes their CDR bytes on DDS."""
 
-    def __init__(self, topics: LocalTopics, publisher: Publisher) -> None:
-        self.topics = topics
+    def __init__(self, publisher: Publisher, encode: Encoder) -> None:
         self.publisher = publisher
+        self.encode = encode
+
+    def publish(self, message: Message) -> None:
+        """Publish ``message`` (its fields) on DDS."""
+        self.publisher.publish(self.encode(message))
+
+
+class LocalPublisher(EncodingPublisher):
+    """A raw publisher that hands its messages over in process while nobody else is matched."""
+
+    def __init__(self, topics: LocalTopics, publisher: Publisher, encode: Encoder) -> None:
+        super().__init__(publisher, encode)
+        self.topics = topics
         self.shared = False  # someone outside the process has been matched: DDS for good
         self.depth = history_depth(publisher.qos_profile)
         self._version = -1
@@ -126,13 +149,13 @@ class LocalPublisher:
             self.shared = True
         return 0 < local == matched
 
-    def publish(self, data: bytes) -> None:
-        """Publish ``data`` (CDR bytes): to the local callbacks only, or on DDS."""
+    def publish(self, message: Message) -> None:
+        """Publish ``message`` (its fields): to the local callbacks only, or on DDS."""
         if self.in_process():
             for callback, _ in self._callbacks:
-                callback(data)
+                callback(message)
         else:
-            self.publisher.publish(data)
+            super().publish(message)
 
 
 class CrossThreadDelivery:
@@ -152,21 +175,19 @@ class CrossThreadDelivery:
 
     def __init__(self) -> None:
         self._lock = threading.Lock()  # the publishing thread against the executor's
-        self._kept: dict[LocalPublisher, deque[bytes]] = {}
+        self._kept: dict[LocalPublisher, deque[Message]] = {}
         self._posted = False  # a task that will deliver what is kept is waiting
 
-    def publish(self, publisher: Publisher | LocalPublisher, data: bytes) -> None:
-        """Keep ``data`` for the executor's thread, or publish it on DDS now."""
-        if isinstance(publisher, LocalPublisher):
-            if publisher.in_process():
-                with self._lock:
-                    kept = self._kept.get(publisher)
-                    if kept is None:
-                        kept = self._kept[publisher] = deque(maxlen=publisher.depth)
-                    kept.append(data)
-                return
-            publisher = publisher.publisher
-        publisher.publish(data)
+    def publish(self, publisher: EncodingPublisher, message: Message) -> None:
+        """Keep ``message`` for the executor's thread, or publish it on DDS now."""
+        if isinstance(publisher, LocalPublisher) and publisher.in_process():
+            with self._lock:
+                kept = self._kept.get(publisher)
+                if kept is None:
+                    kept = self._kept[publisher] = deque(maxlen=publisher.depth)
+                kept.append(message)
+            return
+        EncodingPublisher.publish(publisher, message)
 
     def after(self, executor: Executor, job: Callable[[], None]) -> None:
         """
@@ -196,10 +217,13 @@ class CrossThreadDelivery:
         for publisher, messages in kept.items():
             for callback, depth in publisher.callbacks():
                 skip = 0 if depth is None else max(0, len(messages) - depth)
-                for data in islice(messages, skip, None):
-                    callback(data)
+                for message in islice(messages, skip, None):
+                    callback(message)
 
 
-def in_process(local: LocalTopics | None, publisher: Publisher) -> Publisher | LocalPublisher:
-    """Return ``publisher``, publishing in process while only ``local``'s subscriptions match."""
-    return publisher if local is None else LocalPublisher(local, publisher)
+def in_process(local: LocalTopics | None, publisher: Publisher,
+               encode: Encoder) -> EncodingPublisher:
+    """Return ``publisher`` given fields, handing them over while only ``local``'s match."""
+    if local is None:
+        return EncodingPublisher(publisher, encode)
+    return LocalPublisher(local, publisher, encode)
