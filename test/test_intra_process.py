@@ -30,6 +30,10 @@ class Endpoint:
         self.matched = 0
         self.sent = []
 
+    @property
+    def handle(self):  # what ros.graph reads the matched count off
+        return self
+
     def get_subscription_count(self):
         return self.matched
 

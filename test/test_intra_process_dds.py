@@ -17,10 +17,13 @@ import functools
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 import pytest
+from rclpy._rclpy_pybind11 import RCLError
 from ros_harness import Probe
 
 from unicycle_tracking.core.se2 import UnicycleInput
 from unicycle_tracking.ros.cdr import encode_twist_fields, TwistFields
+from unicycle_tracking.ros.clock import clock_ns
+from unicycle_tracking.ros.graph import matched_publishers, matched_subscriptions
 from unicycle_tracking.ros.intra_process import in_process, LocalTopics
 from unicycle_tracking.ros.messages import ODOMETRY_QOS
 
@@ -41,6 +44,26 @@ def test_one_participants_publisher_and_subscription_match_as_they_are_made():
             publisher = node.create_publisher(Odometry, f'/reverse{i}', 10)
             assert (publisher.get_subscription_count(), subscription.get_publisher_count()) == (
                 1, 1), i
+
+
+def test_counts_and_time_read_off_the_handles_are_rclpys_own():
+    with Probe() as probe:
+        node = probe.node
+        publisher = node.create_publisher(Odometry, '/counted', 10)
+        assert (matched_subscriptions(publisher), publisher.get_subscription_count()) == (0, 0)
+        subscription = node.create_subscription(Odometry, '/counted', lambda data: None, 10)
+        assert (matched_subscriptions(publisher), matched_publishers(subscription)) == (
+            publisher.get_subscription_count(), subscription.get_publisher_count()) == (1, 1)
+        clock = node.get_clock()
+        before = clock.now().nanoseconds
+        read = clock_ns(clock)
+        assert before <= read <= clock.now().nanoseconds
+        node.destroy_publisher(publisher)
+        node.destroy_subscription(subscription)
+        with pytest.raises(RCLError):  # after a destruction: an error, as rclpy's own raises
+            matched_subscriptions(publisher)
+        with pytest.raises(RCLError):
+            matched_publishers(subscription)
 
 
 def test_commands_go_in_process_until_another_participant_subscribes():

@@ -56,6 +56,7 @@ from unicycle_tracking.core.sim_clock import PhasedClock
 from unicycle_tracking.core.unicycle_model import UnicycleModel
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.cdr import encode_odometry_fields, OdometryFields, TwistFields
+from unicycle_tracking.ros.clock import clock_ns
 from unicycle_tracking.ros.conversions import BadMessage, command_from, report_dropped
 from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
 from unicycle_tracking.ros.intra_process import CrossThreadDelivery, in_process, LocalTopics
@@ -184,7 +185,7 @@ class FleetSimulator(ManagedNode):
     def tick(self, group: int, now: float) -> None:
         """Step a group's robots over the wall time since its last tick; publish odometry."""
         dt = self.clock.groups[group].tick(now)
-        stamp = self.get_clock().now().nanoseconds
+        stamp = clock_ns(self.get_clock())
         robots = slice(group, None, self.phases)
         for model, tally, publisher in zip(self.models[robots], self.tally.robots[robots],
                                            self.odom_publishers[robots]):

@@ -77,6 +77,7 @@ from unicycle_tracking.core.time_scaling import TimeScaling
 from unicycle_tracking.core.timed_poses import load_timed_poses
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.cdr import encode_odometry_fields, OdometryFields
+from unicycle_tracking.ros.clock import clock_ns
 from unicycle_tracking.ros.conversions import (
     BadMessage, pose_stamped_msg, read_odometry, read_path, report_dropped, to_nanoseconds,
     to_stamp)
@@ -377,7 +378,7 @@ class ReferencePublisher(ManagedLifecycleNode):
         if (not self.active or not self.clock_heard or self.waiting_for_robot
                 or self.reference is None or not self.subscribers.check()):
             return False
-        now_ns = self.get_clock().now().nanoseconds
+        now_ns = clock_ns(self.get_clock())
         if self.watching_lag:
             self.watch_odometry(now_ns)
         stamps = self.grid.due(now_ns)
@@ -401,7 +402,7 @@ class ReferencePublisher(ManagedLifecycleNode):
         if (self.active and self.clock_heard and self.subscribers.check()
                 and time.monotonic() - self.last_publication > RESEND_AFTER
                 and not self.publish_due()):
-            for stamp_ns in self.grid.repeat(self.get_clock().now().nanoseconds):
+            for stamp_ns in self.grid.repeat(clock_ns(self.get_clock())):
                 self.publish_at(stamp_ns)
 
     def publish_path(self, now_ns: int) -> None:

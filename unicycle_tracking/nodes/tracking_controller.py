@@ -96,11 +96,12 @@ from unicycle_tracking.core.tracking import Status, TrackingLoop, TrackingOutput
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.cdr import (
     encode_pose_stamped, encode_twist_fields, encode_vector3_stamped, OdometryFields, TwistFields)
+from unicycle_tracking.ros.clock import clock_ns
 from unicycle_tracking.ros.conversions import (
     BadMessage, check_odometry, check_reference, odometry_from, read_timed_lap,
     report_dropped)
 from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
-from unicycle_tracking.ros.graph import SubscriberWait
+from unicycle_tracking.ros.graph import matched_publishers, matched_subscriptions, SubscriberWait
 from unicycle_tracking.ros.intra_process import in_process, LocalTopics
 from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
 from unicycle_tracking.ros.parameters import (
@@ -473,8 +474,8 @@ class TrackingController(ManagedLifecycleNode):
             self.take_origin_search()
         for held in self.hold.release(self.subscribers.check()):
             self.carry_out(held)
-        self.gate.reference_publishers = self.reference_subscription.get_publisher_count()
-        self.perform(self.gate.on_watchdog(time.monotonic(), self.get_clock().now().nanoseconds))
+        self.gate.reference_publishers = matched_publishers(self.reference_subscription)
+        self.perform(self.gate.on_watchdog(time.monotonic(), clock_ns(self.get_clock())))
 
     # --- output -----------------------------------------------------------
     def perform(self, events: list[Event]) -> None:
@@ -508,10 +509,10 @@ class TrackingController(ManagedLifecycleNode):
         only later messages either way.
         """
         frame = self.config.odom_frame_id
-        if self.error_publisher.get_subscription_count():
+        if matched_subscriptions(self.error_publisher):
             self.error_publisher.publish(encode_pose_stamped(output.spatial_error, stamp_ns,
                                                              frame))
-        if self.metrics_publisher.get_subscription_count():
+        if matched_subscriptions(self.metrics_publisher):
             self.metrics_publisher.publish(encode_vector3_stamped(
                 (output.lyapunov, output.position_error, output.heading_error), stamp_ns, frame))
 

@@ -71,6 +71,7 @@ from unicycle_tracking.core.sim_clock import LockstepClock, RealTimeClock, Simul
 from unicycle_tracking.core.unicycle_model import Impairments, UnicycleModel
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.cdr import encode_odometry
+from unicycle_tracking.ros.clock import clock_ns
 from unicycle_tracking.ros.conversions import (
     BadMessage, command_from, report_dropped, to_stamp)
 from unicycle_tracking.ros.graph import SubscriberWait, SubscriberWaitConfig
@@ -205,7 +206,7 @@ class UnicycleSimulator(ManagedNode):
         """Return the simulated time, or the wall-clock ROS time in real-time mode."""
         if isinstance(self.clock, SimulatedClock):
             return self.clock.now_ns
-        return self.get_clock().now().nanoseconds
+        return clock_ns(self.get_clock())
 
     def publish_state(self) -> None:
         """Publish /clock (simulated time) and the odometry and ground truth of this instant."""

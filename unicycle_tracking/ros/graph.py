@@ -1,7 +1,7 @@
 # Copyright 2026 The unicycle_tracking authors
 # Licensed under the Apache License, Version 2.0 (see LICENSE)
 """
-The ROS graph as the nodes read it: subscribers to wait for, names given twice.
+The ROS graph as the nodes read it: matched counts, subscribers to wait for, names given twice.
 
 A publisher node with ``wait_for_subscribers`` = n holds its first
 publication until its main topic has n matched subscriptions, as its own
@@ -9,6 +9,16 @@ writer sees them. With a reliable writer, a subscription it has matched
 receives everything written after (the writer re-sends until acknowledged),
 so a script that starts a recorder, a controller and the publishers together
 loses nothing of the first instant and never has to read anyone's log.
+
+The matched counts are read several times a robot-step in a fleet (each
+in-process publication, each tracking_error topic), so
+:func:`matched_subscriptions` and :func:`matched_publishers` read them off
+rclpy's handle, without the use guard of ``get_subscription_count`` /
+``get_publisher_count`` (3.5 against 0.7 us a read on round 10's machine).
+The guard defers a destruction requested while the handle is in use; a
+count is read under the GIL, which no other thread can take to destroy the
+endpoint meanwhile, and after a destruction the read raises rclpy's
+RCLError (tested), as the guarded one raises InvalidHandle.
 """
 
 from __future__ import annotations
@@ -16,9 +26,20 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from rclpy.publisher import Publisher
+from rclpy.subscription import Subscription
 
 from unicycle_tracking.core import validation
 from unicycle_tracking.core.settings import setting
+
+
+def matched_subscriptions(publisher: Publisher) -> int:
+    """Return how many subscriptions ``publisher`` has matched (its ``get_subscription_count``)."""
+    return publisher.handle.get_subscription_count()
+
+
+def matched_publishers(subscription: Subscription) -> int:
+    """Return how many publishers ``subscription`` has matched (its ``get_publisher_count``)."""
+    return subscription.handle.get_publisher_count()
 
 
 @dataclass(frozen=True)

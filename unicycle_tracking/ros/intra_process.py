@@ -16,11 +16,11 @@ nobody else is matched.
 What a local callback is handed is the message's fields
 (:class:`~unicycle_tracking.ros.cdr.OdometryFields`,
 :class:`~unicycle_tracking.ros.cdr.TwistFields`): what decoding the CDR
-bytes DDS would have delivered reads, without writing and reading them
-(about a fifth of a fleet's work per robot-step, round 10). Each raw
-callback therefore takes either, its CDR bytes from DDS or its fields in
-process (``conversions.odometry_from``, ``conversions.command_from``); a
-publisher encodes the fields only for DDS.
+bytes DDS would have delivered reads, without writing and reading them (a
+fleet of 20 robots in one process: 11 % less CPU per robot-step, NOTES
+round 10). Each raw callback therefore takes either, its CDR bytes from DDS
+or its fields in process (``conversions.odometry_from``,
+``conversions.command_from``); a publisher encodes the fields only for DDS.
 
 When is nobody else matched? When the publisher's matched-subscription
 count equals the number of its local subscriptions that can match it (same
@@ -57,6 +57,8 @@ from rclpy.executors import Executor
 from rclpy.publisher import Publisher
 from rclpy.qos import HistoryPolicy, qos_check_compatible, QoSCompatibility, QoSProfile
 from rclpy.subscription import Subscription
+
+from unicycle_tracking.ros.graph import matched_subscriptions
 
 Message = Any  # a message's fields (:mod:`ros.cdr`), handed over in process
 RawCallback = Callable[[Any], None]  # takes a message's CDR bytes (DDS) or its fields
@@ -144,7 +146,7 @@ class LocalPublisher(EncodingPublisher):
         """Return whether the next message goes to the local callbacks only (else on DDS)."""
         if self.shared:
             return False
-        local, matched = len(self.callbacks()), self.publisher.get_subscription_count()
+        local, matched = len(self.callbacks()), matched_subscriptions(self.publisher)
         if matched > local:
             self.shared = True
         return 0 < local == matched
