@@ -49,6 +49,7 @@ from unicycle_tracking.core import validation
 from unicycle_tracking.core.health import HealthReport, Level
 from unicycle_tracking.core.settings import setting, settings_of
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
+from unicycle_tracking.ros.clock import clock_ns
 from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
 from unicycle_tracking.ros.messages import message_class, qos_to_dict
 from unicycle_tracking.ros.parameters import declare, ParameterError
@@ -145,7 +146,7 @@ class Recorder(ManagedNode):
         topic_ids: list[int] = []
 
         def on_message(data: bytes) -> None:
-            now = self.get_clock().now().nanoseconds
+            now = clock_ns(self.get_clock())  # no Time object per message
             if self.failure is not None:
                 return
             try:
