@@ -7,9 +7,12 @@ The fact :mod:`unicycle_tracking.ros.intra_process` rests on: Fast DDS
 matches a participant's own publisher and subscription as soon as the
 second is made, whichever comes first, so a matched count equal to the local
 subscriptions leaves no room for anyone else. Then the handover itself: the
-same CDR bytes to the local callback and nothing through DDS while nobody
-else listens; DDS for everyone, the local subscription included, from the
-moment another participant's subscription is matched.
+message's fields to the local callback and nothing through DDS while nobody
+else listens; their CDR bytes on DDS for everyone, the local subscription
+included, from the moment another participant's subscription is matched.
+The matched counts and the clock read off rclpy's handles
+(:mod:`unicycle_tracking.ros.graph`, :mod:`unicycle_tracking.ros.clock`)
+are rclpy's own.
 """
 
 import functools
