@@ -156,14 +156,14 @@ def read_reference(msg: Odometry, frame_id: str) -> ReferenceSample:
 
 def read_twist(msg: Twist) -> UnicycleInput:
     """Read (Omega, v) off a Twist; BadMessage on NaN/Inf."""
-    return _finite_command(msg.linear.x, msg.angular.z)
+    return _finite_command(UnicycleInput(msg.angular.z, msg.linear.x))
 
 
-def _finite_command(v: float, omega: float) -> UnicycleInput:
-    """Return (Omega, v); BadMessage on NaN/Inf."""
-    if not (math.isfinite(v) and math.isfinite(omega)):
+def _finite_command(command: UnicycleInput) -> UnicycleInput:
+    """Return ``command``; BadMessage on NaN/Inf."""
+    if not (math.isfinite(command.v) and math.isfinite(command.omega)):
         raise BadMessage('non-finite twist')
-    return UnicycleInput(omega, v)
+    return command
 
 
 def command_from(data: bytes | TwistFields, stamped: bool) -> TwistFields:
@@ -179,7 +179,8 @@ def command_from(data: bytes | TwistFields, stamped: bool) -> TwistFields:
             data = decode_twist(data, stamped)
         except ValueError as error:
             raise BadMessage(str(error)) from None
-    return TwistFields(_finite_command(data.command.v, data.command.omega), data.stamp_ns)
+    _finite_command(data.command)
+    return data
 
 
 def pose_stamped_msg(pose: Pose, stamp_ns: int, frame_id: str) -> PoseStamped:

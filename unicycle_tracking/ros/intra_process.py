@@ -120,7 +120,11 @@ class EncodingPublisher:
         self.encode = encode
 
     def publish(self, message: Message) -> None:
-        """Publish ``message`` (its fields) on DDS."""
+        """Publish ``message`` (its fields)."""
+        self.publish_on_dds(message)
+
+    def publish_on_dds(self, message: Message) -> None:
+        """Publish ``message``'s CDR bytes on DDS."""
         self.publisher.publish(self.encode(message))
 
 
@@ -157,7 +161,7 @@ class LocalPublisher(EncodingPublisher):
             for callback, _ in self._callbacks:
                 callback(message)
         else:
-            super().publish(message)
+            self.publish_on_dds(message)
 
 
 class CrossThreadDelivery:
@@ -189,7 +193,7 @@ class CrossThreadDelivery:
                     kept = self._kept[publisher] = deque(maxlen=publisher.depth)
                 kept.append(message)
             return
-        EncodingPublisher.publish(publisher, message)
+        publisher.publish_on_dds(message)
 
     def after(self, executor: Executor, job: Callable[[], None]) -> None:
         """
