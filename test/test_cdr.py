@@ -9,15 +9,16 @@ from nav_msgs.msg import Odometry
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
 
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
 from unicycle_tracking.ros.cdr import (
-    decode_odometry, decode_twist, encode_odometry, encode_odometry_fields, encode_pose_stamped,
-    encode_twist, encode_twist_fields, encode_twist_stamped, encode_vector3_stamped,
-    OdometryFields, TwistFields)
+    decode_odometry, decode_twist, encode_clock, encode_odometry, encode_odometry_fields,
+    encode_pose_stamped, encode_twist, encode_twist_fields, encode_twist_stamped,
+    encode_vector3_stamped, OdometryFields, TwistFields)
 from unicycle_tracking.ros.conversions import (
     BadMessage, check_odometry, command_from, odometry_fields, odometry_from,
-    odometry_msg, read_odometry)
+    odometry_msg, read_odometry, to_stamp)
 
 CASES = [(stamp, frame, child) for stamp in (0, 1, 999_999_999, 1_234_567_890_123)
          for frame, child in (('odom', 'base_link'), ('', 'x'), ('abc', 'reference'),
@@ -126,6 +127,13 @@ def test_the_controllers_other_messages_are_what_rclpy_would_send(stamp, frame):
     vector.vector.x, vector.vector.y, vector.vector.z = 1e-9, 2.5, -3.0
     assert deserialize_message(encode_vector3_stamped((1e-9, 2.5, -3.0), stamp, frame),
                                Vector3Stamped) == vector
+
+
+@pytest.mark.parametrize('stamp', [0, 999_999_999, 1_000_000_000, 1_234_567_890_123])
+def test_the_simulators_clock_is_what_rclpy_would_send(stamp):
+    msg = Clock(clock=to_stamp(stamp))
+    assert encode_clock(stamp) == serialize_message(msg)
+    assert deserialize_message(encode_clock(stamp), Clock) == msg
 
 
 @pytest.mark.parametrize('stamp, frame', FRAMES)

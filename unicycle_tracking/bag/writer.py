@@ -101,8 +101,12 @@ class BagWriter:
         try:
             yield
         except OSError as error:
-            self.failure = BagWriteError(f'cannot write {self.path}: {_reason(error)}')
-            raise self.failure from None
+            raise self._failed(error) from None
+
+    def _failed(self, error: OSError) -> BagWriteError:
+        """Remember an I/O failure as the bag's: it takes nothing more."""
+        self.failure = BagWriteError(f'cannot write {self.path}: {_reason(error)}')
+        return self.failure
 
     def add_topic(self, topic: TopicRecord) -> int:
         """Register a topic; return the id to write its messages with."""
@@ -122,11 +126,15 @@ class BagWriter:
     def write(self, topic_id: int, data: bytes, log_time_ns: int,
               publish_time_ns: int | None = None) -> None:
         """Append one serialized message (kept exactly as given)."""
-        with self._io():
-            self._sequence += 1
+        if self.failure is not None:  # as _io, without a context manager per message
+            raise self.failure
+        self._sequence += 1
+        try:
             self._mcap.add_message(self._channels[topic_id], log_time_ns, bytes(data),
                                    log_time_ns if publish_time_ns is None else publish_time_ns,
                                    self._sequence)
+        except OSError as error:
+            raise self._failed(error) from None
         self.topics[topic_id].message_count += 1
         if self._start_ns is None or log_time_ns < self._start_ns:
             self._start_ns = log_time_ns

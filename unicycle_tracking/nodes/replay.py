@@ -29,7 +29,7 @@ from rosgraph_msgs.msg import Clock
 
 from unicycle_tracking.bag.reader import Bag, BagError, RawMessage
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
-from unicycle_tracking.ros.conversions import to_stamp
+from unicycle_tracking.ros.cdr import encode_clock
 from unicycle_tracking.ros.messages import message_class, qos_from_dict
 from unicycle_tracking.ros.runner import ManagedNode, run, StartupError
 
@@ -103,7 +103,7 @@ class Replay(ManagedNode):
             if due > now:
                 return
             if self.clock_publisher is not None:
-                self.clock_publisher.publish(Clock(clock=to_stamp(message.log_time_ns)))
+                self.clock_publisher.publish(encode_clock(message.log_time_ns))
             self.topic_publishers[message.topic].publish(message.data)
             self.index += 1
         if self.args.loop:

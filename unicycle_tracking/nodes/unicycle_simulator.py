@@ -8,7 +8,8 @@ Subscribes ``cmd_vel`` (geometry_msgs/Twist, or TwistStamped with
 ``frame_id``, body twist in ``child_frame_id``) at ``odom_rate_hz`` (default:
 every integration step, ``rate_hz``), holding the latest command, zero when
 none came within ``cmd_timeout``, and ``ground_truth`` (the same, the true
-pose and twist) with it.
+pose and twist) with it while anyone subscribes (volatile: a subscriber gets
+the messages from its matching on either way).
 
 A base that misbehaves like a real one (every option off by default, so
 exact runs stay exact; :class:`unicycle_tracking.core.unicycle_model.Impairments`):
@@ -70,11 +71,11 @@ from unicycle_tracking.core.settings import setting, settings_of
 from unicycle_tracking.core.sim_clock import LockstepClock, RealTimeClock, SimulatedClock
 from unicycle_tracking.core.unicycle_model import Impairments, UnicycleModel
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
-from unicycle_tracking.ros.cdr import encode_odometry
+from unicycle_tracking.ros.cdr import encode_clock, encode_odometry
 from unicycle_tracking.ros.clock import clock_ns
 from unicycle_tracking.ros.conversions import (
-    BadMessage, command_from, report_dropped, to_stamp)
-from unicycle_tracking.ros.graph import SubscriberWait, SubscriberWaitConfig
+    BadMessage, command_from, report_dropped)
+from unicycle_tracking.ros.graph import matched_subscriptions, SubscriberWait, SubscriberWaitConfig
 from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
 from unicycle_tracking.ros.parameters import declare, ParameterError
 from unicycle_tracking.ros.runner import ManagedNode, run
@@ -212,7 +213,7 @@ class UnicycleSimulator(ManagedNode):
         """Publish /clock (simulated time) and the odometry and ground truth of this instant."""
         stamp = self.now_ns()
         if isinstance(self.clock, SimulatedClock):
-            self.clock_publisher.publish(ClockMsg(clock=to_stamp(stamp)))
+            self.clock_publisher.publish(encode_clock(stamp))  # raw: no message objects
             # lockstep ends once the last instant is answered (on_command)
             self.finished = self.clock.finished and not isinstance(self.clock, LockstepClock)
         if isinstance(self.clock, LockstepClock):
@@ -222,8 +223,9 @@ class UnicycleSimulator(ManagedNode):
         self.odom_publisher.publish(encode_odometry(stamp, frame, child,
                                                     self.model.measured_pose(),
                                                     self.model.reported))
-        self.truth_publisher.publish(encode_odometry(stamp, frame, child, self.model.pose,
-                                                     self.model.applied))
+        if matched_subscriptions(self.truth_publisher):  # volatile: unheard, it is not missed
+            self.truth_publisher.publish(encode_odometry(stamp, frame, child, self.model.pose,
+                                                         self.model.applied))
 
     def step_and_publish(self, t: float, dt: float) -> None:
         """Integrate one step; publish the odometry when its rate says so (/clock always)."""
@@ -232,7 +234,7 @@ class UnicycleSimulator(ManagedNode):
         if self.steps_since_odometry >= self.steps_per_odometry or self.finished_now():
             self.publish_state()
         elif isinstance(self.clock, SimulatedClock):
-            self.clock_publisher.publish(ClockMsg(clock=to_stamp(self.now_ns())))
+            self.clock_publisher.publish(encode_clock(self.now_ns()))
 
     def finished_now(self) -> bool:
         """Return True when a simulated clock has reached its duration."""

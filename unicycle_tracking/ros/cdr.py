@@ -24,7 +24,8 @@ angular x, y, z), 36 covariance.
 The controller's other per-step messages are written the same way:
 geometry_msgs/Twist (six
 doubles), TwistStamped, PoseStamped and Vector3Stamped (a header, then
-8-aligned doubles); Twist and TwistStamped are also read back
+8-aligned doubles), and the simulator's rosgraph_msgs/Clock (a stamp alone);
+Twist and TwistStamped are also read back
 (:func:`decode_twist`, a :class:`TwistFields`), for the simulators' raw
 ``cmd_vel``.
 
@@ -101,10 +102,14 @@ def _string(text: str, offset: int) -> tuple[bytes, int]:
     return bytes(pad) + _LENGTH.pack(len(data)) + data, offset + pad + 4 + len(data)
 
 
+def _stamp(stamp_ns: int) -> bytes:
+    """Return a builtin_interfaces/Time (int32 sec, uint32 nanosec) of integer nanoseconds."""
+    return _STAMP.pack(*divmod(int(stamp_ns), 1_000_000_000))
+
+
 def _stamped(stamp_ns: int, *frames: str) -> list[bytes]:
     """Return the encapsulation, stamp and frame strings, padded for the doubles after them."""
-    sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
-    return [HEADER, _STAMP.pack(sec, nanosec), _frames(frames)]
+    return [HEADER, _stamp(stamp_ns), _frames(frames)]
 
 
 @functools.lru_cache(maxsize=256)
@@ -141,6 +146,11 @@ def encode_odometry_fields(fields: OdometryFields) -> bytes:
     return b''.join([*_stamped(fields.stamp_ns, fields.frame_id, fields.child_frame_id),
                      _POSE.pack(fields.x, fields.y, 0.0, *fields.orientation), _COVARIANCE,
                      _TWIST.pack(fields.v, 0.0, 0.0, 0.0, 0.0, fields.omega), _COVARIANCE])
+
+
+def encode_clock(stamp_ns: int) -> bytes:
+    """Return the CDR bytes of a rosgraph_msgs/Clock at ``stamp_ns``."""
+    return HEADER + _stamp(stamp_ns)
 
 
 def encode_twist(command: UnicycleInput) -> bytes:
