@@ -5,7 +5,8 @@ In-process delivery's decisions, with stand-ins for rclpy's endpoints (no DDS).
 
 A publication goes to the local callbacks only while the publisher's
 matched count is exactly its local subscriptions, as its fields (strings
-here), encoded (to bytes here) only for DDS; anyone else matched sends
+here), encoded (to bytes here) only for DDS and for a subscription that
+takes bytes (a recorder in the process); anyone else matched sends
 it to DDS, for good; a subscription of another type or an incompatible QoS
 is not local; what another thread publishes reaches the callbacks subscribed
 when it is delivered, at most the newest of each history's depth.
@@ -87,6 +88,22 @@ def test_every_local_subscription_gets_it_and_nobody_is_called_twice():
     publisher.matched = 2
     in_process(local, publisher, str.encode).publish('x')
     assert (first, second, publisher.sent) == (['x'], ['x'], [])
+
+
+def test_a_subscription_that_takes_bytes_gets_the_encoded_message_in_process():
+    local, fields, data = LocalTopics(), [], []
+    subscribed(local, fields)
+    recorder = Endpoint()
+    local.subscribe(recorder, data.append, takes_bytes=True)  # a recorder in the process
+    publisher = Endpoint()
+    publisher.matched = 2
+    out = in_process(local, publisher, str.encode)
+    out.publish('x')
+    executor, delivery = Executor(), CrossThreadDelivery()
+    delivery.publish(out, 'y')
+    delivery.post(executor)
+    executor.run()
+    assert (fields, data, publisher.sent) == (['x', 'y'], [b'x', b'y'], [])
 
 
 def test_someone_else_matched_sends_it_on_dds_for_good():

@@ -35,9 +35,9 @@ from unicycle_tracking.core.analysis import tracking_metrics
 from unicycle_tracking.core.controllers import make_controller
 from unicycle_tracking.core.paper import PAPER_CASES
 from unicycle_tracking.core.simulation import simulate
-from unicycle_tracking.experiment import run_one, RunFailed, RunSpec
+from unicycle_tracking.experiment import CONTROLLER_TOPICS, run_one, RunFailed, RunSpec
 from unicycle_tracking.nodes.recorder import Recorder
-from unicycle_tracking.processes import executable, NodeProcess
+from unicycle_tracking.processes import executable, NodeProcess, share_file
 from unicycle_tracking.ros.background import BackgroundNode
 import yaml
 
@@ -91,6 +91,47 @@ def test_experiment_bag_passes_both_readers_and_counts_match_the_recorder(experi
                   '/tracking_error_metrics', '/reference_path'):
         assert topics[topic].message_count > 0, topic
     assert topics['/odom'].message_count >= 301  # 3 s at 100 Hz, step 0 maybe re-sent
+
+
+def _recorded_once(bag):
+    """Return each topic's messages as stored, one re-sent unchanged kept where it came first."""
+    topics, seen = {}, set()
+    with Bag(bag) as opened:
+        for message in opened.raw_messages():
+            if (message.topic, message.data) not in seen:  # a lockstep start re-sends
+                seen.add((message.topic, message.data))
+                topics.setdefault(message.topic, []).append(message)
+    return topics
+
+
+def test_the_stack_in_process_records_what_dds_would_have_delivered(tmp_path):
+    """
+    ``use_intra_process_comms`` (the default) changes nothing in a lockstep stack's bag.
+
+    Every topic holds the same messages in the same order, received at the
+    same simulated time; only a reference sample (published ahead, at
+    ``lookahead``) is logged when it is published instead of when the
+    recorder took it from its queue behind other events.
+    """
+    bags = {}
+    for in_process in (True, False):
+        bag = tmp_path / f'in_process_{in_process}'
+        hints = ','.join(CONTROLLER_TOPICS)
+        with NodeProcess('stack', '--params-file',
+                         str(share_file('config', 'paper_origin_3_3.yaml')), '-p', 'record:=true',
+                         '-p', f'output:={bag}', '-p', f'topic_types:=[{hints}]',
+                         '-p', 'duration:=3.0', '-p', 'wait_for_subscribers:=2',
+                         '-p', f'use_intra_process_comms:={str(in_process).lower()}') as stack:
+            assert stack.wait(timeout=120) == 0, stack.log()
+        bags[in_process] = _recorded_once(bag)
+    ours, theirs = bags[True], bags[False]
+    assert set(ours) == set(theirs) and '/tracking_error_metrics' in ours
+    assert len(ours['/odom']) == 301
+    for topic in theirs:
+        assert [m.data for m in ours[topic]] == [m.data for m in theirs[topic]], topic
+        if topic != '/reference':
+            assert ([m.log_time_ns for m in ours[topic]]
+                    == [m.log_time_ns for m in theirs[topic]]), topic
 
 
 def test_a_node_that_dies_fails_the_run_with_its_log(tmp_path):

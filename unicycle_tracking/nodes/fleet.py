@@ -78,7 +78,7 @@ from unicycle_tracking.nodes.reference_publisher import ReferencePublisher, RESE
 from unicycle_tracking.nodes.tracking_controller import (
     DIAGNOSTICS_PERIOD, GRAPH_PERIOD, TrackingController, WATCHDOG_PERIOD)
 from unicycle_tracking.ros.graph import named_more_than_once
-from unicycle_tracking.ros.intra_process import LocalTopics
+from unicycle_tracking.ros.intra_process import intra_process_setting, LocalTopics
 from unicycle_tracking.ros.parameters import declare
 from unicycle_tracking.ros.runner import Managed, ManagedNode, run
 
@@ -89,10 +89,8 @@ class FleetConfig(RobotsConfig):
 
     simulate: bool = setting(True, 'also simulate the robots (a fleet_simulator node in this '
                              'process)', validation.boolean)
-    use_intra_process_comms: bool = setting(
-        True, 'hand the reference samples, commands and (simulate) odometry from node to node '
-        'inside this process, without DDS, while nobody outside subscribes to them',
-        validation.boolean)
+    use_intra_process_comms: bool = intra_process_setting(
+        'the reference samples, commands and (simulate) odometry')
 
 
 SETTINGS = settings_of(FleetConfig) + SIMULATOR_SETTINGS  # its simulator reads them from /**

@@ -41,6 +41,7 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.subscription import Subscription
 
 from unicycle_tracking.bag.errors import BagError, BagExists
 from unicycle_tracking.bag.metadata import TopicRecord
@@ -51,6 +52,7 @@ from unicycle_tracking.core.settings import setting, settings_of
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.clock import clock_ns
 from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
+from unicycle_tracking.ros.intra_process import LocalTopics
 from unicycle_tracking.ros.messages import message_class, qos_to_dict
 from unicycle_tracking.ros.parameters import declare, ParameterError
 from unicycle_tracking.ros.runner import ManagedNode, run, StartupError
@@ -84,8 +86,18 @@ SETTINGS = settings_of(RecorderConfig)
 class Recorder(ManagedNode):
     """Subscribe raw and write every message to the bag."""
 
-    def __init__(self, **node_options: Any) -> None:
+    def __init__(self, local: LocalTopics | None = None, **node_options: Any) -> None:
+        """
+        Declare the parameters, open the bag, subscribe to the hinted topics.
+
+        With ``local`` (a ``stack``) the process's own publishers that hand
+        their messages over in process (:mod:`unicycle_tracking.ros.intra_process`)
+        hand this recorder their CDR bytes; it writes them as it writes what DDS
+        delivers.
+        """
         super().__init__('recorder', **node_options)
+        self.local = local
+        self.local_subscriptions: list[Subscription] = []
         p = self.config = declare(self, RecorderConfig)
         self.writer = open_bag(Path(p.output), p.overwrite, p.chunk_size)
         self.wanted = [self.resolve_topic_name(t) for t in p.topics]
@@ -161,7 +173,10 @@ class Recorder(ManagedNode):
 
         self.records[name] = TopicRecord(name, type_name)  # subscribed, nothing written yet
         self.get_logger().debug(f'subscribed to {name} ({type_name})')
-        self.create_subscription(msg_type, name, on_message, qos, raw=True)
+        subscription = self.create_subscription(msg_type, name, on_message, qos, raw=True)
+        if self.local is not None:
+            self.local.subscribe(subscription, on_message, takes_bytes=True)
+            self.local_subscriptions.append(subscription)
 
     def flush(self) -> None:
         """Push complete chunks to disk (a killed recorder keeps them); report progress."""
@@ -193,6 +208,8 @@ class Recorder(ManagedNode):
 
     def on_exit(self) -> None:
         """Finish the bag: summary and metadata.yaml."""
+        for subscription in self.local_subscriptions:  # nothing more comes in process
+            self.local.forget(subscription)
         started = time.monotonic()
         try:
             directory = self.writer.close()

@@ -10,7 +10,16 @@ executables' topics and take the same parameters (a parameter file's node
 sections by node name; ``-p`` values reach every node that declares them;
 each executable's ``--help`` lists its own).
 In lockstep a step then costs no process switches: benchmark 4 measures
-it against the four separate processes. The process ends when the
+it against the four separate processes.
+
+With ``use_intra_process_comms`` (default true, as in ``fleet``) the
+reference samples, the odometry and ground truth, the commands and the
+tracking errors go from node to node, the recorder included, without DDS
+while nobody outside the process subscribes to them
+(:mod:`unicycle_tracking.ros.intra_process`); /clock, /reference_path and
+/diagnostics go on DDS as always (rclpy's time source takes /clock from DDS).
+A subscriber from outside gets that topic's messages on DDS from its
+matching on, as without it. The process ends when the
 simulator has simulated its ``duration`` (or on SIGINT / SIGTERM), after the
 recorder, stopped last, has finished the bag.
 """
@@ -27,6 +36,7 @@ from unicycle_tracking.nodes.recorder import Recorder
 from unicycle_tracking.nodes.reference_publisher import ReferencePublisher
 from unicycle_tracking.nodes.tracking_controller import TrackingController
 from unicycle_tracking.nodes.unicycle_simulator import UnicycleSimulator
+from unicycle_tracking.ros.intra_process import intra_process_setting, LocalTopics
 from unicycle_tracking.ros.parameters import declare
 from unicycle_tracking.ros.runner import Managed, ManagedNode, run
 
@@ -37,6 +47,8 @@ class StackConfig:
 
     record: bool = setting(
         False, "also record (the recorder's parameters: output, topics, ...)", validation.boolean)
+    use_intra_process_comms: bool = intra_process_setting(
+        'the reference samples, odometry, commands and tracking errors')
 
 
 SETTINGS = settings_of(StackConfig)
@@ -51,9 +63,11 @@ class Stack(ManagedNode):
 
     def nodes(self) -> list[Managed]:
         """Return the stack's nodes, the recorder last (its on_exit runs after the others')."""
-        nodes: list[Managed] = [ReferencePublisher(), UnicycleSimulator(), TrackingController()]
+        local = LocalTopics() if self.config.use_intra_process_comms else None
+        nodes: list[Managed] = [ReferencePublisher(local=local), UnicycleSimulator(local),
+                                TrackingController(local=local)]
         if self.config.record:
-            nodes.append(Recorder())
+            nodes.append(Recorder(local))
         return nodes
 
 

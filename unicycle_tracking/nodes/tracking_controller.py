@@ -315,6 +315,9 @@ class TrackingController(ManagedLifecycleNode):
         self.error_publisher = self.create_publisher(PoseStamped, 'tracking_error', depth)
         self.metrics_publisher = self.create_publisher(Vector3Stamped,
                                                        'tracking_error_metrics', depth)
+        # already bytes: in process only a recorder takes them (a stack)
+        self.errors, self.metrics = (in_process(self.local, publisher, bytes) for publisher in
+                                     (self.error_publisher, self.metrics_publisher))
         # raw: an rclpy Odometry object costs about 40 us to build, ros.cdr reads it in 4
         self.odom_subscription = self.create_subscription(Odometry, 'odom', self.on_odometry,
                                                           ODOMETRY_QOS, raw=True)
@@ -365,10 +368,14 @@ class TrackingController(ManagedLifecycleNode):
 
     def forget(self) -> None:
         """Forget the configuration and the subscriptions it made."""
+        self.leave_local()
+        self.gate = None
+
+    def leave_local(self) -> None:
+        """Take nothing more in process (as a node out of the executor takes nothing on DDS)."""
         if self.local is not None and self.gate is not None:
             self.local.forget(self.odom_subscription)
             self.local.forget(self.reference_subscription)
-        self.gate = None
 
     def apply_parameters(self, values: dict[str, Any]) -> None:
         """Take a live parameter change (raises ValueError to refuse it)."""
@@ -510,10 +517,9 @@ class TrackingController(ManagedLifecycleNode):
         """
         frame = self.config.odom_frame_id
         if matched_subscriptions(self.error_publisher):
-            self.error_publisher.publish(encode_pose_stamped(output.spatial_error, stamp_ns,
-                                                             frame))
+            self.errors.publish(encode_pose_stamped(output.spatial_error, stamp_ns, frame))
         if matched_subscriptions(self.metrics_publisher):
-            self.metrics_publisher.publish(encode_vector3_stamped(
+            self.metrics.publish(encode_vector3_stamped(
                 (output.lyapunov, output.position_error, output.heading_error), stamp_ns, frame))
 
     def loop_values(self) -> dict[str, str]:
@@ -552,9 +558,10 @@ class TrackingController(ManagedLifecycleNode):
             report.level, report.message, {**report.values, **self.loop_values()})))
 
     def on_exit(self) -> None:
-        """Leave the robot stopped (when this controller was commanding it)."""
+        """Leave the robot stopped (when this controller was commanding it); hear no more."""
         if self.gate is not None and self.gate.active:
             self.perform(self.gate.stop(self.get_clock().now().nanoseconds))
+        self.leave_local()
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -71,11 +71,13 @@ from unicycle_tracking.core.settings import setting, settings_of
 from unicycle_tracking.core.sim_clock import LockstepClock, RealTimeClock, SimulatedClock
 from unicycle_tracking.core.unicycle_model import Impairments, UnicycleModel
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
-from unicycle_tracking.ros.cdr import encode_clock, encode_odometry
+from unicycle_tracking.ros.cdr import (
+    encode_clock, encode_odometry_fields, OdometryFields, TwistFields)
 from unicycle_tracking.ros.clock import clock_ns
 from unicycle_tracking.ros.conversions import (
     BadMessage, command_from, report_dropped)
 from unicycle_tracking.ros.graph import matched_subscriptions, SubscriberWait, SubscriberWaitConfig
+from unicycle_tracking.ros.intra_process import CrossThreadDelivery, in_process, LocalTopics
 from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
 from unicycle_tracking.ros.parameters import declare, ParameterError
 from unicycle_tracking.ros.runner import ManagedNode, run
@@ -157,7 +159,16 @@ SETTINGS = settings_of(SimulatorConfig)
 class UnicycleSimulator(ManagedNode):
     """Wire the unicycle model to cmd_vel, odom and /clock."""
 
-    def __init__(self) -> None:
+    def __init__(self, local: LocalTopics | None = None) -> None:
+        """
+        Declare the parameters and build the model and its topics.
+
+        With ``local`` (a ``stack``) the odometry, ground truth and commands go
+        to and from the process's own nodes without DDS while nobody else
+        subscribes (:mod:`unicycle_tracking.ros.intra_process`); the
+        odometry is handed over as a task of the executor's, after what this
+        step published on DDS (/clock), never inside the answer that stepped it.
+        """
         super().__init__('unicycle_simulator')
         p = self.config = declare(self, SimulatorConfig)
         if p.lockstep and not p.publish_clock:
@@ -180,12 +191,18 @@ class UnicycleSimulator(ManagedNode):
                                    else max(1, round(p.rate_hz / p.odom_rate_hz)))
         self.steps_since_odometry = 0
         depth = per_step_depth(p.publish_clock)
-        self.odom_publisher = self.create_publisher(
+        odom_publisher = self.create_publisher(
             Odometry, 'odom', ODOMETRY_QOS if p.best_effort_odometry else depth)
-        self.truth_publisher = self.create_publisher(Odometry, 'ground_truth', depth)
-        self.subscribers = SubscriberWait(self.odom_publisher, p.wait_for_subscribers)
+        self.odom_publisher = in_process(local, odom_publisher, encode_odometry_fields)
+        self.truth_publisher = in_process(local, self.create_publisher(
+            Odometry, 'ground_truth', depth), encode_odometry_fields)
+        self.delivery = CrossThreadDelivery()  # the odometry, after this step's /clock
+        self.subscribers = SubscriberWait(odom_publisher, p.wait_for_subscribers)
         command_type = TwistStamped if p.stamped_cmd_vel else Twist
-        self.create_subscription(command_type, 'cmd_vel', self.on_command, 10, raw=True)
+        self.local, self.command_subscription = local, self.create_subscription(
+            command_type, 'cmd_vel', self.on_command, 10, raw=True)
+        if local is not None:
+            local.subscribe(self.command_subscription, self.on_command)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if p.lockstep:
             self.clock = LockstepClock(step_ns, duration_ns, RESEND_AFTER)
@@ -220,12 +237,13 @@ class UnicycleSimulator(ManagedNode):
             self.clock.sent(time.monotonic())
         frame, child = self.config.frame_id, self.config.child_frame_id
         self.steps_since_odometry = 0
-        self.odom_publisher.publish(encode_odometry(stamp, frame, child,
-                                                    self.model.measured_pose(),
-                                                    self.model.reported))
-        if matched_subscriptions(self.truth_publisher):  # volatile: unheard, it is not missed
-            self.truth_publisher.publish(encode_odometry(stamp, frame, child, self.model.pose,
-                                                         self.model.applied))
+        self.delivery.publish(self.odom_publisher, OdometryFields.from_planar(
+            stamp, frame, child, self.model.measured_pose(), self.model.reported))
+        if matched_subscriptions(self.truth_publisher.publisher):  # volatile: unheard, not missed
+            self.delivery.publish(self.truth_publisher, OdometryFields.from_planar(
+                stamp, frame, child, self.model.pose, self.model.applied))
+        if self.executor is not None:  # in process: kept until the executor spins
+            self.delivery.post(self.executor)
 
     def step_and_publish(self, t: float, dt: float) -> None:
         """Integrate one step; publish the odometry when its rate says so (/clock always)."""
@@ -254,8 +272,8 @@ class UnicycleSimulator(ManagedNode):
         self.step_and_publish(self.now_ns() * 1e-9, self.clock.tick(time.monotonic()))
 
     # --- commands ---------------------------------------------------------
-    def on_command(self, data: bytes) -> None:
-        """Hold a new command (taken raw); in lockstep, step once it answers the instant."""
+    def on_command(self, data: bytes | TwistFields) -> None:
+        """Hold a new command (raw or in process); in lockstep, step when it answers the step."""
         try:
             command, stamp = command_from(data, self.config.stamped_cmd_vel)
         except BadMessage as error:
@@ -277,7 +295,9 @@ class UnicycleSimulator(ManagedNode):
 
     def on_exit(self) -> None:
         """Let reliable subscribers (a recorder) acknowledge the last odometry and clock."""
-        publishers = [self.odom_publisher]
+        if self.local is not None:  # as a node that left the executor: no more commands
+            self.local.forget(self.command_subscription)
+        publishers = [self.odom_publisher.publisher]
         if self.config.publish_clock:
             publishers.append(self.clock_publisher)
         for publisher in publishers:

@@ -20,7 +20,9 @@ bytes DDS would have delivered reads, without writing and reading them (a
 fleet of 20 robots in one process: 11 % less CPU per robot-step, NOTES
 round 10). Each raw callback therefore takes either, its CDR bytes from DDS
 or its fields in process (``conversions.odometry_from``,
-``conversions.command_from``); a publisher encodes the fields only for DDS.
+``conversions.command_from``); a publisher encodes the fields only for DDS,
+and for a local subscription that keeps the bytes themselves (``takes_bytes``:
+a recorder in the process, which writes them to its bag as they are).
 
 When is nobody else matched? When the publisher's matched-subscription
 count equals the number of its local subscriptions that can match it (same
@@ -38,7 +40,11 @@ every message from its matching on (volatile QoS).
 Only for volatile topics taken raw: the fleet's reference samples and, with
 its simulator, its commands (both published in the executor's thread, the
 callbacks called at once) and its odometry (published in the simulator's
-thread: a :class:`CrossThreadDelivery` hands it to the executor's thread).
+thread: a :class:`CrossThreadDelivery` hands it to the executor's thread);
+in a ``stack``, also the simulator's odometry, handed over as a task of the
+executor's (a :class:`CrossThreadDelivery` from the executor's own thread):
+called at once, the answer to it would step the simulator inside its own
+publication, and so on for the whole run.
 
 What is kept for a subscription that has not taken it yet is what DDS keeps:
 the newest ``depth`` messages of each publisher (its QoS history), the
@@ -58,11 +64,19 @@ from rclpy.publisher import Publisher
 from rclpy.qos import HistoryPolicy, qos_check_compatible, QoSCompatibility, QoSProfile
 from rclpy.subscription import Subscription
 
+from unicycle_tracking.core import validation
+from unicycle_tracking.core.settings import setting
 from unicycle_tracking.ros.graph import matched_subscriptions
 
 Message = Any  # a message's fields (:mod:`ros.cdr`), handed over in process
 RawCallback = Callable[[Any], None]  # takes a message's CDR bytes (DDS) or its fields
 Encoder = Callable[[Any], bytes]  # a message's fields to its CDR bytes
+
+
+def intra_process_setting(what: str) -> Any:
+    """Declare ``use_intra_process_comms`` (default true): hand ``what`` over in process."""
+    return setting(True, f'hand {what} from node to node inside this process, without DDS, '
+                   'while nobody outside subscribes to them', validation.boolean)
 
 
 def history_depth(qos: QoSProfile) -> int | None:
@@ -71,23 +85,33 @@ def history_depth(qos: QoSProfile) -> int | None:
 
 
 class LocalCallback(NamedTuple):
-    """A local subscription's callback and its history depth (None: keep all)."""
+    """A local subscription's callback, its history depth (None: keep all), what it takes."""
 
     callback: RawCallback
     depth: int | None
+    takes_bytes: bool  # the message's CDR bytes, not its fields
+
+    def hand_over(self, message: Message, encode: Encoder) -> None:
+        """Call the callback with ``message``: its fields, or the bytes ``encode`` makes."""
+        self.callback(encode(message) if self.takes_bytes else message)
 
 
 class LocalTopics:
     """The raw subscriptions of one process (one executor thread), by topic."""
 
     def __init__(self) -> None:
-        self._subscriptions: dict[str, list[tuple[Subscription, RawCallback]]] = {}
+        self._subscriptions: dict[str, list[tuple[Subscription, RawCallback, bool]]] = {}
         self.version = 0  # changes with every subscription added or forgotten
 
-    def subscribe(self, subscription: Subscription, callback: RawCallback) -> None:
-        """Deliver this process's publications on the subscription's topic to ``callback``."""
+    def subscribe(self, subscription: Subscription, callback: RawCallback,
+                  takes_bytes: bool = False) -> None:
+        """
+        Deliver this process's publications on the subscription's topic to ``callback``.
+
+        It is handed a message's fields, or with ``takes_bytes`` its CDR bytes.
+        """
         self._subscriptions.setdefault(subscription.topic_name, []).append(
-            (subscription, callback))
+            (subscription, callback, takes_bytes))
         self.version += 1
 
     def forget(self, subscription: Subscription) -> None:
@@ -105,8 +129,9 @@ class LocalTopics:
         policy left at the system default, which one process's one RMW
         resolves alike on both sides.
         """
-        return [LocalCallback(callback, history_depth(subscription.qos_profile))
-                for subscription, callback in self._subscriptions.get(publisher.topic_name, [])
+        return [LocalCallback(callback, history_depth(subscription.qos_profile), takes_bytes)
+                for subscription, callback, takes_bytes
+                in self._subscriptions.get(publisher.topic_name, [])
                 if subscription.msg_type is publisher.msg_type and qos_check_compatible(
                     publisher.qos_profile, subscription.qos_profile)[0]
                 != QoSCompatibility.ERROR]
@@ -158,18 +183,20 @@ class LocalPublisher(EncodingPublisher):
     def publish(self, message: Message) -> None:
         """Publish ``message`` (its fields): to the local callbacks only, or on DDS."""
         if self.in_process():
-            for callback, _ in self._callbacks:
-                callback(message)
+            for callback in self._callbacks:
+                callback.hand_over(message, self.encode)
         else:
             self.publish_on_dds(message)
 
 
 class CrossThreadDelivery:
     """
-    Messages published in another thread, taken in the executor's thread.
+    Messages published in another thread (or in this one, for later), taken in the executor's.
 
     The fleet simulator steps in a thread of its own; its subscribers'
-    callbacks must run in the executor's. What a tick publishes is kept, and
+    callbacks must run in the executor's. A stack's simulator publishes in
+    the executor's thread, inside the answer that stepped it: its odometry
+    must wait until that answer has returned. What a tick publishes is kept, and
     :meth:`post` hands it over as one task (rclpy's EventsExecutor takes tasks
     from any thread and wakes for them). While that task waits, later ticks
     add to what it will deliver, and each publisher keeps only its newest
@@ -221,10 +248,11 @@ class CrossThreadDelivery:
         with self._lock:
             kept, self._kept, self._posted = self._kept, {}, False
         for publisher, messages in kept.items():
-            for callback, depth in publisher.callbacks():
+            for callback in publisher.callbacks():
+                depth = callback.depth
                 skip = 0 if depth is None else max(0, len(messages) - depth)
                 for message in islice(messages, skip, None):
-                    callback(message)
+                    callback.hand_over(message, publisher.encode)
 
 
 def in_process(local: LocalTopics | None, publisher: Publisher,
