@@ -5,8 +5,11 @@ Benchmarks 3 to 6, over DDS on loopback with the installed executables.
 
 3. Loop latency: odometry published -> command received, against a bare
    echo node (same QoS, same process layout), at 100 Hz and 1 kHz.
-4. Lockstep speed: real-time factor of the paper's 30 s run (three nodes and
-   the recorder) against one echo round trip per step.
+4. Lockstep speed: real-time factor of the paper's run (three nodes and
+   the recorder) against one echo round trip per step, taken while /clock
+   advances over ``LOCKSTEP_DURATION`` (120 s) of it: a run of 30 s is over in
+   about 2.5 s in one process, before a watcher that missed the first
+   discovery announcements sees the stack at all (about one run in three).
 5. Recorder: the Odometry rate it keeps without loss, against writing the
    same serialized messages straight to a rosbags MCAP writer.
 6. A fleet of N namespaced robots in one domain: convergence, CPU per robot,
@@ -171,6 +174,9 @@ def _echo_round_trips(steps: int) -> float:
         process.wait(timeout=20)
 
 
+LOCKSTEP_DURATION = 120.0  # s simulated: longer than any discovery delay in one process
+
+
 def _lockstep_factor(one_process: bool) -> float:
     """Return the paper run's simulated seconds per wall second while its /clock advances."""
     from unicycle_tracking.experiment import clock_watcher, run_one, RunSpec
@@ -184,7 +190,7 @@ def _lockstep_factor(one_process: bool) -> float:
             marks['last'] = (time.perf_counter(), watcher.seconds)
 
     with tempfile.TemporaryDirectory() as directory:
-        run_one(RunSpec('3_3', 'spatial', 30.0), Path(directory) / 'run', report,
+        run_one(RunSpec('3_3', 'spatial', LOCKSTEP_DURATION), Path(directory) / 'run', report,
                 observer=watcher, one_process=one_process)
     watcher.close()
     if 'start' not in marks or marks['last'][0] <= marks['start'][0]:
@@ -196,7 +202,8 @@ def _lockstep_factor(one_process: bool) -> float:
 def lockstep_speed() -> list[Row]:
     separate, together = _lockstep_factor(False), _lockstep_factor(True)
     floor = 30.0 / _echo_round_trips(3000)
-    return [Row('4. lockstep speed, paper run 30 s at 100 Hz, 3 nodes + recorder, 4 processes',
+    return [Row(f'4. lockstep speed, paper run ({LOCKSTEP_DURATION:g} s) at 100 Hz, 3 nodes + '
+                'recorder, 4 processes',
                 f'{separate:.1f}x real time', f'{floor:.1f}x (one echo round trip a step)',
                 f'{separate / floor:.2f} of the floor', '>= 10x real time',
                 verdict(separate >= 10)),
