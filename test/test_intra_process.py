@@ -17,7 +17,7 @@ matches one participant's endpoints as they are made).
 from geometry_msgs.msg import Twist, TwistStamped
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from unicycle_tracking.ros.intra_process import CrossThreadDelivery, in_process, LocalTopics
+from unicycle_tracking.ros.intra_process import in_process, LocalTopics, TaskDelivery
 
 RELIABLE = QoSProfile(depth=10)
 BEST_EFFORT = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -99,7 +99,7 @@ def test_a_subscription_that_takes_bytes_gets_the_encoded_message_in_process():
     publisher.matched = 2
     out = in_process(local, publisher, str.encode)
     out.publish('x')
-    executor, delivery = Executor(), CrossThreadDelivery()
+    executor, delivery = Executor(), TaskDelivery()
     delivery.publish(out, 'y')
     delivery.post(executor)
     executor.run()
@@ -173,7 +173,7 @@ def test_another_threads_messages_reach_the_executors_thread_in_one_task_in_orde
     publisher = Endpoint()
     publisher.matched = 1
     out = in_process(local, publisher, str.encode)
-    executor, delivery = Executor(), CrossThreadDelivery()
+    executor, delivery = Executor(), TaskDelivery()
     delivery.publish(out, '1')
     delivery.publish(out, '2')
     assert received == []  # nothing runs in the publishing thread
@@ -193,7 +193,7 @@ def test_an_executor_behind_gets_one_task_with_the_newest_messages_its_histories
     publisher = Endpoint(qos=QoSProfile(depth=3))
     publisher.matched = 2
     out = in_process(local, publisher, str.encode)
-    executor, delivery = Executor(), CrossThreadDelivery()
+    executor, delivery = Executor(), TaskDelivery()
     for tick in range(1, 8):  # the executor's thread is busy for seven ticks
         delivery.publish(out, '%d' % tick)
         delivery.post(executor)
@@ -213,7 +213,7 @@ def test_a_job_after_the_delivery_runs_at_once_unless_a_delivery_waits():
     publisher = Endpoint()
     publisher.matched = 1
     out = in_process(local, publisher, str.encode)
-    executor, delivery = Executor(), CrossThreadDelivery()
+    executor, delivery = Executor(), TaskDelivery()
     delivery.after(executor, lambda: jobs.append(len(received)))
     assert (jobs, executor.tasks) == ([0], [])  # nothing waits: now
     delivery.publish(out, 'odometry')
@@ -229,7 +229,7 @@ def test_another_thread_publishes_on_dds_at_once_what_is_not_in_process():
     subscribed(local, received)
     shared, plain = Endpoint(), Endpoint(topic='/robot0/odom')
     shared.matched = 2
-    executor, delivery = Executor(), CrossThreadDelivery()
+    executor, delivery = Executor(), TaskDelivery()
     delivery.publish(in_process(local, shared, str.encode), 'shared')
     delivery.publish(in_process(None, plain, str.encode), 'plain')
     delivery.post(executor)
@@ -241,7 +241,7 @@ def test_a_subscription_forgotten_before_its_messages_are_delivered_gets_nothing
     subscription = subscribed(local, received)
     publisher = Endpoint()
     publisher.matched = 1
-    executor, delivery = Executor(), CrossThreadDelivery()
+    executor, delivery = Executor(), TaskDelivery()
     delivery.publish(in_process(local, publisher, str.encode), 'late')
     delivery.post(executor)
     local.forget(subscription)  # the controller was cleaned up meanwhile

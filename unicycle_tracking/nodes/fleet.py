@@ -20,7 +20,7 @@ reference publisher sends what its own grid says is due (at its own
 ``rate_hz``; a faster one publishes in bursts), and the controllers'
 watchdogs and the publishers' re-sends run at their own periods. While the
 simulator's odometry waits in the executor's queue these bursts go behind it
-(:meth:`CrossThreadDelivery.after`): the answers first. The slow
+(:meth:`TaskDelivery.after`): the answers first. The slow
 jobs (each controller's /diagnostics every second, its count of cmd_vel's
 publishers every 5 s, a graph query of about 1 ms) go round the robots one
 at a time over their period, so that they never come as one burst. With

@@ -59,7 +59,7 @@ from unicycle_tracking.ros.cdr import encode_odometry_fields, OdometryFields, Tw
 from unicycle_tracking.ros.clock import clock_ns
 from unicycle_tracking.ros.conversions import BadMessage, command_from, report_dropped
 from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
-from unicycle_tracking.ros.intra_process import CrossThreadDelivery, in_process, LocalTopics
+from unicycle_tracking.ros.intra_process import in_process, LocalTopics, TaskDelivery
 from unicycle_tracking.ros.parameters import declare
 from unicycle_tracking.ros.runner import ManagedNode, run
 
@@ -128,7 +128,7 @@ class FleetSimulator(ManagedNode):
         self.models = [UnicycleModel(Pose(*p.initial_pose), p.cmd_timeout)
                        for _ in namespaces]
         self.tally = FleetTally(len(namespaces))
-        self.delivery = CrossThreadDelivery()  # to this process's controllers, in their thread
+        self.delivery = TaskDelivery()  # to this process's controllers, in their thread
         self.odom_publishers = [in_process(local, self.create_publisher(
             Odometry, f'/{ns}/odom', 10), encode_odometry_fields) for ns in namespaces]
         for i, ns in enumerate(namespaces):

@@ -77,7 +77,7 @@ from unicycle_tracking.ros.clock import clock_ns
 from unicycle_tracking.ros.conversions import (
     BadMessage, command_from, report_dropped)
 from unicycle_tracking.ros.graph import matched_subscriptions, SubscriberWait, SubscriberWaitConfig
-from unicycle_tracking.ros.intra_process import CrossThreadDelivery, in_process, LocalTopics
+from unicycle_tracking.ros.intra_process import in_process, LocalTopics, TaskDelivery
 from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
 from unicycle_tracking.ros.parameters import declare, ParameterError
 from unicycle_tracking.ros.runner import ManagedNode, run
@@ -196,7 +196,7 @@ class UnicycleSimulator(ManagedNode):
         self.odom_publisher = in_process(local, odom_publisher, encode_odometry_fields)
         self.truth_publisher = in_process(local, self.create_publisher(
             Odometry, 'ground_truth', depth), encode_odometry_fields)
-        self.delivery = CrossThreadDelivery()  # the odometry, after this step's /clock
+        self.delivery = TaskDelivery()  # the odometry, after this step's /clock
         self.subscribers = SubscriberWait(odom_publisher, p.wait_for_subscribers)
         command_type = TwistStamped if p.stamped_cmd_vel else Twist
         self.local, self.command_subscription = local, self.create_subscription(

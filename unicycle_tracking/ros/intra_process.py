@@ -37,14 +37,16 @@ process could otherwise overtake older ones still queued in DDS. What a
 subscriber outside the process gets is what it would have got without this:
 every message from its matching on (volatile QoS).
 
-Only for volatile topics taken raw: the fleet's reference samples and, with
-its simulator, its commands (both published in the executor's thread, the
-callbacks called at once) and its odometry (published in the simulator's
-thread: a :class:`CrossThreadDelivery` hands it to the executor's thread);
-in a ``stack``, also the simulator's odometry, handed over as a task of the
-executor's (a :class:`CrossThreadDelivery` from the executor's own thread):
-called at once, the answer to it would step the simulator inside its own
-publication, and so on for the whole run.
+Only for volatile topics taken raw. In a fleet: the reference samples and,
+with its simulator, the commands (both published in the executor's thread,
+the callbacks called at once) and the odometry (published in the simulator's
+thread: a :class:`TaskDelivery` hands it to the executor's thread). In a
+``stack``: the same, the tracking errors and the ground truth too, and its
+recorder takes them all as bytes; its simulator publishes the odometry in
+the executor's thread, inside the answer that stepped it, and a
+:class:`TaskDelivery` hands it over as a task: called at once, the answer to
+it would step the simulator inside its own publication, and so on for the
+whole run.
 
 What is kept for a subscription that has not taken it yet is what DDS keeps:
 the newest ``depth`` messages of each publisher (its QoS history), the
@@ -189,9 +191,9 @@ class LocalPublisher(EncodingPublisher):
             self.publish_on_dds(message)
 
 
-class CrossThreadDelivery:
+class TaskDelivery:
     """
-    Messages published in another thread (or in this one, for later), taken in the executor's.
+    Messages handed to the executor's thread as one task: from another thread, or from its own.
 
     The fleet simulator steps in a thread of its own; its subscribers'
     callbacks must run in the executor's. A stack's simulator publishes in
