@@ -167,6 +167,22 @@ def test_a_forgotten_subscription_gets_nothing_more():
     assert publisher.sent == [b'2']
 
 
+def test_a_node_that_left_gets_nothing_more_from_a_task_still_queued():
+    local, received, others = LocalTopics(), [], []
+    node = type('Node', (), {})()
+    node.subscriptions = [subscribed(local, received), subscribed(local, received,
+                                                                  topic='/robot0/odom')]
+    subscribed(local, others)  # another node's, on the same topic
+    publisher = Endpoint()
+    publisher.matched = 2
+    executor, delivery = Executor(), TaskDelivery()
+    delivery.publish(in_process(local, publisher, str.encode), 'late')
+    delivery.post(executor)
+    local.leave(node)  # its last words said (on_exit)
+    executor.run()
+    assert (received, others) == ([], ['late'])
+
+
 def test_another_threads_messages_reach_the_executors_thread_in_one_task_in_order():
     local, received = LocalTopics(), []
     subscribed(local, received)

@@ -41,7 +41,6 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.subscription import Subscription
 
 from unicycle_tracking.bag.errors import BagError, BagExists
 from unicycle_tracking.bag.metadata import TopicRecord
@@ -97,7 +96,6 @@ class Recorder(ManagedNode):
         """
         super().__init__('recorder', **node_options)
         self.local = local
-        self.local_subscriptions: list[Subscription] = []
         p = self.config = declare(self, RecorderConfig)
         self.writer = open_bag(Path(p.output), p.overwrite, p.chunk_size)
         self.wanted = [self.resolve_topic_name(t) for t in p.topics]
@@ -176,7 +174,6 @@ class Recorder(ManagedNode):
         subscription = self.create_subscription(msg_type, name, on_message, qos, raw=True)
         if self.local is not None:
             self.local.subscribe(subscription, on_message, takes_bytes=True)
-            self.local_subscriptions.append(subscription)
 
     def flush(self) -> None:
         """Push complete chunks to disk (a killed recorder keeps them); report progress."""
@@ -208,8 +205,8 @@ class Recorder(ManagedNode):
 
     def on_exit(self) -> None:
         """Finish the bag: summary and metadata.yaml."""
-        for subscription in self.local_subscriptions:  # nothing more comes in process
-            self.local.forget(subscription)
+        if self.local is not None:  # nothing more comes in process
+            self.local.leave(self)
         started = time.monotonic()
         try:
             directory = self.writer.close()

@@ -316,8 +316,8 @@ class TrackingController(ManagedLifecycleNode):
         self.metrics_publisher = self.create_publisher(Vector3Stamped,
                                                        'tracking_error_metrics', depth)
         # already bytes: in process only a recorder takes them (a stack)
-        self.errors, self.metrics = (in_process(self.local, publisher, bytes) for publisher in
-                                     (self.error_publisher, self.metrics_publisher))
+        self.errors = in_process(self.local, self.error_publisher, bytes)
+        self.metrics = in_process(self.local, self.metrics_publisher, bytes)
         # raw: an rclpy Odometry object costs about 40 us to build, ros.cdr reads it in 4
         self.odom_subscription = self.create_subscription(Odometry, 'odom', self.on_odometry,
                                                           ODOMETRY_QOS, raw=True)
@@ -368,14 +368,9 @@ class TrackingController(ManagedLifecycleNode):
 
     def forget(self) -> None:
         """Forget the configuration and the subscriptions it made."""
-        self.leave_local()
+        if self.local is not None:
+            self.local.leave(self)
         self.gate = None
-
-    def leave_local(self) -> None:
-        """Take nothing more in process (as a node out of the executor takes nothing on DDS)."""
-        if self.local is not None and self.gate is not None:
-            self.local.forget(self.odom_subscription)
-            self.local.forget(self.reference_subscription)
 
     def apply_parameters(self, values: dict[str, Any]) -> None:
         """Take a live parameter change (raises ValueError to refuse it)."""
@@ -561,7 +556,8 @@ class TrackingController(ManagedLifecycleNode):
         """Leave the robot stopped (when this controller was commanding it); hear no more."""
         if self.gate is not None and self.gate.active:
             self.perform(self.gate.stop(self.get_clock().now().nanoseconds))
-        self.leave_local()
+        if self.local is not None:
+            self.local.leave(self)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -199,10 +199,11 @@ class UnicycleSimulator(ManagedNode):
         self.delivery = TaskDelivery()  # the odometry, after this step's /clock
         self.subscribers = SubscriberWait(odom_publisher, p.wait_for_subscribers)
         command_type = TwistStamped if p.stamped_cmd_vel else Twist
-        self.local, self.command_subscription = local, self.create_subscription(
-            command_type, 'cmd_vel', self.on_command, 10, raw=True)
+        self.local = local
+        command_subscription = self.create_subscription(command_type, 'cmd_vel',
+                                                        self.on_command, 10, raw=True)
         if local is not None:
-            local.subscribe(self.command_subscription, self.on_command)
+            local.subscribe(command_subscription, self.on_command)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if p.lockstep:
             self.clock = LockstepClock(step_ns, duration_ns, RESEND_AFTER)
@@ -296,7 +297,7 @@ class UnicycleSimulator(ManagedNode):
     def on_exit(self) -> None:
         """Let reliable subscribers (a recorder) acknowledge the last odometry and clock."""
         if self.local is not None:  # as a node that left the executor: no more commands
-            self.local.forget(self.command_subscription)
+            self.local.leave(self)
         publishers = [self.odom_publisher.publisher]
         if self.config.publish_clock:
             publishers.append(self.clock_publisher)

@@ -62,6 +62,7 @@ import threading
 from typing import Any, Callable, NamedTuple
 
 from rclpy.executors import Executor
+from rclpy.node import Node
 from rclpy.publisher import Publisher
 from rclpy.qos import HistoryPolicy, qos_check_compatible, QoSCompatibility, QoSProfile
 from rclpy.subscription import Subscription
@@ -122,6 +123,17 @@ class LocalTopics:
         self._subscriptions[subscription.topic_name] = [
             entry for entry in entries if entry[0] is not subscription]
         self.version += 1
+
+    def leave(self, node: Node) -> None:
+        """
+        Stop delivering to every subscription of ``node`` (its last words said, or cleaned up).
+
+        As a node removed from the executor takes nothing more from DDS: a
+        task still queued (a stack's recorder drains after the others have
+        exited) must not reach a controller that has sent its last zero.
+        """
+        for subscription in node.subscriptions:
+            self.forget(subscription)
 
     def callbacks_for(self, publisher: Publisher) -> list[LocalCallback]:
         """
