@@ -2,11 +2,9 @@
 # Licensed under the Apache License, Version 2.0 (see LICENSE)
 """The base's turning and speed scale, estimated from odometry and commanded through."""
 
-import math
-
 import pytest
 
-from unicycle_tracking.core.mismatch import MAX_SCALE, ScaleEstimator
+from unicycle_tracking.core.mismatch import MAX_SCALE, MIN_SCALE, ScaleEstimator
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
 from unicycle_tracking.core.unicycle_model import Impairments, UnicycleModel
 
@@ -51,15 +49,17 @@ def test_an_exact_base_leaves_it_neutral_and_standing_still_teaches_nothing():
     assert estimator.scale == pytest.approx((1.0, 1.0), abs=1e-12)
 
 
-def test_the_estimate_is_bounded():
+def test_a_base_moved_by_hand_is_a_fault_not_a_scale():
+    """Ratios beyond [MIN_SCALE, MAX_SCALE] are not learned: the estimate stays within them."""
     estimator = ScaleEstimator(time_constant=0.1)
     # the robot was moved by hand a long way while commanded slowly
     for k in range(100):
         t = k * 0.02
         estimator.observe(t, Pose(10.0 * t, 0.0, 5.0 * t))
         estimator.sent(t, UnicycleInput(0.1, 0.1))
-    assert estimator.scale.v == MAX_SCALE
-    assert math.isfinite(estimator.scale.omega)
+    assert estimator.scale == (1.0, 1.0)
+    assert 'does not follow its commands' in estimator.fault
+    assert MIN_SCALE <= 1.0 <= MAX_SCALE
 
 
 def test_compensation_on_the_typical_base_meets_issue_10s_goal():

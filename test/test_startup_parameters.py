@@ -50,7 +50,10 @@ CASES = [
      "parameter 'semi_axes': got [3.0, inf], allowed: an array of 2 numbers in (0, 10000]"),
     ('tracking_controller', None, ['max_linear_acceleration:=0.0'],
      "parameter 'max_linear_acceleration': got 0.0, allowed: NaN (off) or a number in "
-     '(0, 1000]'),
+     '[0.1, 1000]'),
+    ('tracking_controller', None, ['max_linear_deceleration:=1e-6'],  # no wheeled robot
+     "parameter 'max_linear_deceleration': got 1e-06, allowed: NaN (off) or a number in "
+     '[0.1, 1000]'),
     ('reference_publisher', None, ['direction:=0'],
      "parameter 'direction': got 0, allowed: 1 (anticlockwise) or -1 (clockwise)"),
     ('fleet_simulator', None, ['robots:=0'],

@@ -27,7 +27,9 @@ The rules:
 * more than one publisher on ``reference``: a zero command instead of the
   law, whatever the samples say (two sources cannot both be right); more
   than one on ``cmd_vel``: a warning (the other is not ours to stop);
-* inactive (lifecycle): no command at all; deactivation sends one zero.
+* inactive (lifecycle): no command at all; deactivation sends one zero;
+* every zero the gate sends itself (watchdog, deactivation, two reference
+  publishers) is told to the loop, whose rate limits then ramp from it.
 
 Notices repeat at most once per ``throttle`` seconds each (a clock going
 backwards must not print 70 lines a second).
@@ -261,9 +263,13 @@ class CommandGate:
         odometry = self.latest
         if self.reference_publishers > 1:
             output = TrackingOutput(Status.REFERENCE_PUBLISHERS, ZERO)
+            self.loop.sent(ZERO)
         else:
             output = self.loop.step(odometry.t, odometry.pose)
         events = []
+        mismatch = self.loop.mismatch
+        if mismatch is not None and mismatch.fault is not None:
+            events += self._notice('base', mismatch.fault, wall)
         if output.status is not Status.OK:
             text = f'zero command: {output.status.value}'
             if math.isfinite(output.reference_offset):
@@ -273,6 +279,9 @@ class CommandGate:
 
     def _publish(self, command: UnicycleInput, stamp_ns: int,
                  output: TrackingOutput | None = None) -> Publish:
+        """Return the event; tell the loop of a stop it did not compute (limits ramp from it)."""
+        if output is None:
+            self.loop.sent(command)
         self.moving = command != ZERO
         return Publish(command, stamp_ns, output)
 

@@ -24,6 +24,15 @@ realises is what the law asked for. Neutral (k = 1, nothing sent
 differently) until the robot has moved; bounded to [``MIN_SCALE``,
 ``MAX_SCALE``] so that a wrong estimate cannot ask for unbounded commands
 (the speed limits apply after it anyway).
+
+Only windows of uninterrupted tracking count: a stop (a zero the controller
+sent for a watchdog, a deactivation or a reference problem: :meth:`interrupted`)
+or a gap in the odometry longer than ``MAX_GAP`` of a window forgets the
+history, so a pause is never read as a base that does not move. A window
+whose ratio falls outside [``MIN_SCALE``, ``MAX_SCALE``] -- a robot stuck
+against a wall, wheels in the air -- is not a scale to learn: it is not
+folded in, and :attr:`ScaleEstimator.fault` says what was seen until a
+window in range clears it.
 """
 
 from __future__ import annotations
@@ -34,7 +43,8 @@ import math
 from unicycle_tracking.core import se2
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
 
-MIN_SCALE, MAX_SCALE = 0.25, 4.0
+MIN_SCALE, MAX_SCALE = 0.4, 2.5  # a skid-steer base turns at about half its command
+MAX_GAP = 0.25  # of a window: a longer gap between two odometry stamps breaks the window
 MIN_ROTATION = 0.05  # rad commanded over a window before its k_Omega counts
 MIN_DISTANCE = 0.02  # m commanded over a window before its k_v counts
 
@@ -51,6 +61,7 @@ class ScaleEstimator:
         self._poses: deque[tuple[float, Pose]] = deque()
         self._sent: deque[tuple[float, UnicycleInput]] = deque()
         self._last_update: float | None = None
+        self.fault: str | None = None  # the base does not follow its commands (not learned)
 
     def reset(self) -> None:
         """Forget the history (time went backwards); keep the estimate."""
@@ -58,12 +69,18 @@ class ScaleEstimator:
         self._sent.clear()
         self._last_update = None
 
+    def interrupted(self) -> None:
+        """Forget the windows so far: a stop was sent, they do not describe tracking."""
+        self.reset()
+
     def sent(self, t: float, command: UnicycleInput) -> None:
         """Note the command sent at t (held until the next one)."""
         self._sent.append((t, command))
 
     def observe(self, t: float, pose: Pose) -> None:
         """Take the odometry pose at t and update the estimate from the last window."""
+        if self._poses and t - self._poses[-1][0] > MAX_GAP * self.window:
+            self.reset()  # a gap: what the base did meanwhile is unknown
         self._poses.append((t, pose))
         while len(self._poses) > 1 and self._poses[1][0] <= t - self.window:
             self._poses.popleft()
@@ -78,10 +95,22 @@ class ScaleEstimator:
         gain = 1.0 if self._last_update is None else min(
             1.0, (t - self._last_update) / self.time_constant)
         omega, v = self.scale
-        if abs(rotation) > MIN_ROTATION * omega:
-            omega = _toward(omega, omega * real_rotation / rotation, gain)
-        if abs(distance) > MIN_DISTANCE * v:
-            v = _toward(v, v * real_distance / distance, gain)
+        measured_omega = (omega * real_rotation / rotation
+                          if abs(rotation) > MIN_ROTATION * omega else math.nan)
+        measured_v = v * real_distance / distance if abs(distance) > MIN_DISTANCE * v else math.nan
+        faults = [f'{name} {value:.2g}' for name, value in (
+            ('turning', measured_omega), ('speed', measured_v))
+            if math.isfinite(value) and not MIN_SCALE <= value <= MAX_SCALE]
+        if faults:
+            seen = ' and '.join(faults)
+            self.fault = (f'the base does not follow its commands: it realises {seen} of what '
+                          f'it is sent (allowed: {MIN_SCALE:g} to {MAX_SCALE:g}); '
+                          'not learned')
+            return
+        if math.isfinite(measured_omega) or math.isfinite(measured_v):
+            self.fault = None
+        omega = _toward(omega, measured_omega, gain)
+        v = _toward(v, measured_v, gain)
         self.scale = UnicycleInput(omega, v)
         self._last_update = t
 
@@ -113,7 +142,7 @@ class ScaleEstimator:
 
 
 def _toward(value: float, measured: float, gain: float) -> float:
+    """Return ``value`` moved by ``gain`` towards ``measured`` (unchanged for NaN)."""
     if not math.isfinite(measured):
         return value
-    measured = min(max(measured, MIN_SCALE), MAX_SCALE)
     return value + gain * (measured - value)

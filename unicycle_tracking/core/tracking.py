@@ -16,7 +16,14 @@ cannot act safely:
   ``reference_timeout``), or t falls in a gap of the stream;
 * the reference jumped (:class:`~reference_buffer.Continuity`) and no sample
   has continued it yet;
-* a non-finite law output.
+* a non-finite law output, or one beyond what any wheeled robot can do
+  (:mod:`plausibility`'s bounds on a twist, limits configured or not: the
+  loop has diverged, e.g. on odometry that runs backwards).
+
+The rate limits ramp from the command last *sent* (:meth:`TrackingLoop.sent`:
+the gate's own zeros -- a watchdog stop, a deactivation -- included) over at
+most the previous control step, so neither a stop nor a gap in the odometry
+lets the next command jump.
 
 ``TrackingOutput.reference_offset`` is t minus the nearest sample's stamp,
 the clock skew when the reference is ahead.
@@ -41,6 +48,7 @@ from unicycle_tracking.core.errors import (
 from unicycle_tracking.core.feedforward import discrete_input_from_poses, FEEDFORWARD_MODES
 from unicycle_tracking.core.limits import CommandLimits, is_finite, limit_command, ZERO
 from unicycle_tracking.core.mismatch import ScaleEstimator
+from unicycle_tracking.core.plausibility import MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED
 from unicycle_tracking.core.reference_buffer import Continuity, ReferenceBuffer, ReferenceSample
 from unicycle_tracking.core.se2 import Pose, UnicycleInput
 
@@ -56,6 +64,7 @@ class Status(enum.Enum):
     REFERENCE_JUMP = 'the reference jumped and has not continued since'
     REFERENCE_PUBLISHERS = 'more than one publisher on reference'
     NON_FINITE = 'the law gave a non-finite command'
+    IMPLAUSIBLE_COMMAND = 'the law asked for more than any wheeled robot can do'
 
 
 class TrackingOutput(NamedTuple):
@@ -92,7 +101,13 @@ class TrackingLoop:
         self.mismatch = mismatch  # the base's turning / speed scale, commanded through
         self._last_odometry_time: float | None = None
         self._last_step = math.nan
-        self._previous = ZERO  # the last command returned: the rate limits start from it
+        self._previous = ZERO  # the last command sent: the rate limits start from it
+
+    def sent(self, command: UnicycleInput) -> None:
+        """Note a command sent that :meth:`step` did not return (a stop): limits ramp from it."""
+        self._previous = command
+        if self.mismatch is not None:
+            self.mismatch.interrupted()
 
     def reset(self) -> None:
         """Forget references and timing (time went backwards)."""
@@ -153,11 +168,17 @@ class TrackingLoop:
         output = self._compute(t, state)
         self._previous = output.command
         if self.mismatch is not None:
-            self.mismatch.sent(t, output.command)
+            if output.status is Status.OK:
+                self.mismatch.sent(t, output.command)
+            else:
+                self.mismatch.interrupted()
         return output
 
     def _compute(self, t: float, state: Pose) -> TrackingOutput:
         dt = self._step_at(t)
+        # the rate limits act over at most the step before: after a gap the base
+        # got the last command (a stop) about one step ago, not a gap ago
+        rate_dt = dt if not self._last_step < dt else self._last_step
         if self._last_odometry_time is None or t > self._last_odometry_time:
             self._last_step, self._last_odometry_time = dt, t
         references = self.references
@@ -183,9 +204,12 @@ class TrackingLoop:
         wanted = self.controller.command(state, reference.pose, u_d)
         if self.mismatch is not None:
             wanted = self.mismatch.compensate(wanted)
-        command = limit_command(wanted, self._previous, dt, self.limits)
-        if not is_finite(command):
+        if not is_finite(wanted):
             return TrackingOutput(Status.NON_FINITE, ZERO, reference, reference_offset=offset)
+        if abs(wanted.v) > MAX_LINEAR_SPEED or abs(wanted.omega) > MAX_ANGULAR_SPEED:
+            return TrackingOutput(Status.IMPLAUSIBLE_COMMAND, ZERO, reference,
+                                  reference_offset=offset)
+        command = limit_command(wanted, self._previous, rate_dt, self.limits)
         error = spatial_error_pose(*_in_error_frame(self.controller, state, reference.pose))
         return TrackingOutput(Status.OK, command, reference, error, lyapunov_pose(error),
                               position_error(state, reference.pose),

@@ -42,10 +42,10 @@ def bounded(low: float, high: float, *, low_open: bool = False, high_open: bool 
     return check
 
 
-def optional_bounded(high: float) -> Check:
-    """Accept NaN (off, as diff_drive_controller's limits) or a number in (0, high]."""
-    message = f'allowed: NaN (off) or a number in (0, {high:g}]'
-    inner = bounded(0.0, high, low_open=True)
+def optional_bounded(high: float, low: float = 0.0) -> Check:
+    """Accept NaN (off, as diff_drive_controller's limits) or a number in (0 or low, high]."""
+    inner = bounded(low, high, low_open=low == 0.0)
+    message = f'allowed: NaN (off) or a number in {_interval(low, high, low == 0.0)}'
 
     def check(value: Any) -> float:
         if isinstance(value, float) and math.isnan(value):

@@ -84,7 +84,7 @@ from unicycle_tracking.ros.conversions import (
 from unicycle_tracking.ros.graph import SubscriberWait, SubscriberWaitConfig
 from unicycle_tracking.ros.intra_process import in_process, LocalTopics
 from unicycle_tracking.ros.messages import CLOCK_QOS, ODOMETRY_QOS, per_step_depth
-from unicycle_tracking.ros.parameters import declare_only, ParameterError, read_config
+from unicycle_tracking.ros.parameters import ParameterError, read_config
 from unicycle_tracking.ros.runner import AUTOSTART, ManagedLifecycleNode, run
 
 PATH_SAMPLES = 400
@@ -181,7 +181,7 @@ class ReferencePublisher(ManagedLifecycleNode):
         super().__init__('reference_publisher', **node_options)
         self.polled = polled
         self.local = local
-        declare_only(self, settings_of(ReferenceConfig))
+        self.declare_settings(settings_of(ReferenceConfig))
         self.grid: SampleGrid | None = None
         self.active = False
 

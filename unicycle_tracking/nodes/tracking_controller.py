@@ -78,6 +78,7 @@ from nav_msgs.msg import Odometry, Path
 from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Header
 
 from unicycle_tracking.core import validation
 from unicycle_tracking.core.controllers import Controller, CONTROLLERS
@@ -105,7 +106,7 @@ from unicycle_tracking.ros.graph import matched_publishers, matched_subscription
 from unicycle_tracking.ros.intra_process import in_process, LocalTopics
 from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
 from unicycle_tracking.ros.parameters import (
-    declare_only, live_update_callback, ParameterError, read_declared)
+    live_update_callback, ParameterError, read_declared)
 from unicycle_tracking.ros.runner import AUTOSTART, ManagedLifecycleNode, run
 
 WATCHDOG_PERIOD = 0.05  # s of wall time
@@ -114,6 +115,10 @@ GRAPH_PERIOD = 5.0  # s of wall time between two counts of cmd_vel's publishers
 MAX_TIMEOUT = 5.0  # s: longer would let a robot run blind for longer than it can stop
 REFERENCE_DEPTH = 100  # samples queued: a second of a 100 Hz reference, many bursts
 MAX_ACCELERATION = 1000.0  # m/s^2 or rad/s^2: beyond any wheeled base
+# m/s^2 or rad/s^2: a base that takes over 10 s to stop from 1 m/s is not braking; a
+# limit this low would keep a robot driving metres past its reference's stop
+MIN_ACCELERATION = 0.1
+ACCELERATION_RANGE = validation.optional_bounded(MAX_ACCELERATION, MIN_ACCELERATION)
 
 
 def wait_mode(value: Any) -> bool | str:
@@ -155,13 +160,13 @@ class TrackingConfig:
         validation.bounded(0.0, MAX_ANGULAR_SPEED), live=True)
     max_linear_acceleration: float = setting(
         math.nan, 'increase of |v| per s (m/s^2), NaN = none',
-        validation.optional_bounded(MAX_ACCELERATION), live=True)
+        ACCELERATION_RANGE, live=True)
     max_linear_deceleration: float = setting(
         math.nan, 'decrease of |v| per s (m/s^2), NaN = none (a stop for a reference or law '
-        'problem is never limited)', validation.optional_bounded(MAX_ACCELERATION), live=True)
+        'problem is never limited)', ACCELERATION_RANGE, live=True)
     max_angular_acceleration: float = setting(
         math.nan, 'change of Omega per s (rad/s^2), NaN = none',
-        validation.optional_bounded(MAX_ACCELERATION), live=True)
+        ACCELERATION_RANGE, live=True)
     keep_curvature: bool = setting(
         False, 'saturate by one factor on (Omega, v), keeping Omega/v (the commanded arc), '
         'instead of clipping each', validation.boolean, live=True)
@@ -279,7 +284,7 @@ class TrackingController(ManagedLifecycleNode):
         super().__init__('tracking_controller', **node_options)
         self.polled = polled
         self.local = local
-        declare_only(self, CONFIGURED)
+        self.declare_settings(CONFIGURED)
         self.values: dict[str, Any] = {}
         self.gate: CommandGate | None = None
         self.add_on_set_parameters_callback(
@@ -551,6 +556,13 @@ class TrackingController(ManagedLifecycleNode):
             graph=graph)
         self.diagnostics_publisher.publish(diagnostic_array(self, 'tracking', HealthReport(
             report.level, report.message, {**report.values, **self.loop_values()})))
+
+    def emergency_stop(self) -> None:
+        """Publish a zero command from the signal's thread: the process ends at once."""
+        if self.gate is not None and self.gate.active:
+            self.cmd_publisher.publish(
+                TwistStamped(header=Header(frame_id=self.config.base_frame_id))
+                if self.config.stamped_cmd_vel else Twist())
 
     def on_exit(self) -> None:
         """Leave the robot stopped (when this controller was commanding it); hear no more."""

@@ -10,7 +10,11 @@ describe`` shows the description and what is allowed) and returns the
 configuration, checked: the first bad value raises :class:`ParameterError`,
 which the runner prints as one line and exits 2. Live settings may be
 changed with ``ros2 param set``, through the same checks
-(:func:`live_update_callback`); the others are read-only.
+(:func:`live_update_callback`); the others are read-only -- except on a
+lifecycle node, which reads them at configure: there they may be set while
+the node is unconfigured, through the same checks, and are refused with the
+reason once it is configured (:func:`configure_time_callback`), so a bad
+file is fixed with ``ros2 param set`` and a new configure, no restart.
 
 rclpy ignores a ``-p`` or parameter-file value for a name no node declares,
 so a misspelt gain (``-p k_omga:=2.0``) would run with the default and say
@@ -43,8 +47,8 @@ class ParameterError(ValueError):
     """A parameter value that cannot be used; the message is one line."""
 
 
-def descriptor(item: Setting) -> ParameterDescriptor:
-    """Return the descriptor ``ros2 param describe`` shows for a setting."""
+def descriptor(item: Setting, lifecycle: bool = False) -> ParameterDescriptor:
+    """Return the descriptor ``ros2 param describe`` shows (``lifecycle``: read at configure)."""
     if isinstance(item.default, (list, tuple)) and all(
             isinstance(entry, str) for entry in item.default):
         kind = ParameterType.PARAMETER_STRING_ARRAY
@@ -57,7 +61,8 @@ def descriptor(item: Setting) -> ParameterDescriptor:
     # wrong value: the check enforces the type.
     return ParameterDescriptor(
         name=item.name, type=kind, description=item.description,
-        additional_constraints=allowed(item), read_only=not item.live, dynamic_typing=True)
+        additional_constraints=allowed(item), read_only=not (item.live or lifecycle),
+        dynamic_typing=True)
 
 
 def allowed(item: Setting) -> str:
@@ -75,11 +80,11 @@ def declare(node: Node, cls: type[Config]) -> Config:
     return read_config(node, cls)
 
 
-def declare_only(node: Node, settings: Iterable[Setting]) -> None:
-    """Declare settings on ``node`` (a lifecycle node reads them at configure)."""
+def declare_only(node: Node, settings: Iterable[Setting], lifecycle: bool = False) -> None:
+    """Declare settings on ``node`` (``lifecycle``: it reads them at configure)."""
     for item in settings:
         try:
-            node.declare_parameter(item.name, item.default, descriptor(item))
+            node.declare_parameter(item.name, item.default, descriptor(item, lifecycle))
         except ParameterException as error:
             raise ParameterError(f"parameter '{item.name}': {error}") from None
 
@@ -161,14 +166,14 @@ def live_update_callback(settings: Sequence[Setting], current: dict[str, Any],
     they would be; ``apply`` raises ValueError to refuse the whole change
     (the old values stay in force) or takes the new configuration.
     """
-    by_name = {item.name: item for item in settings}
+    by_name = {item.name: item for item in settings if item.live}
 
     def callback(parameters: list[Parameter]) -> SetParametersResult:
         candidate = dict(current)
         for parameter in parameters:
             item = by_name.get(parameter.name)
             if item is None:
-                continue  # e.g. use_sim_time, handled by rclpy
+                continue  # e.g. use_sim_time (rclpy's), or read at configure (not live)
             try:
                 candidate[item.name] = read(item, parameter.value)
             except ParameterError as error:
@@ -178,6 +183,35 @@ def live_update_callback(settings: Sequence[Setting], current: dict[str, Any],
         except ValueError as error:
             return SetParametersResult(successful=False, reason=str(error))
         current.update(candidate)
+        return SetParametersResult(successful=True)
+
+    return callback
+
+
+def configure_time_callback(settings: Sequence[Setting], configured: Callable[[], bool]
+                            ) -> Callable[[list[Parameter]], SetParametersResult]:
+    """
+    Build the on-set-parameters callback of a lifecycle node's settings that are not live.
+
+    Such a value is checked and taken while the node is unconfigured (the
+    next configure reads it); once ``configured()``, it is refused with the
+    way to change it.
+    """
+    by_name = {item.name: item for item in settings if not item.live}
+
+    def callback(parameters: list[Parameter]) -> SetParametersResult:
+        for parameter in parameters:
+            item = by_name.get(parameter.name)
+            if item is None:
+                continue
+            if configured():
+                return SetParametersResult(successful=False, reason=(
+                    f"parameter '{item.name}' is read at configure: deactivate and cleanup "
+                    'the node, set it, then configure again'))
+            try:
+                read(item, parameter.value)
+            except ParameterError as error:
+                return SetParametersResult(successful=False, reason=str(error))
         return SetParametersResult(successful=True)
 
     return callback

@@ -1,0 +1,174 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+The controller's safety after stops, gaps and a base that misbehaves, without ROS.
+
+Each case drives the gate (core.gate) as the node does, on a reference
+ellipse and a kinematic base, with limits as a robot's configuration sets
+them; the bounds asserted are the limits themselves (plus rounding) or
+what the case's own numbers give.
+"""
+
+import pytest
+
+from unicycle_tracking.core import se2
+from unicycle_tracking.core.controllers import make_controller
+from unicycle_tracking.core.gate import CommandGate, GateConfig, Notice, Publish
+from unicycle_tracking.core.limits import CommandLimits, ZERO
+from unicycle_tracking.core.mismatch import MIN_SCALE, ScaleEstimator
+from unicycle_tracking.core.reference_buffer import ReferenceSample
+from unicycle_tracking.core.references import Ellipse
+from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.tracking import Status, TrackingLoop
+
+NS = 1_000_000_000
+DT = 0.02  # s: 50 Hz odometry
+LIMITS = CommandLimits(max_angular_acceleration=0.5, max_linear_acceleration=0.2)
+REFERENCE = Ellipse((1.0, 1.5), 0.3)
+
+
+def sample(t):
+    pose, u = REFERENCE.pose(t), REFERENCE.control_input(t)
+    return ReferenceSample(t, Pose(*(float(c) for c in pose)),
+                           UnicycleInput(float(u.omega), float(u.v)))
+
+
+class Bench:
+    """A gate on a kinematic base; wall time is the odometry time (a real-time run)."""
+
+    def __init__(self, limits=LIMITS, mismatch=None, controller='spatial'):
+        loop = TrackingLoop(make_controller(controller), 'discrete', limits, mismatch=mismatch)
+        self.gate = CommandGate(loop, GateConfig(odom_timeout=0.5))
+        self.state = se2.plus(REFERENCE.pose(0.0), (0.2, -0.3, 0.2))
+        self.t = 0.0
+        self.sent: list[tuple[float, UnicycleInput]] = []  # every command the base got
+        self.notices: list[str] = []
+
+    def take(self, events, t):
+        for event in events:
+            if isinstance(event, Publish):
+                self.sent.append((t, event.command))
+            elif isinstance(event, Notice):
+                self.notices.append(event.text)
+
+    def command(self):
+        return self.sent[-1][1] if self.sent else ZERO
+
+    def run(self, seconds, odometry=True, move=True, active=True):
+        """Advance: the base moves under the last command; odometry (or none) every DT."""
+        for _ in range(int(round(seconds / DT))):
+            self.t += DT
+            if move:
+                u = self.command()
+                self.state = se2.plus(self.state, (DT * u.omega, DT * u.v, 0.0))
+            for t in (self.t, self.t + DT):
+                self.take(self.gate.on_reference(sample(t), self.t), self.t)
+            if odometry and active:
+                self.take(self.gate.on_odometry(self.t, round(self.t * NS), self.state,
+                                                self.t), self.t)
+            self.take(self.gate.on_watchdog(self.t, round(self.t * NS)), self.t)
+
+    def steps(self):
+        """Return the largest change of v and of Omega between consecutive commands sent."""
+        commands = [u for _, u in self.sent]
+        dv = max(abs(b.v - a.v) for a, b in zip(commands, commands[1:]))
+        dw = max(abs(b.omega - a.omega) for a, b in zip(commands, commands[1:]))
+        return dv, dw
+
+
+def test_after_a_watchdog_stop_the_commands_ramp_from_the_zero_sent():
+    bench = Bench()
+    bench.run(10.0)
+    assert bench.command().v > 0.3  # moving
+    bench.run(1.5, odometry=False)  # odometry lost: watchdog zeros
+    assert bench.command() == ZERO
+    bench.run(3.0)
+    dv, dw = bench.steps()
+    # each command moves from the previous one sent by at most the acceleration x one
+    # step; a zero after a stop is never rate limited (it is the stop)
+    limit_v, limit_w = 0.2 * DT + 1e-12, 0.5 * DT + 1e-12
+    commands = [u for _, u in bench.sent]
+    for a, b in zip(commands, commands[1:]):
+        if b != ZERO:
+            assert abs(b.v - a.v) <= limit_v and abs(b.omega - a.omega) <= limit_w, (a, b)
+
+
+@pytest.mark.parametrize('pause', [2.0, 0.05])
+def test_after_deactivate_and_activate_the_commands_ramp_from_the_zero_sent(pause):
+    bench = Bench()
+    bench.run(10.0)
+    for _ in range(5 if pause > 1.0 else 60):
+        bench.take(bench.gate.deactivate(round(bench.t * NS)), bench.t)
+        bench.run(pause, active=False)
+        bench.gate.activate()
+        bench.run(0.1)
+    commands = [u for _, u in bench.sent]
+    for a, b in zip(commands, commands[1:]):
+        if b != ZERO:
+            assert abs(b.v - a.v) <= 0.2 * DT + 1e-12, (a, b)
+            assert abs(b.omega - a.omega) <= 0.5 * DT + 1e-12, (a, b)
+
+
+def test_a_law_output_beyond_any_wheeled_robot_is_a_zero_limits_or_not():
+    loop = TrackingLoop(make_controller('spatial'))
+    loop.add_reference(ReferenceSample(0.0, Pose(0.0, 0.0, 0.0), UnicycleInput(0.0, 0.0)))
+    # a robot 1 km from its reference: the law asks for far more than 100 m/s
+    out = loop.step(0.0, Pose(1000.0, -900.0, 3.0))
+    assert out.status is Status.IMPLAUSIBLE_COMMAND and out.command == ZERO
+
+
+def test_odometry_running_backwards_never_gets_an_implausible_command():
+    """A base whose odometry moves against its commands: the law diverges, the commands don't."""
+    bench = Bench(limits=CommandLimits())
+    for _ in range(int(60.0 / DT)):
+        bench.t += DT
+        u = bench.command()
+        bench.state = se2.plus(bench.state, (-DT * u.omega, -DT * u.v, 0.0))
+        for t in (bench.t, bench.t + DT):
+            bench.take(bench.gate.on_reference(sample(t), bench.t), bench.t)
+        bench.take(bench.gate.on_odometry(bench.t, round(bench.t * NS), bench.state, bench.t),
+                   bench.t)
+    assert all(abs(u.v) <= 100.0 and abs(u.omega) <= 100.0 for _, u in bench.sent)
+
+
+def estimated(bench):
+    return bench.gate.loop.mismatch.scale
+
+
+@pytest.mark.parametrize('gap', ['deactivate', 'odometry'])
+def test_compensation_after_a_pause_or_an_odometry_gap_is_what_it_was(gap):
+    bench = Bench(mismatch=ScaleEstimator(1.0, 3.0))
+    bench.run(20.0)
+    before = estimated(bench)
+    commands_before = max(abs(u.v) for _, u in bench.sent[-200:])
+    if gap == 'deactivate':
+        bench.take(bench.gate.deactivate(round(bench.t * NS)), bench.t)
+        bench.run(5.0, active=False)
+        bench.gate.activate()
+    else:
+        bench.run(4.0, odometry=False)
+    bench.run(2.0)
+    # an exact base: the estimate stays neutral through the pause (rounding of the windows)
+    assert estimated(bench) == pytest.approx(before, abs=1e-6)
+    assert max(abs(u.v) for _, u in bench.sent[-100:]) <= max(commands_before, 0.6)
+
+
+def test_a_robot_stuck_against_a_wall_is_a_fault_not_a_scale():
+    bench = Bench(mismatch=ScaleEstimator(1.0, 3.0), limits=CommandLimits())
+    bench.run(10.0)
+    before = estimated(bench)
+    bench.run(20.0, move=False)  # stuck: odometry stands still whatever it is sent
+    # only the windows that straddle the moment it got stuck still measure a ratio
+    # >= MIN_SCALE (the share of the window it moved); they lasted (1 - MIN_SCALE) of a
+    # window, each folded in with gain dt / time_constant: at most
+    # (1 - MIN_SCALE)^2 window / (2 time_constant) of drift, then nothing is learned
+    drift = (1.0 - MIN_SCALE) ** 2 * 1.0 / (2.0 * 3.0)
+    assert estimated(bench).omega >= before.omega * (1.0 - drift) - 1e-3
+    assert estimated(bench).v >= before.v * (1.0 - drift) - 1e-3
+    late = estimated(bench)
+    bench.run(5.0, move=False)
+    assert estimated(bench) == late
+    assert bench.gate.loop.mismatch.fault is not None
+    assert any('does not follow its commands' in text for text in bench.notices)
+    bench.run(10.0)  # free again: the fault clears
+    assert bench.gate.loop.mismatch.fault is None
