@@ -33,8 +33,13 @@ def sample(reference, t):
                            UnicycleInput(float(u.omega), float(u.v)))
 
 
-def closed_loop(reference, loop, duration=30.0, offset=(0.3, -0.2, 0.3)):
-    """Return [(t, position error, |Omega|, error origin)] of a run of the tracking loop."""
+def closed_loop(reference, loop, duration=30.0, offset=(0.3, -0.2, 0.3), allowed=(Status.OK,)):
+    """
+    Return [(t, position error, |Omega|, error origin, status)] of a run of the tracking loop.
+
+    ``allowed``: the statuses a step may have (a law asking for more than any
+    robot can do is a zero command: Status.IMPLAUSIBLE_COMMAND).
+    """
     start = sample(reference, 0.0).pose
     pose = Pose(start.x + offset[0], start.y + offset[1], start.theta + offset[2])
     rows = []
@@ -42,9 +47,11 @@ def closed_loop(reference, loop, duration=30.0, offset=(0.3, -0.2, 0.3)):
         t = k * DT
         loop.add_reference(sample(reference, t))
         output = loop.step(t, pose)
-        assert output.status is Status.OK
-        rows.append((t, output.position_error, abs(output.command.omega),
-                     getattr(loop.controller, 'error_origin', None)))
+        assert output.status in allowed
+        wanted = sample(reference, t).pose
+        rows.append((t, math.hypot(pose.x - wanted.x, pose.y - wanted.y),
+                     abs(output.command.omega),
+                     getattr(loop.controller, 'error_origin', None), output.status))
         pose = se2.plus(pose, (DT * output.command.omega, DT * output.command.v, 0.0))
     return rows
 
@@ -67,7 +74,7 @@ def test_following_origin_tracks_far_away_as_at_the_origin(centre, limits):
                       TrackingLoop(make_controller('spatial'), limits=limits,
                                    origin=FollowingOrigin()))
     assert late_error(far) < 0.01  # 7.5 mm: the (0, 0)-centred run's
-    assert max(w for _, _, w, _ in far) < 1.0  # rad/s, no saturation needed
+    assert max(w for _, _, w, *_ in far) < 1.0  # rad/s, no saturation needed
     # The rule is translation invariant: the same run, up to float64 rounding of
     # coordinates 1e4 m large (1e-12 m an operation, over 1500 steps).
     for a, b in zip(near, far):
@@ -78,7 +85,8 @@ def test_following_origin_tracks_far_away_as_at_the_origin(centre, limits):
 @pytest.mark.parametrize('limits', [CommandLimits(), REAL_ROBOT_LIMITS], ids=['free', 'limited'])
 def test_the_fixed_origin_fails_far_away_which_is_why_follow_is_the_default(limits):
     far = closed_loop(real_robot_ellipse((100.0, 100.0)),
-                      TrackingLoop(make_controller('spatial'), limits=limits))
+                      TrackingLoop(make_controller('spatial'), limits=limits),
+                      allowed=(Status.OK, Status.IMPLAUSIBLE_COMMAND))
     assert late_error(far) > 1.0  # metres off after 25 s (4 to 6 m here)
     near = closed_loop(real_robot_ellipse((0.0, 0.0)),
                        TrackingLoop(make_controller('spatial'), limits=limits))
@@ -99,16 +107,18 @@ def test_on_a_long_reference_the_moving_origin_bounds_the_command_but_not_the_er
     moving = closed_loop(reference, TrackingLoop(make_controller('spatial'),
                                                  origin=FollowingOrigin(radius=10.0)),
                          duration=60.0)
-    origins = [o for *_, o in moving]
+    origins = [o for *_, o, _ in moving]
     moves = [k for k in range(1, len(moving)) if origins[k] != origins[k - 1]]
     assert len(moves) >= 3
     for k in moves:  # each move goes to the reference, more than 10 m from the last origin
         assert math.dist(origins[k], origins[k - 1]) > 10.0
-    assert max(w for _, _, w, _ in moving) < 5.0
+    assert max(w for _, _, w, *_ in moving) < 5.0
     fixed = closed_loop(reference, TrackingLoop(make_controller('spatial'),
                                                 origin=FollowingOrigin(radius=1e4)),
-                        duration=60.0)
-    assert max(w for _, _, w, _ in fixed) > 100.0
+                        duration=60.0, allowed=(Status.OK, Status.IMPLAUSIBLE_COMMAND))
+    # the law asks for more than 100 rad/s: refused, a zero instead, never sent
+    assert any(status is Status.IMPLAUSIBLE_COMMAND for *_, status in fixed)
+    assert max(w for _, _, w, *_ in fixed) <= 100.0
     assert late_error(moving, after=50.0) > 1.0  # not tracked: the limit stated above
     body_fixed = closed_loop(reference, TrackingLoop(make_controller('kanayama')), duration=60.0)
     assert late_error(body_fixed, after=50.0) < 1e-3

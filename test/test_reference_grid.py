@@ -45,7 +45,31 @@ def test_pause_holds_the_reference_time_and_resume_continues_it():
     assert grid.due(1_500 * MS) == [] and grid.repeat(1_500 * MS) == []
     grid.resume(4_000 * MS)
     (stamp,) = grid.due(4_000 * MS)
-    assert stamp == 4_000 * MS and grid.time_of(stamp) == pytest.approx(1.0)
+    # the sample of t = 1.0 went out before the pause; the next one continues from it
+    assert stamp == 4_000 * MS and grid.time_of(stamp) == pytest.approx(1.01)
+
+
+def test_a_pause_never_reuses_a_stamp_sent_ahead_with_another_time():
+    """Lifecycle at 20 Hz: one timeline of stamps and times, both increasing."""
+    grid = SampleGrid(10 * MS, lookahead_ns=100 * MS, start_ns=0)
+    sent = {}
+    now = 0
+    for cycle in range(40):
+        for _ in range(3):
+            for stamp in grid.due(now):
+                assert stamp not in sent
+                sent[stamp] = grid.time_of(stamp)
+            now += 10 * MS
+        grid.pause(now)
+        now += 25 * MS if cycle % 2 else 500 * MS  # shorter and longer than the lookahead
+        grid.resume(now)
+    stamps = sorted(sent)
+    times = [sent[s] for s in stamps]
+    assert all(b > a for a, b in zip(times, times[1:]))
+    # a pause within the lookahead moves nothing: consecutive stamps, consecutive times
+    steps = {round((b - a) / MS) for a, b in zip(stamps, stamps[1:])
+             if round((sent[b] - sent[a]) * 1e3) == 10}
+    assert 10 in steps
 
 
 def test_bad_grids_are_refused():

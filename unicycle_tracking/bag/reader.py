@@ -90,13 +90,22 @@ class Bag:
                 raise _fail(self.path, error) from None
 
 
-def read_topics(path: Path, topics: Iterable[str]) -> dict[str, list[tuple[int, Any]]]:
-    """Read the named topics into lists of (log time ns, message); BagError on failure."""
+def read_topics(path: Path, topics: Iterable[str], msgtype: str | None = None
+                ) -> dict[str, list[tuple[int, Any]]]:
+    """
+    Read the named topics into lists of (log time ns, message); BagError on failure.
+
+    With ``msgtype`` (``nav_msgs/msg/Odometry``) every topic must be of that type.
+    """
     with Bag(path) as bag:
         missing = [t for t in topics if t not in bag.topics]
         if missing:
             raise BagError(f'bag {path} has no topic {", ".join(missing)} '
                            f'(it has: {", ".join(sorted(bag.topics))})')
+        for topic in topics:
+            if msgtype is not None and bag.topics[topic].msgtype != msgtype:
+                raise BagError(f'bag {path}: topic {topic} is {bag.topics[topic].msgtype}, '
+                               f'not {msgtype}')
         out: dict[str, list[tuple[int, Any]]] = {t: [] for t in topics}
         for topic, log_time, msg in bag.messages(topics):
             out[topic].append((log_time, msg))

@@ -26,6 +26,8 @@ from unicycle_tracking.core.se2 import Pose, UnicycleInput
 from unicycle_tracking.core.simulation import Trajectory
 from unicycle_tracking.core.timed_poses import TimedPoses
 
+ODOMETRY = 'nav_msgs/msg/Odometry'
+
 
 def _sample(msg: object) -> tuple[int, ReferenceSample]:
     stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
@@ -53,7 +55,7 @@ def _unique_by_stamp(messages: list) -> list[tuple[int, ReferenceSample]]:
 def trajectory_from_bag(path: Path, odom_topic: str = '/odom',
                         reference_topic: str = '/reference') -> Trajectory:
     """Read a run; BagError if the bag or its topics are unusable."""
-    messages = read_topics(path, [odom_topic, reference_topic])
+    messages = read_topics(path, [odom_topic, reference_topic], ODOMETRY)
     odometry = _unique_by_stamp(messages[odom_topic])
     references = _unique_by_stamp(messages[reference_topic])
     if len(odometry) < 2 or not references:
@@ -78,7 +80,7 @@ def timed_poses_from_bag(path: Path, topic: str = '/odom') -> TimedPoses:
     retrace; like a file of timed poses it must be a unicycle motion. BagError
     (one line) if the bag, the topic or the motion is unusable.
     """
-    samples = _unique_by_stamp(read_topics(path, [topic])[topic])
+    samples = _unique_by_stamp(read_topics(path, [topic], ODOMETRY)[topic])
     rows = [(s.t, s.pose.x, s.pose.y, s.pose.theta) for _, s in samples]
     try:
         return TimedPoses.from_rows(rows)

@@ -8,10 +8,10 @@ times and, at its vertices, no tangent. It becomes a reference X_d(t), u_d(t)
 (paper eq. (desired_trajectory_dynamics): Xdot_d = X_d u_d^, u_d = (Omega_d,
 v_d, 0)) by **driving straight and turning in place**:
 
-* the polyline is first simplified (Ramer-Douglas-Peucker) to within
-  ``tolerance`` of the given points, so a densely sampled straight stretch
-  is one segment and a curve is a few chords no further than ``tolerance``
-  from it;
+* the polyline is first simplified to within ``tolerance`` of the given
+  points (:func:`simplify`, linear in their number), so a densely sampled
+  straight stretch is one segment and a curve is a few chords no further
+  than ``tolerance`` from it;
 * each segment is driven along its direction with a trapezoidal speed
   profile from rest to rest (|v| <= max_linear_speed, |dv/dt| <=
   max_linear_acceleration), Omega_d = 0;
@@ -144,27 +144,41 @@ class TimedPath:
 
 
 def simplify(points: np.ndarray, tolerance: float) -> np.ndarray:
-    """Return the Ramer-Douglas-Peucker simplification: every point within ``tolerance``."""
-    keep = np.zeros(len(points), dtype=bool)
-    keep[[0, -1]] = True
-    stack = [(0, len(points) - 1)]
-    while stack:
-        first, last = stack.pop()
-        if last - first < 2:
-            continue
-        a, b = points[first], points[last]
-        chord = b - a
-        inner = points[first + 1:last] - a
-        norm = math.hypot(*chord)
-        if norm < MIN_LENGTH:
-            distance = np.hypot(inner[:, 0], inner[:, 1])
-        else:
-            distance = np.abs(chord[0] * inner[:, 1] - chord[1] * inner[:, 0]) / norm
-        worst = int(np.argmax(distance))
-        if distance[worst] > tolerance:
-            middle = first + 1 + worst
-            keep[middle] = True
-            stack += [(first, middle), (middle, last)]
+    """
+    Return the vertices kept: every dropped point within ``tolerance`` of its segment.
+
+    One pass, linear in the number of points (a sleeve, or cone, fit): from
+    each kept vertex the next segment is extended point by point while its
+    direction stays inside every earlier point's cone of directions within
+    ``tolerance`` of it, and no earlier point lies further out than the end
+    (by more than ``tolerance``): a path that turns back (0 -> 4 -> 2 m) keeps
+    its far point, and a zig-zag costs no more than a straight line.
+    """
+    count = len(points)
+    xs, ys = points[:, 0].tolist(), points[:, 1].tolist()
+    keep = [0]
+    anchor = 0
+    while anchor < count - 1:
+        ax, ay = xs[anchor], ys[anchor]
+        low, high, bearing, reach = -math.inf, math.inf, None, 0.0
+        end = anchor + 1
+        for k in range(anchor + 1, count):
+            distance = math.hypot(xs[k] - ax, ys[k] - ay)
+            if distance + tolerance < reach:
+                break  # it came back: the far point must stay
+            if distance > tolerance:
+                direction = math.atan2(ys[k] - ay, xs[k] - ax)
+                if bearing is None:
+                    bearing = direction
+                relative = (direction - bearing + math.pi) % (2.0 * math.pi) - math.pi
+                if not low <= relative <= high:
+                    break
+                half = math.asin(tolerance / distance)
+                low, high = max(low, relative - half), min(high, relative + half)
+            reach = max(reach, distance)
+            end = k
+        keep.append(end)
+        anchor = end
     return points[keep]
 
 

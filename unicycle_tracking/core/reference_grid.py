@@ -13,7 +13,7 @@ more than ``max_catch_up`` (a burst of stale samples helps nobody).
 :meth:`SampleGrid.repeat` gives the samples from ``now`` to the last one sent,
 for re-sending while the clock stands still (a lockstep start).
 :meth:`pause` and :meth:`resume` hold the reference's own time: after a pause
-the reference continues from where it stopped.
+the reference continues from the last sample sent, on later stamps.
 """
 
 from __future__ import annotations
@@ -69,10 +69,25 @@ class SampleGrid:
             self.paused_at = now_ns
 
     def resume(self, now_ns: int) -> None:
-        """Continue the reference's time from where :meth:`pause` held it."""
+        """
+        Continue the reference's time from where it stood when :meth:`pause` held it.
+
+        Where it stood is the last sample sent, which may lie up to a
+        lookahead after the pause: the next sample continues from it, on a
+        stamp no earlier than ``now`` (the grid moves on by whole periods),
+        and never on a stamp already sent, so a receiver never sees two
+        timelines. A pause shorter than the lookahead moves nothing.
+        """
         if self.paused_at is None:
             return
-        if self.start_ns is not None:
-            self.start_ns += now_ns - self.paused_at
-        self.paused_at = None
-        self.next_ns = None
+        paused_at, self.paused_at = self.paused_at, None
+        if self.start_ns is None:
+            return
+        if self.next_ns is None:  # nothing sent yet: t = 0 moves by the pause
+            self.start_ns += now_ns - paused_at
+            return
+        first = self.at_or_after(now_ns)
+        if first > self.next_ns:
+            shift = first - self.next_ns
+            self.start_ns += shift
+            self.next_ns += shift

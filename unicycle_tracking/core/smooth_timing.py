@@ -29,9 +29,10 @@ that slows only where the curvature or the goal asks for it:
   running minimum (numpy's ``minimum.accumulate``): linear in the path's
   length. Where the curvature steps (a straight meets an arc) Omega = v kappa
   steps with it; the controller's own rate limits bound the command there.
-* **Time.** t_{j+1} - t_j = 2 ds / (v_j + v_{j+1}); the rows (t, x, y, theta)
-  are a :class:`~timed_poses.TimedPoses` reference (geodesic between rows:
-  exact on lines and arcs).
+* **Time.** Between grid points the acceleration is constant, so v is
+  continuous and piecewise linear in t (t_{j+1} - t_j = 2 ds / (v_j +
+  v_{j+1})); the pose is the path's at s(t) and u_d = (kappa v, v): an exact
+  unicycle motion (:class:`SmoothReference`).
 
 :func:`takeover` replaces a moving reference by a new plan at its current
 speed (a replan): the new plan is joined at the point nearest the current
@@ -47,16 +48,15 @@ from typing import Sequence
 import numpy as np
 
 from unicycle_tracking.core.path_timing import MotionLimits
-from unicycle_tracking.core.se2 import Pose, wrap_angle
-from unicycle_tracking.core.timed_poses import require_finite, TimedPoses
+from unicycle_tracking.core.se2 import Pose, UnicycleInput, wrap_angle
+from unicycle_tracking.core.timed_poses import require_finite
 
 CUSP = math.pi / 2  # rad: a sharper turn at a vertex is a stop and a turn in place
 SPACING = 0.01  # m between rows of the reference (the speed profile's grid)
-TURN_STEP = 0.01  # s between rows of a turn in place
-MAX_ROWS = 400_000  # a longer path gets a coarser grid
+MAX_ROWS = 400_000  # grid points of one drive: 4 km of path on the SPACING grid
+MAX_CUSPS = 1_000  # stops and turns in place in one path
 MIN_LENGTH = 1e-9  # m: closer points are one
 MIN_TURN = 1e-9  # rad: a smaller heading change needs no turn
-LEAD_IN = 1.0  # m of the current heading behind a takeover point: it rounds the join
 
 
 def _directions(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -133,6 +133,10 @@ class RoundedPath:
         """Return |kappa| of the piece each arc length ``s`` falls in."""
         return np.abs(self.curvature[self._piece(s)])
 
+    def signed_curvature_at(self, s: np.ndarray) -> np.ndarray:
+        """Return kappa (positive: turning left) of the piece each arc length ``s`` falls in."""
+        return self.curvature[self._piece(s)]
+
 
 def _speed_profile(path: RoundedPath, s: np.ndarray, limits: MotionLimits, lateral: float,
                    start_speed: float) -> np.ndarray:
@@ -158,76 +162,163 @@ def _speed_profile(path: RoundedPath, s: np.ndarray, limits: MotionLimits, later
     return np.sqrt(np.maximum(np.minimum(forward, backward), 0.0))
 
 
-def _drive_rows(path: RoundedPath, limits: MotionLimits, lateral: float, start_speed: float,
-                begin: float = 0.0) -> tuple[np.ndarray, Pose]:
-    """Return the times and poses driving ``path`` from arc length ``begin`` to its end."""
-    length = path.total - begin
-    steps = max(1, min(MAX_ROWS, math.ceil(length / SPACING)))
+class _Drive:
+    """A drive along a rounded path: v piecewise linear in t between the grid's arc lengths."""
+
+    def __init__(self, path: RoundedPath, s: np.ndarray, v: np.ndarray) -> None:
+        self.path, self.s, self.v = path, s, v
+        ds = np.diff(s)
+        self.accel = (v[1:] ** 2 - v[:-1] ** 2) / (2.0 * ds)  # constant on each step
+        mean = v[:-1] + v[1:]
+        dt = np.where(mean > 0.0, 2.0 * ds / np.where(mean > 0.0, mean, 1.0), 0.0)
+        self.t = np.concatenate(([0.0], np.cumsum(dt)))
+        self.duration = float(self.t[-1])
+
+    def _state(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Return (s, v) at times ``t`` within the drive."""
+        k = np.clip(np.searchsorted(self.t, t, side='right') - 1, 0, len(self.t) - 2)
+        tau = np.clip(t - self.t[k], 0.0, self.t[k + 1] - self.t[k])
+        v = self.v[k] + self.accel[k] * tau
+        return np.minimum(self.s[k] + self.v[k] * tau + 0.5 * self.accel[k] * tau ** 2,
+                          self.s[k + 1]), v
+
+    def pose(self, t: np.ndarray) -> Pose:
+        return self.path.pose(self._state(t)[0])
+
+    def control_input(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        s, v = self._state(t)
+        return self.path.signed_curvature_at(s) * v, v
+
+
+class _Turn:
+    """A turn in place by ``turn`` (trapezoidal rate, rest to rest)."""
+
+    def __init__(self, x: float, y: float, theta: float, turn: float,
+                 limits: MotionLimits) -> None:
+        self.x, self.y, self.theta, self.sign = x, y, theta, math.copysign(1.0, turn)
+        self.magnitude = abs(turn)
+        self.peak, self.accel = limits.max_angular_speed, limits.max_angular_acceleration
+        if self.magnitude * self.accel >= self.peak ** 2:
+            self.duration = self.magnitude / self.peak + self.peak / self.accel
+        else:
+            self.peak = math.sqrt(self.magnitude * self.accel)
+            self.duration = 2.0 * self.peak / self.accel
+
+    def _angle_rate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        t = np.clip(t, 0.0, self.duration)
+        ramp, total, a = self.peak / self.accel, self.duration, self.accel
+        angle = np.where(t < ramp, 0.5 * a * t ** 2,
+                         np.where(t > total - ramp, self.magnitude - 0.5 * a * (total - t) ** 2,
+                                  0.5 * a * ramp ** 2 + self.peak * (t - ramp)))
+        rate = np.where(t < ramp, a * t, np.where(t > total - ramp, a * (total - t), self.peak))
+        return self.sign * angle, self.sign * rate
+
+    def pose(self, t: np.ndarray) -> Pose:
+        ones = np.ones_like(t)
+        return Pose(self.x * ones, self.y * ones, self.theta + self._angle_rate(t)[0])
+
+    def control_input(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self._angle_rate(t)[1], np.zeros_like(t)
+
+
+class SmoothReference:
+    """
+    Drives and turns in place, one after the other: the reference interface.
+
+    ``pose(t)`` and ``control_input(t)`` take a time or an array of times
+    (reference time, 0 at the start); after ``period`` the reference stands
+    at the last pose with zero input. The speed is continuous and piecewise
+    linear in time: |dv/dt| is within the limits between any two instants.
+    """
+
+    def __init__(self, legs: list[_Drive | _Turn]) -> None:
+        self.legs = legs
+        self.start = np.concatenate(([0.0], np.cumsum([leg.duration for leg in legs])))
+        self.period = float(self.start[-1])
+
+    def _legs(self, t: np.ndarray) -> np.ndarray:
+        return np.clip(np.searchsorted(self.start, t, side='right') - 1, 0, len(self.legs) - 1)
+
+    def _evaluate(self, t: object, what: str) -> tuple[np.ndarray, ...]:
+        times = np.atleast_1d(np.asarray(t, dtype=float))
+        index = self._legs(times)
+        out = None
+        for k in np.unique(index).tolist():
+            mask = index == k
+            values = getattr(self.legs[k], what)(np.minimum(times[mask] - self.start[k],
+                                                            self.legs[k].duration))
+            if out is None:
+                out = [np.empty_like(times) for _ in values]
+            for column, value in zip(out, values):
+                column[mask] = value
+        return tuple(out)
+
+    def pose(self, t: object) -> Pose:
+        """Return X_d(t)."""
+        x, y, theta = self._evaluate(t, 'pose')
+        if np.ndim(t):
+            return Pose(x, y, theta)
+        return Pose(float(x[0]), float(y[0]), float(theta[0]))
+
+    def control_input(self, t: object) -> UnicycleInput:
+        """Return u_d(t) = (Omega_d, v_d); zero after the end."""
+        omega, v = self._evaluate(t, 'control_input')
+        after = np.atleast_1d(np.asarray(t, dtype=float)) >= self.period
+        omega, v = np.where(after, 0.0, omega), np.where(after, 0.0, v)
+        return (UnicycleInput(omega, v) if np.ndim(t)
+                else UnicycleInput(float(omega[0]), float(v[0])))
+
+
+def _drive_leg(path: RoundedPath, limits: MotionLimits, lateral: float, start_speed: float,
+               begin: float = 0.0) -> _Drive:
+    """Return the drive along ``path`` from arc length ``begin`` to its end, at rest there."""
+    steps = max(1, math.ceil((path.total - begin) / SPACING))
     s = np.linspace(begin, path.total, steps + 1)
-    v = _speed_profile(path, s, limits, lateral, start_speed)
-    mean = v[:-1] + v[1:]
-    dt = np.where(mean > 0.0, 2.0 * (s[1] - s[0]) / np.where(mean > 0.0, mean, 1.0), 0.0)
-    return np.concatenate(([0.0], np.cumsum(dt))), path.pose(s)
-
-
-def _turn_rows(x: float, y: float, theta: float, turn: float,
-               limits: MotionLimits) -> tuple[np.ndarray, Pose]:
-    """Return times and poses of a turn in place by ``turn`` (trapezoidal rate, rest to rest)."""
-    magnitude = abs(turn)
-    peak, accel = limits.max_angular_speed, limits.max_angular_acceleration
-    if magnitude * accel >= peak * peak:
-        duration, reached = magnitude / peak + peak / accel, peak
-    else:
-        reached = math.sqrt(magnitude * accel)
-        duration = 2.0 * reached / accel
-    t = np.linspace(0.0, duration, max(2, math.ceil(duration / TURN_STEP) + 1))
-    ramp = reached / accel
-    angle = np.where(t < ramp, 0.5 * accel * t ** 2,
-                     np.where(t > duration - ramp, magnitude - 0.5 * accel * (duration - t) ** 2,
-                              0.5 * accel * ramp ** 2 + reached * (t - ramp)))
-    ones = np.ones_like(t)
-    return t, Pose(x * ones, y * ones, theta + math.copysign(1.0, turn) * angle)
+    return _Drive(path, s, _speed_profile(path, s, limits, lateral, start_speed))
 
 
 def _parts(points: np.ndarray) -> list[np.ndarray]:
-    """Split a polyline at its cusps (turns sharper than CUSP): each part is driven forward."""
-    theta, _ = _directions(points)
+    """
+    Split a polyline at its cusps (turns sharper than CUSP): each part is driven forward.
+
+    ValueError (one line) for a path longer than MAX_ROWS rows of SPACING or
+    with more than MAX_CUSPS cusps: its timing would take minutes and its
+    rows gigabytes (the stop-and-go timing takes any length).
+    """
+    theta, length = _directions(points)
+    total = float(np.sum(length))
+    if total > MAX_ROWS * SPACING:
+        raise ValueError(f'the path is {total:.6g} m long: path_timing smooth takes up to '
+                         f'{MAX_ROWS * SPACING:g} m (path_timing stop takes any)')
     turn = np.abs(wrap_angle(np.diff(theta))) if len(theta) > 1 else np.zeros(0)
     cusps = np.flatnonzero(turn > CUSP) + 1  # vertex indices
+    if len(cusps) > MAX_CUSPS:
+        raise ValueError(f'the path turns back {len(cusps)} times: path_timing smooth takes up '
+                         f'to {MAX_CUSPS} cusps (path_timing stop takes any)')
     bounds = [0, *cusps.tolist(), len(points) - 1]
     return [points[a:b + 1] for a, b in zip(bounds[:-1], bounds[1:])]
 
 
-class _Rows:
-    """Rows of a reference, appended piece by piece with continuous times."""
+class _Legs:
+    """Legs of a reference appended one by one, each starting where the last ended."""
 
-    def __init__(self) -> None:
-        self.t: list[np.ndarray] = []
-        self.poses: list[Pose] = []
-        self.end_t = 0.0
+    def __init__(self, limits: MotionLimits, start: Pose) -> None:
+        self.limits, self.legs, self.end = limits, [], start
 
-    def add(self, t: np.ndarray, poses: Pose) -> None:
-        first = 1 if self.t else 0  # a piece starts where the last ended
-        self.t.append(self.end_t + t[first:])
-        self.poses.append(Pose(*(np.asarray(c)[first:] for c in poses)))
-        self.end_t = float(self.end_t + t[-1])
+    def add(self, leg: _Drive | _Turn) -> None:
+        self.legs.append(leg)
+        self.end = leg.pose(np.array([leg.duration]))
+        self.end = Pose(float(self.end.x[0]), float(self.end.y[0]), float(self.end.theta[0]))
 
-    def heading(self) -> float:
-        return float(self.poses[-1].theta[-1])
-
-    def turn_to(self, heading: float, limits: MotionLimits) -> None:
-        turn = float(wrap_angle(heading - self.heading()))
+    def turn_to(self, heading: float) -> None:
+        turn = float(wrap_angle(heading - self.end.theta))
         if abs(turn) > MIN_TURN:
-            last = self.poses[-1]
-            self.add(*_turn_rows(float(last.x[-1]), float(last.y[-1]), self.heading(), turn,
-                                 limits))
+            self.add(_Turn(self.end.x, self.end.y, self.end.theta, turn, self.limits))
 
-    def timed(self) -> TimedPoses:
-        t = np.concatenate(self.t)
-        x, y, theta = (np.concatenate([getattr(p, c) for p in self.poses])
-                       for c in ('x', 'y', 'theta'))
-        keep = np.concatenate(([True], np.diff(t) > 0.0))  # rows of no duration are one
-        return TimedPoses(t[keep], x[keep], y[keep], theta[keep])
+    def timed(self) -> SmoothReference:
+        if not self.legs:  # nothing to do: stand where it is
+            self.add(_Turn(self.end.x, self.end.y, self.end.theta, MIN_TURN, self.limits))
+        return SmoothReference(self.legs)
 
 
 def _check(limits: MotionLimits, lateral: float, tolerance: float) -> None:
@@ -237,20 +328,20 @@ def _check(limits: MotionLimits, lateral: float, tolerance: float) -> None:
         raise ValueError(f'tolerance: got {tolerance!r}, allowed: a finite number > 0')
 
 
-def _drive(rows: _Rows, points: np.ndarray, limits: MotionLimits, lateral: float,
-           tolerance: float, start_speed: float = 0.0, begin: float = 0.0) -> None:
-    """Append the rows driving ``points``, stopping and turning in place at each cusp."""
+def _drive(legs: _Legs, points: np.ndarray, lateral: float, tolerance: float,
+           start_speed: float = 0.0, begin: float = 0.0) -> None:
+    """Append the legs driving ``points``, stopping and turning in place at each cusp."""
     for index, part in enumerate(_parts(points)):
         path = RoundedPath(part, tolerance)
-        if rows.t:
-            rows.turn_to(float(path.theta0[0]), limits)
-        rows.add(*_drive_rows(path, limits, lateral, start_speed if index == 0 else 0.0,
-                              begin if index == 0 else 0.0))
+        if index > 0:
+            legs.turn_to(float(path.theta0[0]))
+        legs.add(_drive_leg(path, legs.limits, lateral, start_speed if index == 0 else 0.0,
+                            begin if index == 0 else 0.0))
 
 
 def time_smooth(points: Sequence[Sequence[float]], limits: MotionLimits, lateral: float,
                 start_heading: float | None = None, end_heading: float | None = None,
-                tolerance: float = 0.01) -> TimedPoses:
+                tolerance: float = 0.01) -> SmoothReference:
     """
     Return the reference driving the polyline ``points`` along its tangent, from rest to rest.
 
@@ -260,61 +351,83 @@ def time_smooth(points: Sequence[Sequence[float]], limits: MotionLimits, lateral
     """
     _check(limits, lateral, tolerance)
     distinct = distinct_points(points)
-    rows = _Rows()
-    if start_heading is not None:
-        first = math.atan2(*(distinct[1] - distinct[0])[::-1])
-        rows.add(*_turn_rows(float(distinct[0, 0]), float(distinct[0, 1]), start_heading,
-                             float(wrap_angle(first - start_heading)), limits))
-    _drive(rows, distinct, limits, lateral, tolerance)
+    first = math.atan2(*(distinct[1] - distinct[0])[::-1])
+    legs = _Legs(limits, Pose(float(distinct[0, 0]), float(distinct[0, 1]),
+                              first if start_heading is None else start_heading))
+    legs.turn_to(first)
+    _drive(legs, distinct, lateral, tolerance)
     if end_heading is not None:
-        rows.turn_to(end_heading, limits)
-    return rows.timed()
+        legs.turn_to(end_heading)
+    return legs.timed()
+
+
+def _lead_in(here: np.ndarray, heading: np.ndarray, speed: float, target: np.ndarray,
+             limits: MotionLimits, lateral: float, tolerance: float) -> float:
+    """
+    Return how far to go on along the current heading before turning towards ``target``.
+
+    Far enough for the rounded turn to be taken at ``speed`` (its radius at
+    least speed / max_angular_speed and speed^2 / lateral), or, where the
+    tolerance allows only a tighter turn, to brake to that turn's speed first.
+    """
+    lead = 2.0 * tolerance
+    for _ in range(3):  # the turn depends on the lead: a few rounds settle it
+        corner = here + heading * lead
+        turn = abs(float(wrap_angle(math.atan2(*(target - corner)[::-1])
+                                    - math.atan2(heading[1], heading[0]))))
+        if turn <= MIN_TURN:
+            return lead
+        radius = max(speed / limits.max_angular_speed, speed * speed / lateral)
+        needed = radius * math.tan(turn / 2.0)
+        allowed = tolerance / math.tan(turn / 4.0)
+        if needed <= allowed:
+            lead = max(2.0 * needed, 2.0 * tolerance)
+        else:
+            tight = allowed / math.tan(turn / 2.0)
+            slow = min(limits.max_angular_speed * tight, math.sqrt(lateral * tight))
+            lead = 2.0 * allowed + max(speed * speed - slow * slow, 0.0) / (
+                2.0 * limits.max_linear_acceleration)
+        lead = min(lead, 0.5 * float(np.hypot(*(target - here))))
+    return lead
 
 
 def takeover(current: Pose, speed: float, points: Sequence[Sequence[float]],
              limits: MotionLimits, lateral: float, end_heading: float | None = None,
-             tolerance: float = 0.01) -> TimedPoses:
+             tolerance: float = 0.01) -> SmoothReference:
     """
     Return the reference that takes over from one at ``current`` moving at ``speed`` (>= 0).
 
-    The new plan is joined after its vertex nearest ``current``: the
-    polyline (current - LEAD_IN along its heading), current, the plan's
-    following points, rounded as everywhere, is driven from the point
-    nearest ``current`` (within ``tolerance`` of it, on a heading between
-    the old and the new) at ``speed``. A join sharper than CUSP (the plan
+    The new plan is joined at its vertex nearest ``current`` (after it,
+    when that vertex is already behind): the reference goes on along its
+    heading for the lead-in (:func:`_lead_in`), then turns onto the plan,
+    rounded as every vertex; pose, heading and speed continue. A join sharper than CUSP (the plan
     turns back) brakes along the current heading first and turns in place.
     """
     _check(limits, lateral, tolerance)
     plan = distinct_points(points) if len(points) >= 2 else np.asarray(points, dtype=float)
     here = np.array([current.x, current.y])
-    nearest = int(np.argmin(np.hypot(*(plan - here).T)))
-    ahead = plan[nearest + 1:] if nearest + 1 < len(plan) else plan[-1:]
-    if np.hypot(*(ahead[0] - here)) < MIN_LENGTH:
-        ahead = ahead[1:]
-    rows = _Rows()
     heading = np.array([math.cos(current.theta), math.sin(current.theta)])
+    nearest = int(np.argmin(np.hypot(*(plan - here).T)))
+    # the nearest vertex is joined unless it is already behind (or at) the reference
+    behind = float(np.dot(plan[nearest] - here, heading)) <= tolerance
+    ahead = plan[nearest + 1:] if behind else plan[nearest:]
+    legs = _Legs(limits, current)
+    speed = min(max(speed, 0.0), limits.max_linear_speed)
     if len(ahead) == 0:  # at the plan's end already: brake where it goes
         ahead = (here + heading * (speed * speed / (2.0 * limits.max_linear_acceleration)
-                                   + MIN_LENGTH))[None]
+                                   + 1e-6))[None]
     join = math.atan2(*(ahead[0] - here)[::-1])
-    speed = min(max(speed, 0.0), limits.max_linear_speed)
     if abs(wrap_angle(join - current.theta)) > CUSP:
         stop = speed * speed / (2.0 * limits.max_linear_acceleration)
         if stop > MIN_LENGTH:
-            _drive(rows, np.array([here, here + heading * stop]), limits, lateral, tolerance,
-                   speed)
+            _drive(legs, np.array([here, here + heading * stop]), lateral, tolerance, speed)
             here = here + heading * stop
-        else:
-            rows.add(np.zeros(1), Pose(*(np.array([c]) for c in current)))
-        _drive(rows, np.vstack(([here], ahead)), limits, lateral, tolerance)
+        legs.turn_to(math.atan2(*(ahead[0] - here)[::-1]))
+        _drive(legs, np.vstack(([here], ahead)), lateral, tolerance)
     else:
-        lead = np.vstack(([here - heading * LEAD_IN, here], ahead))
-        path = RoundedPath(_parts(lead)[0], tolerance)
-        s = np.linspace(0.0, min(path.total, 2.0 * LEAD_IN),
-                        math.ceil(2.0 * LEAD_IN / (0.1 * tolerance)) + 1)
-        poses = path.pose(s)
-        begin = float(s[np.argmin(np.hypot(poses.x - here[0], poses.y - here[1]))])
-        _drive(rows, lead, limits, lateral, tolerance, speed, begin)
+        lead = _lead_in(here, heading, speed, ahead[0], limits, lateral, tolerance)
+        _drive(legs, np.vstack(([here, here + heading * lead], ahead)), lateral, tolerance,
+               speed)
     if end_heading is not None:
-        rows.turn_to(end_heading, limits)
-    return rows.timed()
+        legs.turn_to(end_heading)
+    return legs.timed()

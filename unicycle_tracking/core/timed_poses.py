@@ -136,6 +136,8 @@ def read_rows(path: Path, columns: Sequence[str], what: str) -> list[list[float]
     try:
         return (_yaml_rows(text, columns) if path.suffix in ('.yaml', '.yml')
                 else _csv_rows(text, columns))
+    except RecursionError:
+        raise ValueError(f'{path} does not parse as {what}: nested too deeply') from None
     except (ValueError, TypeError, KeyError, yaml.YAMLError) as error:
         reason = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
         raise ValueError(f'{path} does not parse as {what}: {reason}') from None
@@ -153,5 +155,12 @@ def _yaml_rows(text: str, columns: Sequence[str]) -> list[list[float]]:
     document = yaml.safe_load(text)
     if not isinstance(document, list):
         raise ValueError('expected a list')
-    return [[float(item[c]) for c in columns if c in item] if isinstance(item, dict)
-            else [float(c) for c in item] for item in document]
+    return [[_number(item[c]) for c in columns if c in item] if isinstance(item, dict)
+            else [_number(c) for c in item] for item in document]
+
+
+def _number(value: Any) -> float:
+    """Return a YAML scalar as a float; true and false are not numbers (YAML 1.1 reads yes)."""
+    if isinstance(value, bool):
+        raise ValueError(f'{str(value).lower()} is not a number')
+    return float(value)

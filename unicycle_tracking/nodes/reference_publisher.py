@@ -42,8 +42,9 @@ clock stands still (a lockstep simulator waiting for its first command) the
 current samples are re-sent every 0.1 s of wall time, so a controller that
 starts late still gets the sample it waits for. With ``wait_for_subscribers``
 = n nothing is published (and t = 0 does not start) until ``reference`` has n
-matched subscriptions. Which samples go out when is
-:class:`unicycle_tracking.core.reference_grid.SampleGrid`'s decision.
+matched subscriptions. Which samples go out when, the holds, the lag and the
+plans are :class:`unicycle_tracking.core.reference_timeline.ReferenceTimeline`'s
+decisions; this node wires topics, services and timers to it.
 """
 
 from __future__ import annotations
@@ -66,12 +67,14 @@ from std_srvs.srv import Trigger
 from unicycle_tracking.bag.errors import BagError
 from unicycle_tracking.bag.trajectory import timed_poses_from_bag
 from unicycle_tracking.core import validation
-from unicycle_tracking.core.path_timing import load_waypoints, MotionLimits, replan_from
+from unicycle_tracking.core.path_timing import load_waypoints, MotionLimits
 from unicycle_tracking.core.plausibility import MAX_POSITION
 from unicycle_tracking.core.reference_grid import SampleGrid
+from unicycle_tracking.core.reference_timeline import (
+    check_plausible, LagRule, PATH_TIMINGS, PlanTiming, ReferenceTimeline, Sample)
 from unicycle_tracking.core.references import (
-    anchored_at, make_reference, PAPER_ANGULAR_FREQUENCY, PAPER_SEMI_AXES, REFERENCES)
-from unicycle_tracking.core.se2 import Pose, UnicycleInput
+    make_reference, PAPER_ANGULAR_FREQUENCY, PAPER_SEMI_AXES, REFERENCES)
+from unicycle_tracking.core.se2 import Pose
 from unicycle_tracking.core.settings import setting, settings_of
 from unicycle_tracking.core.time_scaling import TimeScaling
 from unicycle_tracking.core.timed_poses import load_timed_poses
@@ -101,8 +104,8 @@ class ReferenceConfig(SubscriberWaitConfig):
     trajectory: str = setting(
         'ellipse', 'shape of the reference curve; file: the timed poses of trajectory_file; '
         'waypoints: the x,y[,theta] points of trajectory_file; bag: a recorded run in '
-        'trajectory_file; path: each nav_msgs/Path on plan (waypoints and path are driven '
-        'straight with turns in place, under path_limits)',
+        'trajectory_file; path: each nav_msgs/Path on plan (waypoints and path are timed by '
+        'path_timing, under path_limits)',
         validation.one_of((*REFERENCES, *FILE_TRAJECTORIES, 'path')))
     trajectory_file: str = setting(
         '', 'with trajectory file: a CSV (t,x,y,theta) or YAML file of timed poses of a unicycle '
@@ -119,8 +122,17 @@ class ReferenceConfig(SubscriberWaitConfig):
         'Omega (rad/s), dOmega/dt (rad/s^2)]',
         validation.bounded_array(4, 0.0, 100.0, low_open=True))
     path_tolerance: float = setting(
-        0.01, 'a waypoints or path reference keeps within this (m) of the given points, dropping '
-        'the vertices it can (fewer stops)', validation.bounded(0.0, 10.0))
+        0.01, 'a waypoints or path reference keeps within this (m) of the given points (smooth: '
+        'the rounding of each vertex; stop: the vertices dropped)',
+        validation.bounded(0.0, 10.0, low_open=True))
+    path_timing: str = setting(
+        'smooth', 'how waypoints and paths are driven: smooth = along the tangent, slowing only '
+        'for curvature, cusps and the goal, a new plan taken over at speed; stop = straight '
+        'segments with a turn in place at every vertex left after simplifying',
+        validation.one_of(PATH_TIMINGS))
+    path_lateral_acceleration: float = setting(
+        1.0, 'with path_timing smooth: bound on v^2 kappa (m/s^2)',
+        validation.bounded(0.01, 100.0))
     semi_axes: list[float] = setting(
         list(PAPER_SEMI_AXES), '[a, b] in m (a circle uses a as its radius)',
         validation.bounded_array(2, 0.0, 1e4, low_open=True))
@@ -182,8 +194,7 @@ class ReferencePublisher(ManagedLifecycleNode):
         self.polled = polled
         self.local = local
         self.declare_settings(settings_of(ReferenceConfig))
-        self.grid: SampleGrid | None = None
-        self.active = False
+        self.timeline: ReferenceTimeline | None = None
 
     # --- lifecycle --------------------------------------------------------
     def configure(self) -> None:
@@ -192,34 +203,34 @@ class ReferencePublisher(ManagedLifecycleNode):
         if p.trajectory == 'path' and p.start_at_robot:
             raise ParameterError("parameter 'start_at_robot': got True, allowed: false with "
                                  "trajectory 'path' (a plan is already where it is to be driven)")
-        self.limits = MotionLimits(*p.path_limits)
-        self.reference = None  # trajectory path: until the first plan
-        if p.trajectory in FILE_TRAJECTORIES:
-            try:
+        plans = PlanTiming(MotionLimits(*p.path_limits), p.path_lateral_acceleration,
+                           p.path_tolerance, p.path_timing)
+        reference = None  # trajectory path: until the first plan
+        try:
+            if p.trajectory in FILE_TRAJECTORIES:
                 file = pathlib.Path(p.trajectory_file)
                 if p.trajectory == 'file':
-                    self.reference = load_timed_poses(file)
+                    reference = load_timed_poses(file)
                 elif p.trajectory == 'bag':
-                    self.reference = timed_poses_from_bag(file, p.bag_topic)
+                    reference = timed_poses_from_bag(file, p.bag_topic)
                 else:
-                    self.reference = load_waypoints(file).timed(self.limits, p.path_tolerance)
-            except (ValueError, BagError) as error:
-                raise ParameterError(f"parameter 'trajectory_file': {error}") from None
-        elif p.trajectory != 'path':
-            try:
-                self.reference = make_reference(
+                    reference = plans.timed(load_waypoints(file))
+            elif p.trajectory != 'path':
+                reference = make_reference(
                     p.trajectory, semi_axes=tuple(p.semi_axes),
                     angular_frequency=p.angular_frequency, origin=tuple(p.origin),
                     phase=p.phase, direction=p.direction)
-            except ValueError as error:
-                raise ParameterError(f'reference: {error}') from None
-        self.grid = SampleGrid(round(1e9 / p.rate_hz), round(p.lookahead * 1e9),
-                               MAX_CATCH_UP_NS,
-                               None if p.start_time < 0.0 else round(p.start_time * 1e9))
-        self.waiting_for_robot = p.start_at_robot
-        self.scaling = TimeScaling(p.pause_ramp)
-        self.watching_lag = not math.isnan(p.max_lag)
-        self.last_odometry_ns: int | None = None
+            if reference is not None:
+                check_plausible(reference)
+        except (ValueError, BagError) as error:
+            name = 'trajectory_file' if p.trajectory in FILE_TRAJECTORIES else 'trajectory'
+            raise ParameterError(f"parameter '{name}': {error}") from None
+        grid = SampleGrid(round(1e9 / p.rate_hz), round(p.lookahead * 1e9), MAX_CATCH_UP_NS,
+                          None if p.start_time < 0.0 else round(p.start_time * 1e9))
+        lag = None if math.isnan(p.max_lag) else LagRule(p.max_lag, p.odom_timeout)
+        self.timeline = ReferenceTimeline(
+            reference, grid, TimeScaling(p.pause_ramp), lag,
+            plans if p.trajectory == 'path' else None, p.start_at_robot, RESEND_AFTER)
         # keep a whole lookahead burst (11 samples by default) until acknowledged: with the
         # default depth of 10 a fast burst overwrote its own first sample
         burst = int(p.lookahead * p.rate_hz) + 1
@@ -236,7 +247,7 @@ class ReferencePublisher(ManagedLifecycleNode):
             self.entities += [self.create_timer(1.0 / p.rate_hz, self.publish_due),
                               self.create_timer(RESEND_AFTER, self.resend_if_quiet,
                                                 clock=Clock(clock_type=ClockType.STEADY_TIME))]
-        if self.waiting_for_robot or self.watching_lag:
+        if p.start_at_robot or lag is not None:
             self.entities.append(self.create_subscription(
                 Odometry, 'odom', self.on_odometry, ODOMETRY_QOS))
         self.clock_heard = not sim_time
@@ -247,30 +258,25 @@ class ReferencePublisher(ManagedLifecycleNode):
                           self.create_service(Trigger, 'stop', self.on_stop)]
         if p.trajectory == 'path':
             self.entities.append(self.create_subscription(Path, 'plan', self.on_plan, 10))
-        self.last_publication = -math.inf
-        self.path_published = False
 
     def on_activate(self, state: object) -> TransitionCallbackReturn:
         """Start (or continue) the reference's clock."""
-        self.grid.resume(self.get_clock().now().nanoseconds)
-        self.active = True
+        self.timeline.resume(self.get_clock().now().nanoseconds)
         return super().on_activate(state)
 
     def on_deactivate(self, state: object) -> TransitionCallbackReturn:
         """Pause the reference: nothing is published until activated again."""
-        self.active = False
-        self.grid.pause(self.get_clock().now().nanoseconds)
+        self.timeline.pause(self.get_clock().now().nanoseconds)
         return super().on_deactivate(state)
 
     def on_cleanup(self, state: object) -> TransitionCallbackReturn:
         """Destroy the topics and timers; forget the curve and its clock."""
-        self.grid = None
+        self.timeline = None
         return super().on_cleanup(state)
 
     def on_shutdown(self, state: object) -> TransitionCallbackReturn:
         """Stop publishing and end the process."""
-        self.active = False
-        self.grid = None
+        self.timeline = None
         return super().on_shutdown(state)
 
     # --- input ------------------------------------------------------------
@@ -279,131 +285,77 @@ class ReferencePublisher(ManagedLifecycleNode):
         self.clock_heard = True
 
     def on_odometry(self, msg: Odometry) -> None:
-        """Anchor the curve at the robot (start_at_robot); hold it while the robot lags."""
-        if not self.active:
+        """Hand the robot's pose to the timeline (start_at_robot, max_lag)."""
+        if self.timeline is None or self.timeline.paused:
             return
         try:
             _, pose, _ = read_odometry(msg, self.config.frame_id, None)
         except BadMessage as error:
             report_dropped(self, 'odometry', error)
             return
-        stamp_ns = to_nanoseconds(msg.header.stamp)
-        if self.waiting_for_robot:
-            self.reference = anchored_at(self.reference, pose)
-            self.grid.start_ns = stamp_ns
-            self.waiting_for_robot = False
-            self.get_logger().info(f'reference starts at the robot: {pose}')
-        if not self.watching_lag:
-            return
-        self.last_odometry_ns = stamp_ns
-        if self.reference is None or self.grid.start_ns is None:
-            return
-        tau, _ = self.scaling.at(self.grid.time_of(stamp_ns))
-        want = self.reference.pose(tau)
-        lag = math.hypot(pose.x - want.x, pose.y - want.y)
-        if lag > self.config.max_lag:
-            if 'robot behind' not in self.scaling.holds:
-                self.get_logger().warn(f'robot {lag:.2f} m behind the reference: holding it')
-            self.scaling.hold('robot behind')
-        elif lag < 0.5 * self.config.max_lag:
-            self.scaling.release('robot behind')
-
-    def watch_odometry(self, now_ns: int) -> None:
-        """With max_lag: hold the reference while the odometry is missing or old."""
-        timeout_ns = self.config.odom_timeout * 1e9
-        if self.last_odometry_ns is None or now_ns - self.last_odometry_ns > timeout_ns:
-            self.scaling.hold('odometry lost')
-        else:
-            self.scaling.release('odometry lost')
+        for line in self.timeline.on_odometry(to_nanoseconds(msg.header.stamp), pose):
+            self.get_logger().info(line)
 
     def on_start(self, request: Trigger.Request, response: Trigger.Response
                  ) -> Trigger.Response:
         """Trigger start: the reference runs (speeding up over pause_ramp)."""
-        return self._trigger(response, release=True)
+        return self._trigger(response, self.timeline.start if self.timeline else None)
 
     def on_stop(self, request: Trigger.Request, response: Trigger.Response
                 ) -> Trigger.Response:
         """Trigger stop: the reference slows to a hold over pause_ramp, where it is."""
-        return self._trigger(response, release=False)
+        return self._trigger(response, self.timeline.stop if self.timeline else None)
 
-    def _trigger(self, response: Trigger.Response, release: bool) -> Trigger.Response:
-        if not self.active:
+    def _trigger(self, response: Trigger.Response, action: Any) -> Trigger.Response:
+        if action is None or self.timeline.paused:
             response.success, response.message = False, 'inactive: activate the node first'
             return response
-        if release:
-            self.scaling.release('stop service')
-        else:
-            self.scaling.hold('stop service')
-        response.success = True
-        response.message = ('running' if not self.scaling.holds else
-                            'holding: ' + ', '.join(sorted(self.scaling.holds)))
+        response.success, response.message = True, action()
         return response
 
     def on_plan(self, msg: Path) -> None:
         """
-        Drive a new plan: from rest if none runs, else taking over at the next unsent sample.
+        Drive a new plan (:meth:`ReferenceTimeline.new_plan`: taken over at speed).
 
-        The running reference is followed to the first stamp not yet published
-        (samples already sent stay valid), brakes there from its speed and
-        then drives the new path, so the reference stays continuous and the
-        controller sees no jump. A plan in another frame, with an implausible
-        pose or fewer than 2 distinct points is dropped with one line; the
-        reference goes on.
+        A plan in another frame, with an implausible pose or fewer than 2
+        distinct points is dropped with one line; the reference goes on.
         """
         try:
-            waypoints = read_path(msg, self.config.frame_id)
-            tolerance = self.config.path_tolerance
-            if self.reference is None or self.grid.next_ns is None:
-                self.reference = waypoints.timed(self.limits, tolerance)
-                self.grid.start_ns = None  # t = 0 at the next publication
-                self.scaling.restart()
-            else:
-                switch_ns = self.grid.next_ns
-                tau, rate = self.scaling.at(self.grid.time_of(switch_ns))
-                self.reference = replan_from(
-                    self.reference.pose(tau), rate * self.reference.control_input(tau).v,
-                    waypoints.points, self.limits, waypoints.end_heading, tolerance)
-                self.grid.start_ns = switch_ns
-                self.scaling.restart(rate=1.0)  # the braking piece starts at the speed sent
+            line = self.timeline.new_plan(read_path(msg, self.config.frame_id))
         except (BadMessage, ValueError) as error:
             report_dropped(self, 'plan', error)
             return
-        self.path_published = False
-        self.get_logger().info(f'new plan: {len(msg.poses)} poses, '
-                               f'{self.reference.period:.1f} s')
+        self.get_logger().info(line)
 
     # --- output -----------------------------------------------------------
+    def ready(self) -> bool:
+        """Return True when the timeline may publish (clock heard, subscribers there)."""
+        return (self.timeline is not None and self.clock_heard and self.timeline.ready()
+                and self.subscribers.check())
+
     def publish_due(self) -> bool:
-        """Publish every sample the grid says is due; return whether anything was sent."""
-        if (not self.active or not self.clock_heard or self.waiting_for_robot
-                or self.reference is None or not self.subscribers.check()):
+        """Publish every sample the timeline says is due; return whether anything was sent."""
+        if not self.ready():
             return False
         now_ns = clock_ns(self.get_clock())
-        if self.watching_lag:
-            self.watch_odometry(now_ns)
-        stamps = self.grid.due(now_ns)
-        if not self.path_published:
-            self.publish_path(now_ns)
-        for stamp_ns in stamps:
-            self.publish_at(stamp_ns)
-        return bool(stamps)
-
-    def publish_at(self, stamp_ns: int) -> None:
-        """Publish the reference sample stamped ``stamp_ns``."""
-        self.last_publication = time.monotonic()
-        tau, rate = self.scaling.at(self.grid.time_of(stamp_ns))
-        pose, u = self.reference.pose(tau), self.reference.control_input(tau)
-        self.samples.publish(OdometryFields.from_planar(  # no message object: 6x cheaper
-            stamp_ns, self.config.frame_id, self.config.child_frame_id, pose,
-            UnicycleInput(rate * float(u.omega), rate * float(u.v))))
+        samples = self.timeline.due(now_ns, time.monotonic())
+        self.publish(samples, now_ns)
+        return bool(samples)
 
     def resend_if_quiet(self) -> None:
         """Re-send the samples from now to now + lookahead while the clock stands still."""
-        if (self.active and self.clock_heard and self.subscribers.check()
-                and time.monotonic() - self.last_publication > RESEND_AFTER
-                and not self.publish_due()):
-            for stamp_ns in self.grid.repeat(clock_ns(self.get_clock())):
-                self.publish_at(stamp_ns)
+        if self.ready():
+            now_ns = clock_ns(self.get_clock())
+            self.publish(self.timeline.resend(now_ns, time.monotonic()), now_ns)
+
+    def publish(self, samples: list[Sample], now_ns: int) -> None:
+        """Publish the lap if it is new, then the samples (their fields: no message object)."""
+        if self.timeline.path_changed:
+            self.publish_path(now_ns)
+        frame, child = self.config.frame_id, self.config.child_frame_id
+        for sample in samples:
+            self.samples.publish(OdometryFields.from_planar(
+                sample.stamp_ns, frame, child, sample.pose, sample.control_input))
 
     def publish_path(self, now_ns: int) -> None:
         """
@@ -413,8 +365,9 @@ class ReferencePublisher(ManagedLifecycleNode):
         carries the reference's timing and period, which is what a
         controller with ``error_origin_mode: auto`` needs.
         """
-        t = np.linspace(0.0, self.reference.period, PATH_SAMPLES + 1)
-        poses = self.reference.pose(t)
+        reference = self.timeline.reference
+        t = np.linspace(0.0, reference.period, PATH_SAMPLES + 1)
+        poses = reference.pose(t)
         path = Path()
         path.header.frame_id = self.config.frame_id
         path.header.stamp = to_stamp(now_ns)
@@ -422,7 +375,7 @@ class ReferencePublisher(ManagedLifecycleNode):
                                        self.config.frame_id)
                       for t_i, x, y, theta in zip(t.tolist(), *(f.tolist() for f in poses))]
         self.path_publisher.publish(path)
-        self.path_published = True
+        self.timeline.path_changed = False
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -172,7 +172,7 @@ class ManagedLifecycleNode(Managed, LifecycleNode):
         self.add_on_set_parameters_callback(configure_time_callback(settings, self.configured))
 
     def configured(self) -> bool:
-        """Return True unless the node is unconfigured (or finalized)."""
+        """Return True while the node is inactive or active (its parameters are in use)."""
         return self._state_machine.current_state[1] not in ('unconfigured', 'finalized')
 
     def on_configure(self, state: object) -> TransitionCallbackReturn:
