@@ -12,8 +12,8 @@ Hostile requests to the running nodes, over DDS: each leaves a safe robot and a 
 """
 
 from lifecycle_msgs.msg import State, Transition
-from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
 import pytest
+from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from ros_harness import NodeProcess, Probe
 from test_lifecycle_dds import call, Driver, SECOND, state, transition
