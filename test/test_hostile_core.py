@@ -172,3 +172,34 @@ def test_a_robot_stuck_against_a_wall_is_a_fault_not_a_scale():
     assert any('does not follow its commands' in text for text in bench.notices)
     bench.run(10.0)  # free again: the fault clears
     assert bench.gate.loop.mismatch.fault is None
+
+
+def test_the_auto_origin_search_is_bounded():
+    import numpy as np
+    from unicycle_tracking.core.error_origin import auto_error_origin, MAX_LAP_POSES
+    t = np.linspace(0.0, 10.0, 401)
+    for radius in (1e5, 30.0):  # a lap 200 km across, then 60 m
+        lap = Pose(radius * np.cos(t / 10 * 2 * np.pi), radius * np.sin(t / 10 * 2 * np.pi),
+                   t / 10 * 2 * np.pi + np.pi / 2)
+        with pytest.raises(ValueError, match='across'):
+            auto_error_origin(t, lap)
+    many = np.linspace(0.0, 10.0, MAX_LAP_POSES + 1)
+    with pytest.raises(ValueError, match='poses'):
+        auto_error_origin(many, Pose(np.cos(many), np.sin(many), many))
+    small = Pose(np.cos(t / 10 * 2 * np.pi), np.sin(t / 10 * 2 * np.pi),
+                 t / 10 * 2 * np.pi + np.pi / 2)
+    with pytest.raises(ValueError, match='cancelled'):
+        auto_error_origin(t, small, cancelled=lambda: True)
+
+
+def test_an_auto_origin_holds_only_while_the_reference_is_on_its_lap():
+    import numpy as np
+    from unicycle_tracking.core.error_origin import AutoOrigin
+    rule = AutoOrigin(radius=10.0)
+    angles = np.linspace(0.0, 2 * np.pi, 401)
+    lap = np.column_stack((np.cos(angles), np.sin(angles)))
+    rule.choose((0.2, 0.1), lap, 'chosen')
+    assert rule.update(Pose(1.0, 0.0, 0.0)) == (0.2, 0.1)
+    # a reference 42 m away is not the one the lap describes: follow it
+    assert rule.update(Pose(42.0, 0.0, 0.0)) == (42.0, 0.0)
+    assert rule.chosen is None and 'left the lap' in rule.outcome

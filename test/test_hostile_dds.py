@@ -59,3 +59,49 @@ def test_a_bad_file_is_fixed_without_a_restart(tmp_path):
         assert transition(probe, 'reference_publisher', Transition.TRANSITION_CONFIGURE)
         result = set_parameter(probe, 'reference_publisher', 'trajectory_file', 'other.csv')
         assert not result.successful and 'cleanup' in result.reason
+
+
+def lap_msg(poses, radius=1.0, centre=(0.0, 0.0)):
+    import math
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path
+    msg = Path()
+    msg.header.frame_id = 'odom'
+    for k in range(poses + 1):
+        angle = 2 * math.pi * k / poses
+        pose = PoseStamped()
+        pose.header.frame_id = 'odom'
+        stamp = k * 10_000_000
+        pose.header.stamp.sec, pose.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+        pose.pose.position.x = centre[0] + radius * math.cos(angle)
+        pose.pose.position.y = centre[1] + radius * math.sin(angle)
+        pose.pose.orientation.z = math.sin((angle + math.pi / 2) / 2)
+        pose.pose.orientation.w = math.cos((angle + math.pi / 2) / 2)
+        msg.poses.append(pose)
+    return msg
+
+
+def test_auto_origin_refuses_a_huge_lap_and_a_lap_repeated_every_second_does_not_hold_the_exit():
+    import time
+    from nav_msgs.msg import Path
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from unicycle_tracking.ros.runner import EXIT_DEADLINE
+    latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                         reliability=ReliabilityPolicy.RELIABLE)
+    with Probe() as probe, NodeProcess('tracking_controller', '-p', 'error_origin_mode:=auto',
+                                       '-p', 'odom_timeout:=5.0') as node:
+        driver = Driver(probe)
+        laps = probe.publisher(Path, 'reference_path', latched)
+        probe.wait_for(lambda: laps.get_subscription_count() > 0, 10, 'reference_path')
+        laps.publish(lap_msg(100_000))
+        probe.wait_for(lambda: 'the search takes at most' in node.log(), 30, 'the refusal')
+        driver.answer(20 * SECOND)  # still commanding
+        small = lap_msg(400, radius=30.0)  # 60 m across: refused by the search, after decoding
+        for k in range(20):
+            laps.publish(small)
+            driver.send(21 * SECOND + k * 10**8)
+            time.sleep(0.1)  # the pace of a publisher re-sending its lap, not a wait
+        sent = time.monotonic()
+        assert node.stop() == 0
+        assert time.monotonic() - sent < EXIT_DEADLINE
+        assert 'm across' in node.log()

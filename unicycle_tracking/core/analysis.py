@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 import math
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -63,7 +63,8 @@ def linearisation(reference_pose: Pose, gains: tuple[float, float] = (1.0, 1.0))
 
 
 def floquet_decay_rates(reference: CurveReference, origins: Any,
-                        gains: tuple[float, float] = (1.0, 1.0), steps: int = 4000) -> FloatArray:
+                        gains: tuple[float, float] = (1.0, 1.0), steps: int = 4000,
+                        cancelled: Callable[[], bool] = lambda: False) -> FloatArray:
     """
     Return the linearised decay rate lambda of the spatial law for each error origin.
 
@@ -73,6 +74,7 @@ def floquet_decay_rates(reference: CurveReference, origins: Any,
     at once) and lambda = -ln(spectral radius of Phi(T)) / T: eps decays
     like exp(-lambda t) and L like exp(-2 lambda t). F grows with |p_d - o|^2,
     so ``steps`` is raised until h * max ||F|| <= 1/2, where RK4 is stable.
+    ``cancelled`` is asked every 100 steps; True ends it with TimeoutError.
     """
     origins = np.atleast_2d(np.asarray(origins, dtype=float))
     period = reference.period
@@ -90,6 +92,8 @@ def floquet_decay_rates(reference: CurveReference, origins: Any,
     phi = np.broadcast_to(np.eye(3), (len(origins), 3, 3)).copy()
     f0 = F(0.0)
     for k in range(steps):
+        if k % 100 == 0 and cancelled():
+            raise TimeoutError('cancelled')
         f_half, f1 = F((k + 0.5) * h), F((k + 1) * h)
         k1 = -f0 @ phi
         k2 = -f_half @ (phi + 0.5 * h * k1)
@@ -102,8 +106,9 @@ def floquet_decay_rates(reference: CurveReference, origins: Any,
 
 
 def best_error_origin(reference: CurveReference, gains: tuple[float, float] = (1.0, 1.0),
-                      cells: int = 13, rounds: int = 3, keep: int = 3,
-                      steps: int = 400) -> tuple[tuple[float, float], float]:
+                      cells: int = 13, rounds: int = 3, keep: int = 3, steps: int = 400,
+                      cancelled: Callable[[], bool] = lambda: False
+                      ) -> tuple[tuple[float, float], float]:
     """
     Return the error origin with the fastest linearised decay, and its rate (issue 12).
 
@@ -118,7 +123,7 @@ def best_error_origin(reference: CurveReference, gains: tuple[float, float] = (1
     low, high = low - 0.1 * (high - low).max(), high + 0.1 * (high - low).max()
     xs, ys = np.linspace(low[0], high[0], cells), np.linspace(low[1], high[1], cells)
     origins = np.stack([a.ravel() for a in np.meshgrid(xs, ys)], -1)
-    rates = floquet_decay_rates(reference, origins, gains, steps)
+    rates = floquet_decay_rates(reference, origins, gains, steps, cancelled)
     spacing = (high - low) / (cells - 1)
     for _ in range(rounds):
         best = origins[np.argsort(rates)[-keep:]]
@@ -126,7 +131,7 @@ def best_error_origin(reference: CurveReference, gains: tuple[float, float] = (1
         offsets = np.stack([a.ravel() for a in np.meshgrid(unit, unit)], -1)
         candidates = (best[:, None, :] + offsets[None] * spacing).reshape(-1, 2)
         origins = np.concatenate([best, candidates])
-        rates = floquet_decay_rates(reference, origins, gains, steps)
+        rates = floquet_decay_rates(reference, origins, gains, steps, cancelled)
         spacing = spacing / 3.0
     index = int(np.argmax(rates))
     return (float(origins[index, 0]), float(origins[index, 1])), float(rates[index])

@@ -24,17 +24,23 @@ Modes (the ``error_origin_mode`` parameter):
   (Theorem 5.1 holds for any fixed frame); a move conjugates E by a
   translation, which leaves E = I at I -- a robot on its reference sees no
   jump in its command;
-* ``auto`` (issue 12): ``follow`` until one lap of the reference is known
-  (its ``reference_path`` with a time on every pose), then fixed at the
-  origin that maximises the linearised decay rate for that lap and the
-  law's gains (:func:`auto_error_origin`). A reference that is not one
-  closed lap keeps ``follow``.
+* ``auto``: ``follow`` until one lap of the reference is known (its
+  ``reference_path`` with a time on every pose), then fixed at the origin
+  that maximises the linearised decay rate for that lap and the law's gains
+  (:func:`auto_error_origin`). A reference that is not one closed lap keeps
+  ``follow``. The search is bounded -- at most ``MAX_LAP_POSES`` poses, a
+  lap at most ``MAX_LAP_SIZE`` across, ``SEARCH_TIME`` of computing, and it
+  can be cancelled -- and its origin is used only while the reference being
+  tracked lies on that lap (within ``LAP_FIT``): a lap published for another
+  reference, or one the reference has left, falls back to ``follow``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+import time
+from typing import Callable
 
 import numpy as np
 
@@ -43,6 +49,10 @@ from unicycle_tracking.core.se2 import Pose, wrap_angle
 from unicycle_tracking.core.timed_poses import TimedPoses
 
 ERROR_ORIGIN_MODES = ('follow', 'fixed', 'auto')
+MAX_LAP_POSES = 5000  # poses of a reference_path searched (the publisher sends 401)
+MAX_LAP_SIZE = 50.0  # m across: the spatial law is for references a few metres across
+SEARCH_TIME = 5.0  # s of computing before a search gives up
+LAP_FIT = 0.1  # m: the reference tracked must lie this close to the lap searched
 CLOSURE = (0.01, 0.01)  # m, rad: a lap's last pose this close to its first closes it
 DEFAULT_RADIUS = 10.0  # m: a lap of the paper's ellipse (and of the real-robot one) stays within
 
@@ -68,17 +78,40 @@ class FollowingOrigin:
 
 @dataclass
 class AutoOrigin(FollowingOrigin):
-    """The ``auto`` rule: follow until ``chosen`` is set, then that fixed origin."""
+    """The ``auto`` rule: follow until an origin is chosen for a lap, then it, while on the lap."""
 
     chosen: tuple[float, float] | None = None
+    lap: np.ndarray | None = None  # (N x 2) the lap ``chosen`` was found for
     outcome: str = 'searching: following meanwhile'  # what the search found, for diagnostics
 
+    def choose(self, origin: tuple[float, float], lap: np.ndarray, outcome: str) -> None:
+        """Use ``origin`` from now on, while the reference stays on ``lap``."""
+        self.chosen, self.lap, self.outcome = origin, lap, outcome
+
+    def forget(self, outcome: str) -> None:
+        """Drop the chosen origin: follow again."""
+        self.chosen, self.lap, self.outcome = None, None, outcome
+
     def update(self, reference: Pose) -> tuple[float, float]:
-        """Return the chosen origin once there is one, else follow."""
+        """Return the chosen origin while the reference lies on its lap, else follow."""
+        if self.chosen is not None and distance_to_lap(self.lap, reference) > LAP_FIT:
+            self.forget('keeping follow: the reference left the lap the origin was chosen for')
         return self.chosen if self.chosen is not None else super().update(reference)
 
 
-def auto_error_origin(t: np.ndarray, lap: Pose, gains: tuple[float, float] = (1.0, 1.0)
+def distance_to_lap(lap: np.ndarray, pose: Pose) -> float:
+    """Return the distance (m) from a pose's position to the polyline ``lap`` (N x 2)."""
+    a, b = lap[:-1], lap[1:]
+    chord = b - a
+    length2 = np.maximum(np.sum(chord * chord, axis=1), 1e-18)
+    p = np.array([pose.x, pose.y])
+    share = np.clip(np.sum((p - a) * chord, axis=1) / length2, 0.0, 1.0)
+    nearest = a + share[:, None] * chord
+    return float(np.min(np.hypot(*(nearest - p).T)))
+
+
+def auto_error_origin(t: np.ndarray, lap: Pose, gains: tuple[float, float] = (1.0, 1.0),
+                      cancelled: Callable[[], bool] = lambda: False
                       ) -> tuple[tuple[float, float], float]:
     """
     Return the fastest error origin for one lap of a periodic reference, and its rate.
@@ -87,16 +120,31 @@ def auto_error_origin(t: np.ndarray, lap: Pose, gains: tuple[float, float] = (1.
     its first (within ``CLOSURE``); between samples the reference is the SE(2)
     geodesic (:class:`TimedPoses`). The search is :func:`best_error_origin`'s:
     within 5 % of a fine grid's best on the paper's ellipse (test_error_origin).
-    ValueError (one line) when the samples are not one closed lap.
+    ValueError (one line) when the samples are not one closed lap, or the
+    lap is beyond the search's bounds (MAX_LAP_POSES, MAX_LAP_SIZE,
+    SEARCH_TIME); ``cancelled`` returning True ends it the same way.
     """
     t = np.asarray(t, dtype=float)
     x, y, theta = (np.asarray(f, dtype=float) for f in lap)
     if len(t) < 8:
         raise ValueError(f'a lap needs at least 8 timed poses, got {len(t)}')
+    if len(t) > MAX_LAP_POSES:
+        raise ValueError(f'a lap of {len(t)} poses: the search takes at most {MAX_LAP_POSES}')
+    size = math.hypot(np.ptp(x), np.ptp(y))
+    if size > MAX_LAP_SIZE:
+        raise ValueError(f'a lap {size:.3g} m across: the search takes at most '
+                         f'{MAX_LAP_SIZE:g} m (the spatial law is for references a few metres '
+                         'across)')
     gap = math.hypot(x[-1] - x[0], y[-1] - y[0])
     turn = abs(float(wrap_angle(theta[-1] - theta[0])))
     if gap > CLOSURE[0] or turn > CLOSURE[1]:
         raise ValueError(f'not one closed lap: it ends {gap:.3g} m and {turn:.3g} rad from '
                          'where it starts')
     reference = TimedPoses.from_rows(np.column_stack((t - t[0], x, y, theta)))
-    return best_error_origin(reference, gains)
+    deadline = time.monotonic() + SEARCH_TIME
+    try:
+        return best_error_origin(reference, gains,
+                                 cancelled=lambda: cancelled() or time.monotonic() > deadline)
+    except TimeoutError:
+        raise ValueError(f'the search was cancelled or took longer than {SEARCH_TIME:g} s'
+                         ) from None

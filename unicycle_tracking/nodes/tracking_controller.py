@@ -64,26 +64,29 @@ spatial L never rises by more than 1e-8 in a step (``test_closed_loop_dds``).
 
 from __future__ import annotations
 
-import concurrent.futures
 from dataclasses import dataclass, field
 import functools
 import math
 import sys
+import threading
 import time
 from typing import Any, Mapping
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
+import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import Header
 
 from unicycle_tracking.core import validation
 from unicycle_tracking.core.controllers import Controller, CONTROLLERS
 from unicycle_tracking.core.error_origin import (
-    auto_error_origin, AutoOrigin, DEFAULT_RADIUS, ERROR_ORIGIN_MODES, FollowingOrigin)
+    auto_error_origin, AutoOrigin, DEFAULT_RADIUS, distance_to_lap, ERROR_ORIGIN_MODES,
+    FollowingOrigin, LAP_FIT, MAX_LAP_POSES)
 from unicycle_tracking.core.feedforward import FEEDFORWARD_MODES
 from unicycle_tracking.core.gate import (
     AnswerHold, CommandGate, Event, GateConfig, Notice, Publish)
@@ -114,6 +117,7 @@ DIAGNOSTICS_PERIOD = 1.0  # s of wall time
 GRAPH_PERIOD = 5.0  # s of wall time between two counts of cmd_vel's publishers
 MAX_TIMEOUT = 5.0  # s: longer would let a robot run blind for longer than it can stop
 REFERENCE_DEPTH = 100  # samples queued: a second of a 100 Hz reference, many bursts
+LAP_POSE_BYTES = 200  # CDR bytes of one PoseStamped with a frame id of up to 100 characters
 MAX_ACCELERATION = 1000.0  # m/s^2 or rad/s^2: beyond any wheeled base
 # m/s^2 or rad/s^2: a base that takes over 10 s to stop from 1 m/s is not braking; a
 # limit this low would keep a robot driving metres past its reference's stop
@@ -341,12 +345,14 @@ class TrackingController(ManagedLifecycleNode):
                                                 clock=steady)]
         if config.rate_hz > 0.0:
             self.entities.append(self.create_timer(1.0 / config.rate_hz, self.on_rate_timer))
-        self.origin_search: concurrent.futures.Future | None = None
+        self.origin_search: threading.Thread | None = None
+        self.search_cancel = threading.Event()
+        self.searched = self.pending = None  # the lap (bytes) searched last, the one waiting
         if config.error_origin_mode == 'auto':
             latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                                  reliability=ReliabilityPolicy.RELIABLE)
-            self.entities.append(self.create_subscription(Path, 'reference_path',
-                                                          self.on_reference_path, latched))
+            self.entities.append(self.create_subscription(
+                Path, 'reference_path', self.on_reference_path, latched, raw=True))
         self.get_logger().info(f'controller {config.controller} ({loop.controller}), '
                                f'feedforward {config.feedforward}')
 
@@ -400,43 +406,73 @@ class TrackingController(ManagedLifecycleNode):
         return bool(self.get_parameter('use_sim_time').value)
 
     # --- error origin: auto -------------------------------------------------
-    def on_reference_path(self, msg: Path) -> None:
+    def on_reference_path(self, data: bytes) -> None:
         """
-        Search the fastest error origin for the lap ``msg`` describes, off the control loop.
+        Search the fastest error origin for the lap ``data`` describes, off the control loop.
 
-        The search (under a second) runs in a worker thread; the loop keeps
-        the follow rule meanwhile, and the watchdog takes the result.
+        The message comes as bytes: one too large for MAX_LAP_POSES is
+        refused before it is decoded, and the same lap again (a latched
+        re-send) starts nothing. One search runs at a time, in a daemon
+        thread, decoding included; a newer lap cancels it and waits its
+        turn; the loop keeps the follow rule meanwhile and the watchdog
+        takes the result. Exit cancels it.
         """
-        try:
-            t, lap = read_timed_lap(msg)
-        except BadMessage as error:
-            self.keep_following(f'reference_path unusable: {error}')
+        if len(data) > MAX_LAP_POSES * LAP_POSE_BYTES:
+            self.keep_following(f'reference_path of {len(data)} bytes: the search takes at most '
+                                f'{MAX_LAP_POSES} poses')
             return
+        if data == self.searched:
+            return
+        self.searched = self.pending = data
+        if self.origin_search is not None and self.origin_search.is_alive():
+            self.search_cancel.set()  # the watchdog starts the pending one when it has ended
+        else:
+            self.start_origin_search()
+
+    def start_origin_search(self) -> None:
+        """Start the search for the pending lap in a daemon thread."""
+        data, self.pending = self.pending, None
         controller = self.gate.loop.controller
         gains = (getattr(controller, 'k_omega', 1.0), getattr(controller, 'k_v', 1.0))
-        worker = concurrent.futures.ThreadPoolExecutor(max_workers=1)
-        self.origin_search = worker.submit(auto_error_origin, t, lap, gains)
-        worker.shutdown(wait=False)
+        cancel = self.search_cancel = threading.Event()
+        result = self.search_result = {}
+
+        def search() -> None:
+            try:
+                t, lap = read_timed_lap(deserialize_message(data, Path))
+                result['found'] = auto_error_origin(t, lap, gains, cancel.is_set)
+                result['lap'] = np.column_stack((lap.x, lap.y))
+            except (BadMessage, ValueError) as error:
+                result['error'] = f'reference_path unusable: {error}'
+        self.origin_search = threading.Thread(target=search, name='origin search', daemon=True)
+        self.origin_search.start()
 
     def take_origin_search(self) -> None:
-        """Apply a finished origin search (auto): fixed from now on, or keep follow."""
-        search, self.origin_search = self.origin_search, None
-        try:
-            origin, rate = search.result()
-        except ValueError as error:
-            self.keep_following(str(error))
-            return
-        if isinstance(self.gate.loop.origin, AutoOrigin):
-            self.gate.loop.origin.chosen = origin
-            self.gate.loop.origin.outcome = (f'{origin[0]:.6g}, {origin[1]:.6g} (decay rate '
-                                             f'{rate:.4g} /s)')
-            self.get_logger().info(f'error origin auto: ({origin[0]:.3f}, {origin[1]:.3f}), '
-                                   f'linearised decay rate {rate:.3f} /s')
+        """Apply a finished origin search (auto): fixed while on its lap, or keep follow."""
+        self.origin_search, result = None, self.search_result
+        if self.search_cancel.is_set():
+            pass  # a newer lap is pending
+        elif 'error' in result:
+            self.keep_following(result['error'])
+        elif isinstance(self.gate.loop.origin, AutoOrigin):
+            (origin, rate), lap = result['found'], result['lap']
+            latest = self.gate.loop.references.latest
+            off = math.inf if latest is None else distance_to_lap(lap, latest.pose)
+            if off > LAP_FIT:
+                self.keep_following(f'the lap on reference_path is {off:.3g} m from the '
+                                    'reference tracked')
+            else:
+                self.gate.loop.origin.choose(origin, lap, f'{origin[0]:.6g}, {origin[1]:.6g} '
+                                                          f'(decay rate {rate:.4g} /s)')
+                self.get_logger().info(f'error origin auto: ({origin[0]:.3f}, {origin[1]:.3f}), '
+                                       f'linearised decay rate {rate:.3f} /s')
+        if self.pending is not None:
+            self.start_origin_search()
 
     def keep_following(self, reason: str) -> None:
-        """Auto found no lap to optimise for: say so once, keep the follow rule."""
+        """Auto found no lap to optimise for: say so once, follow (dropping a chosen origin)."""
         if isinstance(self.gate.loop.origin, AutoOrigin):
-            self.gate.loop.origin.outcome = f'keeping follow: {reason}'
+            self.gate.loop.origin.forget(f'keeping follow: {reason}')
         self.get_logger().warn(f'error origin auto: {reason}; keeping follow')
 
     # --- input ------------------------------------------------------------
@@ -477,7 +513,7 @@ class TrackingController(ManagedLifecycleNode):
         """
         if self.gate is None:
             return
-        if self.origin_search is not None and self.origin_search.done():
+        if self.origin_search is not None and not self.origin_search.is_alive():
             self.take_origin_search()
         for held in self.hold.release(self.subscribers.check()):
             self.carry_out(held)
@@ -566,6 +602,8 @@ class TrackingController(ManagedLifecycleNode):
 
     def on_exit(self) -> None:
         """Leave the robot stopped (when this controller was commanding it); hear no more."""
+        if self.gate is not None:
+            self.search_cancel.set()
         if self.gate is not None and self.gate.active:
             self.perform(self.gate.stop(self.get_clock().now().nanoseconds))
         if self.local is not None:
