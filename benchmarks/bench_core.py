@@ -22,12 +22,12 @@ import time
 from benchmarks.timing import per_call, Row, verdict
 import numpy as np
 
-from unicycle_tracking.core import se2
-from unicycle_tracking.core.controllers import make_controller
-from unicycle_tracking.core.controllers.spatial import spatial_correction_matrix
-from unicycle_tracking.core.paper import PAPER_CASES, PAPER_DURATION
-from unicycle_tracking.core.se2 import Pose, UnicycleInput
-from unicycle_tracking.core.simulation import simulate
+from unicycle_tracking.core.control.controllers import make_controller
+from unicycle_tracking.core.control.controllers.spatial import spatial_correction_matrix
+from unicycle_tracking.core.geometry import se2
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.sim.simulation import simulate
+from unicycle_tracking.study.paper import PAPER_CASES, PAPER_DURATION
 
 
 def bare_component_law(x, y, th, xd, yd, thd, omega_d, v_d):
@@ -90,13 +90,13 @@ def batch_simulation() -> list[Row]:
 
 def best_origin() -> list[Row]:
     """8. The best error origin for the paper's ellipse, against one origin's Floquet rate."""
-    from unicycle_tracking.core.analysis import best_error_origin, floquet_decay_rates
+    from unicycle_tracking.core.control.linearisation import best_error_origin, floquet_decay_rates
     reference = PAPER_CASES[0].reference
     single = per_call(lambda: floquet_decay_rates(reference, [[0.0, 0.0]], steps=400), 3, 3)
     search = per_call(lambda: best_error_origin(reference), 1, 3)
     origin, rate = best_error_origin(reference)
     # what error_origin_mode auto does: the lap as reference_path's 400 timed poses
-    from unicycle_tracking.core.error_origin import auto_error_origin
+    from unicycle_tracking.core.control.error_origin import auto_error_origin
     t = np.linspace(0.0, reference.period, 401)
     lap = reference.pose(t)
     auto = per_call(lambda: auto_error_origin(t, lap), 1, 3)

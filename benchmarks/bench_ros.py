@@ -39,7 +39,7 @@ import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 from unicycle_tracking.processes import executable, NodeProcess
 from unicycle_tracking.ros.background import BackgroundNode
 from unicycle_tracking.ros.conversions import odometry_msg, to_nanoseconds
@@ -304,8 +304,8 @@ def _machine_ticks() -> tuple[int, int]:
 
 
 def fleet(sizes: tuple[int, ...] = (1, 5, 10), window: float = 10.0) -> list[Row]:
-    from unicycle_tracking.core.reference_buffer import ReferenceBuffer
-    from unicycle_tracking.core.references import Ellipse
+    from unicycle_tracking.core.loop.reference_buffer import ReferenceBuffer
+    from unicycle_tracking.core.trajectory.references import Ellipse
     from unicycle_tracking.ros.conversions import read_odometry, read_reference
     rows = []
     for n in sizes:

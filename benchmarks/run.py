@@ -14,8 +14,8 @@ import platform
 import sys
 
 from benchmarks import bench_core, bench_ros
-from unicycle_tracking.core.report import markdown_table
 from unicycle_tracking.ros.domain import isolate
+from unicycle_tracking.study.report import markdown_table
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -16,7 +16,7 @@ import time
 from typing import Any, Callable
 
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from unicycle_tracking.processes import executable, NodeProcess  # noqa: F401 (re-exported)
+from unicycle_tracking.processes import executable, NodeProcess  # noqa: F401 re-exported
 from unicycle_tracking.ros.background import BackgroundNode
 
 ROOT = Path(__file__).resolve().parents[1]

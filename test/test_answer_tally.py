@@ -2,8 +2,8 @@
 # Licensed under the Apache License, Version 2.0 (see LICENSE)
 """Cycle-by-cycle accounting of odometry and its answers (core.answer_tally)."""
 
-from unicycle_tracking.core.answer_tally import AnswerTally, FleetTally
-from unicycle_tracking.core.health import Level
+from unicycle_tracking.core.loop.answer_tally import AnswerTally, FleetTally
+from unicycle_tracking.core.loop.health import Level
 
 MS = 1_000_000
 

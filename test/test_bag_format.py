@@ -23,10 +23,10 @@ from unicycle_tracking.bag.metadata import default_qos, TopicRecord
 from unicycle_tracking.bag.reader import Bag
 from unicycle_tracking.bag.recover import recover
 from unicycle_tracking.bag.writer import BagWriter, type_hash
-from unicycle_tracking.core.analysis import tracking_metrics
-from unicycle_tracking.core.controllers import make_controller
-from unicycle_tracking.core.paper import PAPER_CASES, PAPER_DURATION
-from unicycle_tracking.core.simulation import simulate
+from unicycle_tracking.core.control.controllers import make_controller
+from unicycle_tracking.core.sim.simulation import simulate
+from unicycle_tracking.study.metrics import tracking_metrics
+from unicycle_tracking.study.paper import PAPER_CASES, PAPER_DURATION
 import yaml
 
 STORE = get_typestore(Stores.ROS2_JAZZY)

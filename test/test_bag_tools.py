@@ -20,11 +20,11 @@ from test_bag_format import odometry_message
 from unicycle_tracking.bag.metadata import default_qos, TopicRecord
 from unicycle_tracking.bag.trajectory import trajectory_from_bag
 from unicycle_tracking.bag.writer import BagWriter
-from unicycle_tracking.core.analysis import tracking_metrics
-from unicycle_tracking.core.controllers import make_controller
-from unicycle_tracking.core.paper import PAPER_CASES
-from unicycle_tracking.core.simulation import simulate
+from unicycle_tracking.core.control.controllers import make_controller
+from unicycle_tracking.core.sim.simulation import simulate
 from unicycle_tracking.processes import executable
+from unicycle_tracking.study.metrics import tracking_metrics
+from unicycle_tracking.study.paper import PAPER_CASES
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
 TIME_LIMIT = 60  # s: a hang fails the test

@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from unicycle_tracking.core.se2 import Pose, UnicycleInput
-from unicycle_tracking.core.unicycle_model import Impairments, UnicycleModel
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.sim.unicycle_model import Impairments, UnicycleModel
 
 DT = 0.01
 
@@ -88,7 +88,7 @@ def test_the_robustness_study_finds_turning_loss_the_impairment_that_matters():
     both, and no run on the typical base settles: what ``compensate_mismatch``
     corrects (test_mismatch.py).
     """
-    from unicycle_tracking.core import robustness
+    from unicycle_tracking.study import robustness
     bases = {name: robustness.BASES[name]
              for name in ('exact', 'latency 40 ms', 'lag 0.1 s', 'turning loss 30 %')}
     rows = {(r['base'], r['controller']): r

@@ -11,14 +11,14 @@ import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 
-from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 from unicycle_tracking.ros.cdr import (
     decode_odometry, decode_twist, encode_clock, encode_odometry, encode_odometry_fields,
     encode_pose_stamped, encode_twist, encode_twist_fields, encode_twist_stamped,
     encode_vector3_stamped, OdometryFields, TwistFields)
 from unicycle_tracking.ros.conversions import (
-    BadMessage, check_odometry, command_from, odometry_fields, odometry_from,
-    odometry_msg, read_odometry, to_stamp)
+    BadMessage, check_odometry, command_from, odometry_fields, odometry_from, odometry_msg,
+    read_odometry, to_stamp)
 
 CASES = [(stamp, frame, child) for stamp in (0, 1, 999_999_999, 1_234_567_890_123)
          for frame, child in (('odom', 'base_link'), ('', 'x'), ('abc', 'reference'),

@@ -19,12 +19,12 @@ import numpy as np
 import pytest
 from ros_harness import CONFIG, NodeProcess, Probe
 
-from unicycle_tracking.core import se2
-from unicycle_tracking.core.controllers import CONTROLLERS, make_controller
-from unicycle_tracking.core.errors import lyapunov_pose, spatial_error_pose
-from unicycle_tracking.core.paper import PAPER_CASES, PAPER_DURATION, PAPER_RATE_HZ
-from unicycle_tracking.core.references import Ellipse
-from unicycle_tracking.core.simulation import simulate
+from unicycle_tracking.core.control.controllers import CONTROLLERS, make_controller
+from unicycle_tracking.core.geometry import se2
+from unicycle_tracking.core.geometry.group_error import lyapunov_pose, spatial_error_pose
+from unicycle_tracking.core.sim.simulation import simulate
+from unicycle_tracking.core.trajectory.references import Ellipse
+from unicycle_tracking.study.paper import PAPER_CASES, PAPER_DURATION, PAPER_RATE_HZ
 
 pytestmark = pytest.mark.dds
 

@@ -20,8 +20,8 @@ from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.parameter import Parameter, parameter_value_to_python
 from ros_harness import NodeProcess, Probe
 
-from unicycle_tracking.core.controllers import CONTROLLERS, make_controller
-from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.control.controllers import CONTROLLERS, make_controller
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 from unicycle_tracking.ros.conversions import odometry_msg, read_twist, to_nanoseconds
 
 pytestmark = pytest.mark.dds

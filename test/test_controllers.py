@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from unicycle_tracking.core import errors, se2
-from unicycle_tracking.core.controllers import CONTROLLERS, make_controller
-from unicycle_tracking.core.controllers.spatial import (
+from unicycle_tracking.core.control.controllers import CONTROLLERS, make_controller
+from unicycle_tracking.core.control.controllers.spatial import (
     spatial_correction, spatial_correction_matrix)
-from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.geometry import group_error, se2
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 
 RNG = np.random.default_rng(3)
 
@@ -35,7 +35,7 @@ def test_lyapunov_derivative_is_minus_gain_weighted_gradient_norm():
     zero = UnicycleInput(np.zeros(200), np.zeros(200))
     u_tilde = np.stack(controller.command(state, reference, zero, np), axis=-1)
     X_d = se2.from_xy_theta(*reference)
-    E = errors.spatial_error(se2.from_xy_theta(*state), X_d)
+    E = group_error.spatial_error(se2.from_xy_theta(*state), X_d)
     twist = np.einsum('ij,nj->ni', se2.B, u_tilde)
     E_dot = E @ se2.adjoint(X_d, se2.wedge(twist))
     l_dot = np.sum((E - np.eye(3)) * E_dot, axis=(-2, -1))

@@ -14,14 +14,14 @@ import math
 
 import pytest
 
-from unicycle_tracking.core import se2
-from unicycle_tracking.core.controllers import make_controller
-from unicycle_tracking.core.error_origin import FollowingOrigin
-from unicycle_tracking.core.limits import CommandLimits
-from unicycle_tracking.core.reference_buffer import ReferenceSample
-from unicycle_tracking.core.references import circle, Ellipse
-from unicycle_tracking.core.se2 import Pose, UnicycleInput
-from unicycle_tracking.core.tracking import Status, TrackingLoop
+from unicycle_tracking.core.control.controllers import make_controller
+from unicycle_tracking.core.control.error_origin import FollowingOrigin
+from unicycle_tracking.core.control.limits import CommandLimits
+from unicycle_tracking.core.geometry import se2
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
+from unicycle_tracking.core.loop.tracking import Status, TrackingLoop
+from unicycle_tracking.core.trajectory.references import circle, Ellipse
 
 DT = 0.02
 REAL_ROBOT_LIMITS = CommandLimits(max_angular_speed=1.5, max_linear_speed=0.6)
@@ -154,8 +154,8 @@ def test_the_rate_map_centre_is_slowest_the_path_fastest_far_away_slow_again():
     the origin at (-3, -3) from the centre: 0.325 /s, which is why it converged
     faster than the (0, 0) run in our simulations.
     """
-    from unicycle_tracking.core.analysis import floquet_decay_rates
-    from unicycle_tracking.core.paper import PAPER_CASES
+    from unicycle_tracking.core.control.linearisation import floquet_decay_rates
+    from unicycle_tracking.study.paper import PAPER_CASES
     reference = PAPER_CASES[0].reference
     rates = floquet_decay_rates(reference, [[0.0, 0.0], [3.0, 0.0], [-3.0, 0.0], [0.0, 5.0],
                                             [-3.0, -3.0], [30.0, 0.0]])
@@ -178,10 +178,11 @@ def test_the_best_origin_is_found_and_tracks_at_least_as_fast_as_the_centre():
     """
     import numpy as np
 
-    from unicycle_tracking.core.analysis import (
-        best_error_origin, floquet_decay_rates, tracking_metrics)
-    from unicycle_tracking.core.paper import PAPER_CASES, PAPER_DURATION
-    from unicycle_tracking.core.simulation import simulate
+    from unicycle_tracking.core.control.linearisation import best_error_origin, floquet_decay_rates
+
+    from unicycle_tracking.core.sim.simulation import simulate
+    from unicycle_tracking.study.metrics import tracking_metrics
+    from unicycle_tracking.study.paper import PAPER_CASES, PAPER_DURATION
     case = PAPER_CASES[0]
     origin, rate = best_error_origin(case.reference)
     xs, ys = np.linspace(-3.6, 3.6, 31), np.linspace(-6.0, 6.0, 31)
@@ -207,10 +208,10 @@ def test_auto_converges_at_least_as_fast_as_the_centre_from_the_papers_start():
     0.33, 0.80 /s) orders them near E = I, not from the large initial error.
     """
     import numpy as np
-    from unicycle_tracking.core.analysis import tracking_metrics
-    from unicycle_tracking.core.error_origin import auto_error_origin
-    from unicycle_tracking.core.paper import PAPER_CASES
-    from unicycle_tracking.core.simulation import simulate
+    from unicycle_tracking.core.control.error_origin import auto_error_origin
+    from unicycle_tracking.core.sim.simulation import simulate
+    from unicycle_tracking.study.metrics import tracking_metrics
+    from unicycle_tracking.study.paper import PAPER_CASES
     case = PAPER_CASES[0]
     t = np.linspace(0.0, case.reference.period, 401)
     chosen, _ = auto_error_origin(t, case.reference.pose(t))

@@ -13,14 +13,15 @@ import math
 
 import pytest
 
-from unicycle_tracking.core.controllers import make_controller
-from unicycle_tracking.core.gate import AnswerHold, CommandGate, GateConfig, Notice, Publish
-from unicycle_tracking.core.health import GraphFacts, Level, TrackingHealth
-from unicycle_tracking.core.limits import CommandLimits, ZERO
-from unicycle_tracking.core.reference_buffer import Continuity, ReferenceBuffer, ReferenceSample
-from unicycle_tracking.core.references import circle
-from unicycle_tracking.core.se2 import Pose, UnicycleInput
-from unicycle_tracking.core.tracking import Status, TrackingLoop
+from unicycle_tracking.core.control.controllers import make_controller
+from unicycle_tracking.core.control.limits import CommandLimits, ZERO
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.loop.gate import AnswerHold, CommandGate, GateConfig, Notice, Publish
+from unicycle_tracking.core.loop.health import GraphFacts, Level, TrackingHealth
+from unicycle_tracking.core.loop.reference_buffer import (
+    Continuity, ReferenceBuffer, ReferenceSample)
+from unicycle_tracking.core.loop.tracking import Status, TrackingLoop
+from unicycle_tracking.core.trajectory.references import circle
 
 REFERENCE = Pose(1.0, 2.0, 0.4)
 REFERENCE_INPUT = UnicycleInput(0.3, 1.5)

@@ -3,7 +3,7 @@
 """SubscriberWait: publishing starts at the first moment enough subscribers matched, then stays."""
 
 import pytest
-from unicycle_tracking.core.settings import from_values
+from unicycle_tracking.core.config.settings import from_values
 from unicycle_tracking.ros.graph import named_more_than_once, SubscriberWait, SubscriberWaitConfig
 
 

@@ -11,15 +11,15 @@ what the case's own numbers give.
 
 import pytest
 
-from unicycle_tracking.core import se2
-from unicycle_tracking.core.controllers import make_controller
-from unicycle_tracking.core.gate import CommandGate, GateConfig, Notice, Publish
-from unicycle_tracking.core.limits import CommandLimits, ZERO
-from unicycle_tracking.core.mismatch import MIN_SCALE, ScaleEstimator
-from unicycle_tracking.core.reference_buffer import ReferenceSample
-from unicycle_tracking.core.references import Ellipse
-from unicycle_tracking.core.se2 import Pose, UnicycleInput
-from unicycle_tracking.core.tracking import Status, TrackingLoop
+from unicycle_tracking.core.control.controllers import make_controller
+from unicycle_tracking.core.control.limits import CommandLimits, ZERO
+from unicycle_tracking.core.control.mismatch import MIN_SCALE, ScaleEstimator
+from unicycle_tracking.core.geometry import se2
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.loop.gate import CommandGate, GateConfig, Notice, Publish
+from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
+from unicycle_tracking.core.loop.tracking import Status, TrackingLoop
+from unicycle_tracking.core.trajectory.references import Ellipse
 
 NS = 1_000_000_000
 DT = 0.02  # s: 50 Hz odometry
@@ -176,7 +176,7 @@ def test_a_robot_stuck_against_a_wall_is_a_fault_not_a_scale():
 
 def test_the_auto_origin_search_is_bounded():
     import numpy as np
-    from unicycle_tracking.core.error_origin import auto_error_origin, MAX_LAP_POSES
+    from unicycle_tracking.core.control.error_origin import auto_error_origin, MAX_LAP_POSES
     t = np.linspace(0.0, 10.0, 401)
     for radius in (1e5, 30.0):  # a lap 200 km across, then 60 m
         lap = Pose(radius * np.cos(t / 10 * 2 * np.pi), radius * np.sin(t / 10 * 2 * np.pi),
@@ -194,7 +194,7 @@ def test_the_auto_origin_search_is_bounded():
 
 def test_an_auto_origin_holds_only_while_the_reference_is_on_its_lap():
     import numpy as np
-    from unicycle_tracking.core.error_origin import AutoOrigin
+    from unicycle_tracking.core.control.error_origin import AutoOrigin
     rule = AutoOrigin(radius=10.0)
     angles = np.linspace(0.0, 2 * np.pi, 401)
     lap = np.column_stack((np.cos(angles), np.sin(angles)))

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 from ros_harness import NodeProcess, ROOT
 
-from unicycle_tracking.core.path_timing import load_waypoints, MotionLimits
-from unicycle_tracking.core.reference_timeline import check_plausible, PlanTiming
+from unicycle_tracking.core.trajectory.path_timing import load_waypoints, MotionLimits
+from unicycle_tracking.core.trajectory.timeline import check_plausible, PlanTiming
 from unicycle_tracking.ros.runner import EXIT_DEADLINE
 
 BAG = ROOT / 'bags' / 'runs' / 'origin_3_3_spatial' / 'bag'
@@ -46,7 +46,7 @@ def test_waypoints_beyond_the_plausible_range_are_refused_as_the_controller_woul
 
 
 def load_waypoints_from(rows):
-    from unicycle_tracking.core.path_timing import Waypoints
+    from unicycle_tracking.core.trajectory.path_timing import Waypoints
     return Waypoints(np.asarray(rows, dtype=float))
 
 

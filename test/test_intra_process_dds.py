@@ -23,7 +23,7 @@ import pytest
 from rclpy._rclpy_pybind11 import RCLError
 from ros_harness import Probe
 
-from unicycle_tracking.core.se2 import UnicycleInput
+from unicycle_tracking.core.geometry.se2 import UnicycleInput
 from unicycle_tracking.ros.cdr import encode_twist_fields, TwistFields
 from unicycle_tracking.ros.clock import clock_ns
 from unicycle_tracking.ros.graph import matched_publishers, matched_subscriptions

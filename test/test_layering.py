@@ -12,7 +12,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_core_and_bag_never_import_rclpy():
     modules = sorted(
         '.'.join(p.relative_to(ROOT).with_suffix('').parts)
-        for folder in ('unicycle_tracking/core', 'unicycle_tracking/bag')
+        for folder in ('unicycle_tracking/core', 'unicycle_tracking/bag',
+                       'unicycle_tracking/study')
         for p in (ROOT / folder).rglob('*.py') if p.name != '__init__.py')
     program = ('import sys\n'
                "for name in ('rclpy', 'rosidl_runtime_py', 'ament_index_python'):\n"
@@ -23,3 +24,40 @@ def test_core_and_bag_never_import_rclpy():
                           text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert len(modules) > 15
+
+
+# Each layer imports only from itself and the layers before it: the core's sub-packages in
+# the order they build on each other, then the bag library, the ROS layer, the nodes, the
+# offline study (which nothing that runs on a robot imports), and the programs on top.
+LAYERS = ['core.geometry', 'core.config', 'core.trajectory', 'core.control', 'core.loop',
+          'core.sim', 'bag', 'ros', 'nodes', 'study', '']
+
+
+def layer_of(module):
+    """Return the index in LAYERS of a module's layer ('' for the top-level programs)."""
+    rest = module.split('.', 1)[1] if '.' in module else ''
+    for index, name in enumerate(LAYERS[:-1]):
+        if rest == name or rest.startswith(name + '.'):
+            return index
+    return len(LAYERS) - 1
+
+
+def test_every_import_goes_down_the_layers():
+    import re
+    wrong = []
+    for path in sorted((ROOT / 'unicycle_tracking').rglob('*.py')):
+        module = '.'.join(path.relative_to(ROOT).with_suffix('').parts)
+        module = module.removesuffix('.__init__')
+        for imported in re.findall(r'^\s*(?:from|import) (unicycle_tracking[\w.]*)',
+                                   path.read_text(), re.M):
+            if layer_of(imported) > layer_of(module):
+                wrong.append(f'{module} imports {imported}')
+    assert wrong == []
+    assert all(layer_of(f'unicycle_tracking.{name}.x') == i for i, name in enumerate(LAYERS[:-1]))
+
+
+def test_the_core_root_holds_only_its_sub_packages():
+    core = ROOT / 'unicycle_tracking' / 'core'
+    assert sorted(p.name for p in core.glob('*.py')) == ['__init__.py']
+    assert {p.name for p in core.iterdir() if p.is_dir() and p.name != '__pycache__'} == {
+        name.split('.')[1] for name in LAYERS if name.startswith('core.')}

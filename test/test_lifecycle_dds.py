@@ -24,9 +24,9 @@ import pytest
 from rclpy.qos import qos_profile_sensor_data
 from ros_harness import NodeProcess, Probe
 
-from unicycle_tracking.core.controllers import make_controller
-from unicycle_tracking.core.references import anchored_at, Ellipse
-from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.control.controllers import make_controller
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.trajectory.references import anchored_at, Ellipse
 from unicycle_tracking.ros.conversions import (
     odometry_msg, read_odometry, read_twist, to_nanoseconds)
 
@@ -370,8 +370,8 @@ def test_stop_and_start_services_hold_and_run_the_reference_and_a_lost_robot_hol
 def test_error_origin_auto_finds_the_fastest_origin_of_a_lap_or_keeps_following(
         trajectory, tmp_path):
     """The controller learns the lap from reference_path; /diagnostics says what it chose."""
-    from unicycle_tracking.core.analysis import best_error_origin
-    from unicycle_tracking.core.references import Ellipse
+    from unicycle_tracking.core.control.linearisation import best_error_origin
+    from unicycle_tracking.core.trajectory.references import Ellipse
     points = tmp_path / 'points.csv'
     points.write_text('0,0\n2,0\n2,1\n')
     reference_args = (['-p', 'trajectory:=waypoints', '-p', f'trajectory_file:={points}']

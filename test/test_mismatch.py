@@ -4,9 +4,9 @@
 
 import pytest
 
-from unicycle_tracking.core.mismatch import MAX_SCALE, MIN_SCALE, ScaleEstimator
-from unicycle_tracking.core.se2 import Pose, UnicycleInput
-from unicycle_tracking.core.unicycle_model import Impairments, UnicycleModel
+from unicycle_tracking.core.control.mismatch import MAX_SCALE, MIN_SCALE, ScaleEstimator
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.sim.unicycle_model import Impairments, UnicycleModel
 
 
 def drive(estimator, model, command, seconds, dt=0.02, start=0.0):
@@ -64,7 +64,7 @@ def test_a_base_moved_by_hand_is_a_fault_not_a_scale():
 
 def test_compensation_on_the_typical_base_meets_issue_10s_goal():
     """RMS < 3 cm, max < 6 cm, heading < 0.05 rad for the spatial and Kanayama laws."""
-    from unicycle_tracking.core import robustness
+    from unicycle_tracking.study import robustness
     for controller in ('spatial', 'kanayama'):
         plain = robustness.run(controller, robustness.TYPICAL_BASE)
         outcome = robustness.run(controller, robustness.TYPICAL_BASE, compensate=True)

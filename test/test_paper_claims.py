@@ -5,7 +5,7 @@ The paper's claims, checked on the core's simulation.
 
 Simulations hold each command for dt and step exactly on SE(2). The
 continuous-time claims hold up to discretisation terms whose order in dt is
-derived in :mod:`unicycle_tracking.core.feedforward`; tests check those orders
+derived in :mod:`unicycle_tracking.core.control.feedforward`; tests check those orders
 by halving dt rather than with fitted tolerances.
 """
 
@@ -14,13 +14,15 @@ import math
 import numpy as np
 import pytest
 
-from unicycle_tracking.core import analysis, errors, se2
-from unicycle_tracking.core.controllers import CONTROLLERS, make_controller
-from unicycle_tracking.core.controllers.base import Controller
-from unicycle_tracking.core.paper import PAPER_CASES, PAPER_DURATION
-from unicycle_tracking.core.references import circle, Ellipse
-from unicycle_tracking.core.se2 import Pose
-from unicycle_tracking.core.simulation import simulate
+from unicycle_tracking.core.control import linearisation
+
+from unicycle_tracking.core.control.controllers import CONTROLLERS, make_controller
+from unicycle_tracking.core.control.controllers.base import Controller
+from unicycle_tracking.core.geometry import group_error, se2
+from unicycle_tracking.core.geometry.se2 import Pose
+from unicycle_tracking.core.sim.simulation import simulate
+from unicycle_tracking.core.trajectory.references import circle, Ellipse
+from unicycle_tracking.study.paper import PAPER_CASES, PAPER_DURATION
 
 
 class FeedforwardOnly(Controller):
@@ -36,7 +38,7 @@ def spatial_lyapunov(run):
     """L along a run; a batch run's reference is broadcast over its runs."""
     reference = Pose(*(f.reshape(f.shape + (1,) * (np.ndim(run.state.x) - 1))
                        for f in run.reference))
-    return errors.lyapunov_pose(errors.spatial_error_pose(run.state, reference, np), np)
+    return group_error.lyapunov_pose(group_error.spatial_error_pose(run.state, reference, np), np)
 
 
 def open_loop_drift(reference, dt, feedforward):
@@ -45,7 +47,7 @@ def open_loop_drift(reference, dt, feedforward):
     offset = Pose(float(start.x) + 1.0, float(start.y) - 0.5, float(start.theta) + 0.3)
     run = simulate(FeedforwardOnly(), reference, offset, reference.period, dt, feedforward)
     X, X_d = se2.from_xy_theta(*run.state), se2.from_xy_theta(*run.reference)
-    E_r, E_l = errors.spatial_error(X, X_d), errors.body_error(X, X_d)
+    E_r, E_l = group_error.spatial_error(X, X_d), group_error.body_error(X, X_d)
     return (np.max(np.abs(E_r - E_r[0])), np.max(np.abs(E_l - E_l[0])))
 
 
@@ -138,7 +140,7 @@ def test_local_exponential_convergence_at_the_floquet_rate():
     # Near E = I, log L falls linearly at 2 lambda, lambda the decay rate of
     # the linearisation over one lap (its Floquet exponent).
     reference = Ellipse()
-    rate = 2.0 * analysis.floquet_decay_rate(reference)
+    rate = 2.0 * linearisation.floquet_decay_rate(reference)
     start = reference.pose(0.0)
     initial = Pose(float(start.x) + 0.3, float(start.y) - 0.2, float(start.theta) + 0.1)
     dt = 0.01
@@ -169,7 +171,7 @@ def test_linearisation_matches_finite_differences():
 
     h = 1e-6
     jacobian = np.column_stack([(eps_dot(h * e) - eps_dot(-h * e)) / (2 * h) for e in np.eye(3)])
-    np.testing.assert_allclose(jacobian, -analysis.linearisation(reference_pose), atol=1e-6)
+    np.testing.assert_allclose(jacobian, -linearisation.linearisation(reference_pose), atol=1e-6)
 
 
 @pytest.mark.parametrize('name', sorted(set(CONTROLLERS) - {'spatial'}))
@@ -178,7 +180,8 @@ def test_body_fixed_controllers_do_not_depend_on_the_origin(name):
     for case in PAPER_CASES:
         run = simulate(make_controller(name), case.reference, case.initial_pose,
                        PAPER_DURATION, 0.01)
-        E = errors.body_error(se2.from_xy_theta(*run.state), se2.from_xy_theta(*run.reference))
+        E = group_error.body_error(se2.from_xy_theta(*run.state),
+                                   se2.from_xy_theta(*run.reference))
         histories.append(E)
     assert np.max(np.abs(histories[0] - histories[1])) < 1e-9
 
@@ -188,13 +191,14 @@ def test_spatial_controller_depends_on_the_origin_and_error_origin_removes_it():
     for case in PAPER_CASES:
         run = simulate(make_controller('spatial'), case.reference, case.initial_pose,
                        PAPER_DURATION, 0.01)
-        runs[case.origin] = errors.body_error(se2.from_xy_theta(*run.state),
-                                              se2.from_xy_theta(*run.reference))
+        runs[case.origin] = group_error.body_error(se2.from_xy_theta(*run.state),
+                                                   se2.from_xy_theta(*run.reference))
     assert np.max(np.abs(runs[(0.0, 0.0)] - runs[(3.0, 3.0)])) > 0.5
     offset_case = PAPER_CASES[1]
     moved = simulate(make_controller('spatial', error_origin=offset_case.origin),
                      offset_case.reference, offset_case.initial_pose, PAPER_DURATION, 0.01)
-    E = errors.body_error(se2.from_xy_theta(*moved.state), se2.from_xy_theta(*moved.reference))
+    E = group_error.body_error(se2.from_xy_theta(*moved.state),
+                               se2.from_xy_theta(*moved.reference))
     assert np.max(np.abs(E - runs[(0.0, 0.0)])) < 1e-9
 
 
@@ -214,7 +218,7 @@ def test_excitation_gramian_of_the_centred_ellipse():
     (a, b), h = reference.semi_axes, reference.angular_frequency
     closed_form = np.diag([8 * math.pi / h, (b * b + 1) * math.pi / h, (a * a + 1) * math.pi / h])
     # Simpson on a smooth periodic integrand: error far below 1e-9 relative.
-    gramian = analysis.excitation_gramian(reference, 0.0, reference.period)
+    gramian = linearisation.excitation_gramian(reference, 0.0, reference.period)
     # Exact where the heading does not enter: the Omega row and column, and the trace.
     assert gramian[0, 0] == pytest.approx(closed_form[0, 0], rel=1e-9)
     np.testing.assert_allclose(gramian[0, 1:], 0.0, atol=1e-9)
@@ -223,11 +227,12 @@ def test_excitation_gramian_of_the_centred_ellipse():
     # The v_x, v_y diagonal splits the heading's 2 pi/h unevenly: the closed
     # form assumes theta_d = h t, which holds only for a circle.
     assert gramian[1, 1] < closed_form[1, 1] - 0.5 and gramian[2, 2] > closed_form[2, 2] + 0.5
-    paper_heading = analysis.excitation_gramian(PaperHeading(reference), 0.0, reference.period)
+    paper_heading = linearisation.excitation_gramian(PaperHeading(reference), 0.0,
+                                                     reference.period)
     np.testing.assert_allclose(paper_heading, closed_form, rtol=1e-9, atol=1e-9)
     # Persistently exciting over any one-lap window, for both origins.
     for origin in ((0.0, 0.0), (3.0, 3.0)):
         shifted = Ellipse(origin=origin)
         for start in np.linspace(0.0, shifted.period, 7):
-            assert analysis.smallest_eigenvalue(
-                analysis.excitation_gramian(shifted, start, shifted.period)) > 1.0
+            assert linearisation.smallest_eigenvalue(
+                linearisation.excitation_gramian(shifted, start, shifted.period)) > 1.0

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from unicycle_tracking.core.analysis import tracking_metrics
-from unicycle_tracking.core.controllers import make_controller
-from unicycle_tracking.core.paper_readings import PrintedInputs, reading
-from unicycle_tracking.core.simulation import simulate
+from unicycle_tracking.core.control.controllers import make_controller
+from unicycle_tracking.core.sim.simulation import simulate
+from unicycle_tracking.study.metrics import tracking_metrics
+from unicycle_tracking.study.paper_readings import PrintedInputs, reading
 
 
 def spatial_metrics(run, duration):

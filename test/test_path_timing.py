@@ -7,9 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from unicycle_tracking.core import se2
-from unicycle_tracking.core.path_timing import MotionLimits, replan_from, simplify, time_path
-from unicycle_tracking.core.se2 import Pose
+from unicycle_tracking.core.geometry import se2
+from unicycle_tracking.core.geometry.se2 import Pose
+from unicycle_tracking.core.trajectory.path_timing import (
+    MotionLimits, replan_from, simplify, time_path)
 
 LIMITS = MotionLimits(0.5, 0.5, 1.0, 2.0)
 # A planner-style path: straight segments joined by 90 degree corners, 20 m long.
@@ -115,11 +116,11 @@ def test_a_new_path_brakes_from_the_current_speed_first():
 
 def _track(name, reference, initial, limits, dt=0.01):
     """Offline closed loop as the node runs it (discrete feed-forward, following origin)."""
-    from unicycle_tracking.core.controllers import make_controller
-    from unicycle_tracking.core.error_origin import FollowingOrigin
-    from unicycle_tracking.core.simulation import run_node_loop
-    from unicycle_tracking.core.tracking import TrackingLoop
-    from unicycle_tracking.core.unicycle_model import UnicycleModel
+    from unicycle_tracking.core.control.controllers import make_controller
+    from unicycle_tracking.core.control.error_origin import FollowingOrigin
+    from unicycle_tracking.core.loop.tracking import TrackingLoop
+    from unicycle_tracking.core.sim.simulation import run_node_loop
+    from unicycle_tracking.core.sim.unicycle_model import UnicycleModel
     loop = TrackingLoop(make_controller(name), 'discrete', limits, origin=FollowingOrigin())
     run = run_node_loop(loop, UnicycleModel(initial, cmd_timeout=1.0), reference,
                         reference.period + 2.0, dt)
@@ -136,7 +137,7 @@ PLAN_LIMITS = MotionLimits(0.4, 0.4, 0.8, 0.8)
 
 @pytest.mark.parametrize('name', ['spatial', 'kanayama', 'ramsete', 'panteley'])
 def test_a_robot_at_the_plan_start_tracks_it_within_the_base_limits(name):
-    from unicycle_tracking.core.limits import CommandLimits
+    from unicycle_tracking.core.control.limits import CommandLimits
     reference = time_path(PLANNER_PATH, PLAN_LIMITS, start_heading=0.0)
     dt = 0.01
     t, errors, commands = _track(name, reference, reference.pose(0.0), CommandLimits(**BASE),
@@ -156,14 +157,14 @@ def test_a_robot_at_the_plan_start_tracks_it_within_the_base_limits(name):
 @pytest.mark.parametrize('name', ['kanayama', 'ramsete', 'panteley'])
 def test_a_robot_off_the_plan_start_by_2_cm_stays_within_5_cm(name):
     """Measured: 2.1-2.4 cm for these laws; the spatial law (unit gains) reaches 8.8 cm."""
-    from unicycle_tracking.core.limits import CommandLimits
+    from unicycle_tracking.core.control.limits import CommandLimits
     reference = time_path(PLANNER_PATH, PLAN_LIMITS, start_heading=0.0)
     t, errors, _ = _track(name, reference, Pose(0.0, 0.02, 0.02), CommandLimits(**BASE))
     assert np.max(errors[t > 2.0]) < 0.05
 
 
 def test_waypoint_files_csv_and_yaml(tmp_path):
-    from unicycle_tracking.core.path_timing import load_waypoints
+    from unicycle_tracking.core.trajectory.path_timing import load_waypoints
     csv_file = tmp_path / 'w.csv'
     csv_file.write_text('x,y,theta\n0,0,0.5\n1,0,9\n1,1,1.5\n')
     loaded = load_waypoints(csv_file)
@@ -182,7 +183,7 @@ def test_waypoint_files_csv_and_yaml(tmp_path):
     ('', 'every row needs x, y'),
 ])
 def test_bad_waypoint_files_are_one_line(tmp_path, text, message):
-    from unicycle_tracking.core.path_timing import load_waypoints
+    from unicycle_tracking.core.trajectory.path_timing import load_waypoints
     path = tmp_path / 'w.csv'
     path.write_text(text)
     with pytest.raises(ValueError) as raised:

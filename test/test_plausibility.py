@@ -4,8 +4,10 @@
 
 import pytest
 
-from unicycle_tracking.core import plausibility, validation
-from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.config import validation
+
+from unicycle_tracking.core.geometry import plausibility
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 from unicycle_tracking.ros.conversions import BadMessage, odometry_msg, read_odometry
 
 

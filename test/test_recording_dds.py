@@ -31,14 +31,14 @@ from std_msgs.msg import String
 from test_bag_format import assert_bag_readable
 
 from unicycle_tracking.bag.reader import Bag
-from unicycle_tracking.core.analysis import tracking_metrics
-from unicycle_tracking.core.controllers import make_controller
-from unicycle_tracking.core.paper import PAPER_CASES
-from unicycle_tracking.core.simulation import simulate
+from unicycle_tracking.core.control.controllers import make_controller
+from unicycle_tracking.core.sim.simulation import simulate
 from unicycle_tracking.experiment import CONTROLLER_TOPICS, run_one, RunFailed, RunSpec
 from unicycle_tracking.nodes.recorder import Recorder
 from unicycle_tracking.processes import executable, NodeProcess, share_file
 from unicycle_tracking.ros.background import BackgroundNode
+from unicycle_tracking.study.metrics import tracking_metrics
+from unicycle_tracking.study.paper import PAPER_CASES
 import yaml
 
 pytestmark = pytest.mark.dds
@@ -406,8 +406,8 @@ def test_a_robustness_run_over_ros_equals_the_offline_study(tmp_path):
     """
     import dataclasses
 
-    from unicycle_tracking.core import robustness
     from unicycle_tracking.experiment import judge_robustness_run
+    from unicycle_tracking.study import robustness
     spec = RunSpec('', 'kanayama', 20.0, 'turning loss 30 %', compensate=True)
     bag = run_one(spec, tmp_path / 'run', lambda total: None, one_process=True)
     ros = judge_robustness_run(bag)

@@ -4,7 +4,7 @@
 
 import pytest
 
-from unicycle_tracking.core.reference_grid import SampleGrid
+from unicycle_tracking.core.trajectory.reference_grid import SampleGrid
 
 MS = 1_000_000
 

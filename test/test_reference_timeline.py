@@ -12,12 +12,12 @@ import math
 import numpy as np
 import pytest
 
-from unicycle_tracking.core.path_timing import MotionLimits, Waypoints
-from unicycle_tracking.core.reference_grid import SampleGrid
-from unicycle_tracking.core.reference_timeline import LagRule, PlanTiming, ReferenceTimeline
-from unicycle_tracking.core.references import Ellipse
-from unicycle_tracking.core.se2 import Pose
-from unicycle_tracking.core.time_scaling import TimeScaling
+from unicycle_tracking.core.geometry.se2 import Pose
+from unicycle_tracking.core.trajectory.path_timing import MotionLimits, Waypoints
+from unicycle_tracking.core.trajectory.reference_grid import SampleGrid
+from unicycle_tracking.core.trajectory.references import Ellipse
+from unicycle_tracking.core.trajectory.time_scaling import TimeScaling
+from unicycle_tracking.core.trajectory.timeline import LagRule, PlanTiming, ReferenceTimeline
 
 MS = 1_000_000
 PERIOD = 10 * MS  # 100 Hz

@@ -14,10 +14,10 @@ import math
 import numpy as np
 import pytest
 
-from unicycle_tracking.core import se2
-from unicycle_tracking.core.references import (
+from unicycle_tracking.core.geometry import se2
+from unicycle_tracking.core.geometry.se2 import Pose
+from unicycle_tracking.core.trajectory.references import (
     circle, Ellipse, FigureEight, make_reference, PAPER_ANGULAR_FREQUENCY)
-from unicycle_tracking.core.se2 import Pose
 
 REFERENCES = {
     'paper ellipse': Ellipse(),

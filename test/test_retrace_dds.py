@@ -21,11 +21,11 @@ from unicycle_tracking.bag.errors import BagError
 from unicycle_tracking.bag.metadata import TopicRecord
 from unicycle_tracking.bag.trajectory import timed_poses_from_bag
 from unicycle_tracking.bag.writer import BagWriter
-from unicycle_tracking.core import se2
-from unicycle_tracking.core.controllers import make_controller
-from unicycle_tracking.core.references import Ellipse
-from unicycle_tracking.core.se2 import Pose
-from unicycle_tracking.core.simulation import simulate
+from unicycle_tracking.core.control.controllers import make_controller
+from unicycle_tracking.core.geometry import se2
+from unicycle_tracking.core.geometry.se2 import Pose
+from unicycle_tracking.core.sim.simulation import simulate
+from unicycle_tracking.core.trajectory.references import Ellipse
 from unicycle_tracking.ros.conversions import odometry_msg
 
 pytestmark = pytest.mark.dds

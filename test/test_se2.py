@@ -11,8 +11,8 @@ import math
 import numpy as np
 import pytest
 
-from unicycle_tracking.core import se2
-from unicycle_tracking.core.se2 import Pose
+from unicycle_tracking.core.geometry import se2
+from unicycle_tracking.core.geometry.se2 import Pose
 
 RNG = np.random.default_rng(20261213)
 TOL = 1e-12

@@ -12,9 +12,9 @@ from dataclasses import dataclass, FrozenInstanceError, replace
 
 import pytest
 
-from unicycle_tracking.core import validation
-from unicycle_tracking.core.controllers import CONTROLLERS
-from unicycle_tracking.core.settings import from_values, setting, settings_of
+from unicycle_tracking.core.config import validation
+from unicycle_tracking.core.config.settings import from_values, setting, settings_of
+from unicycle_tracking.core.control.controllers import CONTROLLERS
 from unicycle_tracking.nodes import (
     fleet, fleet_simulator, recorder, reference_publisher, stack, tracking_controller,
     unicycle_simulator)

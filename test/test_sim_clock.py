@@ -4,7 +4,7 @@
 
 import pytest
 
-from unicycle_tracking.core.sim_clock import (
+from unicycle_tracking.core.sim.sim_clock import (
     LockstepClock, PhasedClock, RealTimeClock, SimulatedClock)
 
 MS = 1_000_000

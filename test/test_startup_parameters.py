@@ -10,7 +10,7 @@ else is printed (no traceback).
 import subprocess
 
 import pytest
-from ros_harness import CONFIG, executable, NodeProcess
+from ros_harness import CONFIG, executable, NodeProcess, Probe
 
 CASES = [
     # (executable, parameter file text or None, -p overrides, expected line)
@@ -81,9 +81,12 @@ def test_bad_parameter_exits_with_one_clear_line(tmp_path, name, file_text, over
 
 @pytest.mark.parametrize('path', sorted(CONFIG.glob('*.yaml')), ids=lambda p: p.name)
 def test_shipped_parameter_files_start_cleanly(path):
-    with NodeProcess('tracking_controller', '--params-file', str(path)) as process:
-        with pytest.raises(subprocess.TimeoutExpired):
-            process.wait(timeout=1.5)  # still running: it accepted the file
+    with Probe() as probe, NodeProcess('tracking_controller', '--params-file',
+                                       str(path)) as process:
+        # configured with the file: its cmd_vel publisher is in the graph
+        probe.wait_for(lambda: probe.node.count_publishers('/cmd_vel') > 0 or
+                       not process.running(), 60, 'the configured controller')
+        assert process.running(), process.log()
         assert process.stop() == 0, process.log()
 
 

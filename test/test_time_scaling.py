@@ -4,7 +4,7 @@
 
 import pytest
 
-from unicycle_tracking.core.time_scaling import TimeScaling
+from unicycle_tracking.core.trajectory.time_scaling import TimeScaling
 
 
 def test_running_is_the_identity():

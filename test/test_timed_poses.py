@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from ros_harness import NodeProcess
 
-from unicycle_tracking.core import se2
-from unicycle_tracking.core.references import circle
-from unicycle_tracking.core.timed_poses import load_timed_poses, TimedPoses
+from unicycle_tracking.core.geometry import se2
+from unicycle_tracking.core.trajectory.references import circle
+from unicycle_tracking.core.trajectory.timed_poses import load_timed_poses, TimedPoses
 
 
 def circle_rows(count=41, period_fraction=0.5):
@@ -105,13 +105,13 @@ def test_every_law_retraces_a_recorded_run_within_2_cm(name):
     Measured (max after 20 s): spatial 4 mm, Kanayama 0.1 mm, RAMSETE < 0.1 mm, Panteley
     12 mm; the lockstep DDS test (test_retrace_dds.py) shows the node does the same.
     """
-    from unicycle_tracking.core.controllers import make_controller
-    from unicycle_tracking.core.error_origin import FollowingOrigin
-    from unicycle_tracking.core.references import Ellipse
-    from unicycle_tracking.core.se2 import Pose
-    from unicycle_tracking.core.simulation import run_node_loop, simulate
-    from unicycle_tracking.core.tracking import TrackingLoop
-    from unicycle_tracking.core.unicycle_model import UnicycleModel
+    from unicycle_tracking.core.control.controllers import make_controller
+    from unicycle_tracking.core.control.error_origin import FollowingOrigin
+    from unicycle_tracking.core.geometry.se2 import Pose
+    from unicycle_tracking.core.loop.tracking import TrackingLoop
+    from unicycle_tracking.core.sim.simulation import run_node_loop, simulate
+    from unicycle_tracking.core.sim.unicycle_model import UnicycleModel
+    from unicycle_tracking.core.trajectory.references import Ellipse
     reference = Ellipse((1.0, 1.5), 0.3)
     recorded = simulate(make_controller('kanayama'), reference,
                         se2.plus(reference.pose(0.0), (0.3, -0.2, 0.3)), 40.0, 0.02)

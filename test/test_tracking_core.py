@@ -11,15 +11,17 @@ import math
 import numpy as np
 import pytest
 
-from unicycle_tracking.core import se2, validation
-from unicycle_tracking.core.controllers import make_controller
-from unicycle_tracking.core.limits import (
+from unicycle_tracking.core.config import validation
+
+from unicycle_tracking.core.control.controllers import make_controller
+from unicycle_tracking.core.control.limits import (
     CommandLimits, from_optional, from_parameter, limit_command, saturate, ZERO)
-from unicycle_tracking.core.reference_buffer import ReferenceBuffer, ReferenceSample
-from unicycle_tracking.core.references import anchored_at, circle, Ellipse
-from unicycle_tracking.core.se2 import Pose, UnicycleInput
-from unicycle_tracking.core.tracking import Status, TrackingLoop
-from unicycle_tracking.core.unicycle_model import UnicycleModel
+from unicycle_tracking.core.geometry import se2
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.loop.reference_buffer import ReferenceBuffer, ReferenceSample
+from unicycle_tracking.core.loop.tracking import Status, TrackingLoop
+from unicycle_tracking.core.sim.unicycle_model import UnicycleModel
+from unicycle_tracking.core.trajectory.references import anchored_at, circle, Ellipse
 
 
 def sample(reference, t):

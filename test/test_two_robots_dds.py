@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 from ros_harness import NodeProcess, Probe
 
-from unicycle_tracking.core.reference_buffer import ReferenceBuffer
-from unicycle_tracking.core.references import Ellipse
+from unicycle_tracking.core.loop.reference_buffer import ReferenceBuffer
+from unicycle_tracking.core.trajectory.references import Ellipse
 from unicycle_tracking.ros.conversions import read_odometry, read_reference, to_seconds
 
 pytestmark = pytest.mark.dds

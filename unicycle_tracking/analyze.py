@@ -16,9 +16,9 @@ from typing import Sequence
 
 from unicycle_tracking.bag.reader import BagError
 from unicycle_tracking.bag.trajectory import trajectory_from_bag
-from unicycle_tracking.core.analysis import tracking_metrics
-from unicycle_tracking.core.plotting import four_panel_figure
-from unicycle_tracking.core.report import markdown_table, write_tables
+from unicycle_tracking.study.metrics import tracking_metrics
+from unicycle_tracking.study.plotting import four_panel_figure
+from unicycle_tracking.study.report import markdown_table, write_tables
 
 
 def build_parser() -> argparse.ArgumentParser:

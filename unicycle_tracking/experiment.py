@@ -25,7 +25,7 @@ and makes the exit code 1; the runs that finished are kept. Runs are
 deterministic: the same configuration gives the same numbers.
 
 With ``--robustness`` the runs are issue 10's robustness study instead
-(:mod:`unicycle_tracking.core.robustness`): the real-robot ellipse on each
+(:mod:`unicycle_tracking.study.robustness`): the real-robot ellipse on each
 simulated base, every controller as written and with ``compensate_mismatch``,
 judged on ``/ground_truth``; each run's generated ``params.yaml`` is kept
 beside its bag, and ``robustness.png`` compares them. ``--one-process`` runs
@@ -56,14 +56,14 @@ from typing import Callable, Sequence
 
 from unicycle_tracking.bag.reader import BagError
 from unicycle_tracking.bag.trajectory import trajectory_from_bag
-from unicycle_tracking.core import validation
-from unicycle_tracking.core.analysis import tracking_metrics
-from unicycle_tracking.core.controllers import CONTROLLERS
-from unicycle_tracking.core.paper import PAPER_CASES, PAPER_DURATION
-from unicycle_tracking.core.plotting import four_panel_figure, robustness_figure
-from unicycle_tracking.core.report import markdown_table, write_tables
-from unicycle_tracking.core.robustness import BASES, judge
+from unicycle_tracking.core.config import validation
+from unicycle_tracking.core.control.controllers import CONTROLLERS
 from unicycle_tracking.processes import NodeProcess, share_file
+from unicycle_tracking.study.metrics import tracking_metrics
+from unicycle_tracking.study.paper import PAPER_CASES, PAPER_DURATION
+from unicycle_tracking.study.plotting import four_panel_figure, robustness_figure
+from unicycle_tracking.study.report import markdown_table, write_tables
+from unicycle_tracking.study.robustness import BASES, judge
 
 ORIGINS = {case.label.removeprefix('origin_'): case for case in PAPER_CASES}
 CONTROLLER_TOPICS = ('cmd_vel=geometry_msgs/msg/TwistStamped',
@@ -138,7 +138,7 @@ def robustness_parameters(spec: RunSpec) -> dict:
     the controller with the real-robot speed limits and, with ``compensate``,
     ``compensate_mismatch`` told the base's delay (latency + lag).
     """
-    from unicycle_tracking.core import robustness
+    from unicycle_tracking.study import robustness
     base = robustness.BASES[spec.base]
     reference = robustness.real_robot_ellipse()
     start = reference.pose(0.0)

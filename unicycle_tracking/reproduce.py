@@ -11,12 +11,12 @@ around the paper's ellipse (the paper's open question, issue 12), and
 ``DIR/planner_path.png``: a planner-style path driven with turns in place
 (issue 9). With
 ``--robustness`` it runs the robustness study instead
-(:mod:`unicycle_tracking.core.robustness`: every controller on the real-robot
+(:mod:`unicycle_tracking.study.robustness`: every controller on the real-robot
 ellipse, on bases with each impairment alone and all of them, judged on the
 truth) into ``DIR/robustness.md`` / ``.csv``, and again with the turning and
 speed-scale estimate (``compensate_mismatch``) into ``robustness_compensated``.
 With ``--reading NAME`` it reproduces one reading of the paper's Figure 6
-claim (:mod:`unicycle_tracking.core.paper_readings`) into
+claim (:mod:`unicycle_tracking.study.paper_readings`) into
 ``DIR/reading_<NAME>_<run>.png`` and ``DIR/reading_<NAME>.md`` / ``.csv``.
 """
 
@@ -29,22 +29,22 @@ from typing import Sequence
 
 import numpy as np
 
-from unicycle_tracking.core import robustness
-from unicycle_tracking.core.analysis import floquet_decay_rates, tracking_metrics
-from unicycle_tracking.core.controllers import CONTROLLERS, make_controller
-from unicycle_tracking.core.error_origin import FollowingOrigin
-from unicycle_tracking.core.feedforward import FEEDFORWARD_MODES
-from unicycle_tracking.core.limits import CommandLimits
-from unicycle_tracking.core.paper import PAPER_CASES, PAPER_DURATION, PAPER_RATE_HZ
-from unicycle_tracking.core.paper_readings import reading, READINGS
-from unicycle_tracking.core.path_timing import MotionLimits, time_path
-from unicycle_tracking.core.plotting import (
-    four_panel_figure, rate_map_figure, robustness_figure)
-from unicycle_tracking.core.report import write_tables
-from unicycle_tracking.core.se2 import Pose, UnicycleInput
-from unicycle_tracking.core.simulation import run_node_loop, simulate, Trajectory
-from unicycle_tracking.core.tracking import TrackingLoop
-from unicycle_tracking.core.unicycle_model import UnicycleModel
+from unicycle_tracking.core.control.controllers import CONTROLLERS, make_controller
+from unicycle_tracking.core.control.error_origin import FollowingOrigin
+from unicycle_tracking.core.control.feedforward import FEEDFORWARD_MODES
+from unicycle_tracking.core.control.limits import CommandLimits
+from unicycle_tracking.core.control.linearisation import floquet_decay_rates
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.loop.tracking import TrackingLoop
+from unicycle_tracking.core.sim.simulation import run_node_loop, simulate, Trajectory
+from unicycle_tracking.core.sim.unicycle_model import UnicycleModel
+from unicycle_tracking.core.trajectory.path_timing import MotionLimits, time_path
+from unicycle_tracking.study import robustness
+from unicycle_tracking.study.metrics import tracking_metrics
+from unicycle_tracking.study.paper import PAPER_CASES, PAPER_DURATION, PAPER_RATE_HZ
+from unicycle_tracking.study.paper_readings import reading, READINGS
+from unicycle_tracking.study.plotting import four_panel_figure, rate_map_figure, robustness_figure
+from unicycle_tracking.study.report import write_tables
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -20,11 +20,11 @@ from pathlib import Path
 import numpy as np
 
 from unicycle_tracking.bag.reader import BagError, read_topics
-from unicycle_tracking.core import se2
-from unicycle_tracking.core.reference_buffer import ReferenceBuffer, ReferenceSample
-from unicycle_tracking.core.se2 import Pose, UnicycleInput
-from unicycle_tracking.core.simulation import Trajectory
-from unicycle_tracking.core.timed_poses import TimedPoses
+from unicycle_tracking.core.geometry import se2
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.loop.reference_buffer import ReferenceBuffer, ReferenceSample
+from unicycle_tracking.core.sim.simulation import Trajectory
+from unicycle_tracking.core.trajectory.timed_poses import TimedPoses
 
 ODOMETRY = 'nav_msgs/msg/Odometry'
 

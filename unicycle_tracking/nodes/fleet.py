@@ -69,8 +69,8 @@ from typing import Any, Callable
 
 from rclpy.clock import Clock, ClockType
 
-from unicycle_tracking.core import validation
-from unicycle_tracking.core.settings import setting, settings_of
+from unicycle_tracking.core.config import validation
+from unicycle_tracking.core.config.settings import setting, settings_of
 from unicycle_tracking.nodes.fleet_simulator import (
     FleetSimulator, robot_namespaces, RobotsConfig, SIMULATOR_SETTINGS)
 from unicycle_tracking.nodes.parameter_names import package_parameter_names

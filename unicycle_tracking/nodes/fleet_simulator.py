@@ -27,7 +27,7 @@ group's tick integrates over the wall time since its last one; a tick a whole
 period late has lost the instants in between.
 
 Every second ``/diagnostics`` gets ``fleet_simulator: cycles``
-(:mod:`unicycle_tracking.core.answer_tally`): the odometry sent, how much of
+(:mod:`unicycle_tracking.core.loop.answer_tally`): the odometry sent, how much of
 it was answered within its cycle (exactly with TwistStamped: the command
 stamped like the odometry, before the robot's next odometry), what was
 not, and the simulator's own lost ticks -- totals since start -- and the
@@ -46,14 +46,14 @@ from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 
-from unicycle_tracking.core import validation
-from unicycle_tracking.core.answer_tally import FleetTally
-from unicycle_tracking.core.health import HealthReport
-from unicycle_tracking.core.plausibility import MAX_POSITION
-from unicycle_tracking.core.se2 import Pose
-from unicycle_tracking.core.settings import setting, settings_of
-from unicycle_tracking.core.sim_clock import PhasedClock
-from unicycle_tracking.core.unicycle_model import UnicycleModel
+from unicycle_tracking.core.config import validation
+from unicycle_tracking.core.config.settings import setting, settings_of
+from unicycle_tracking.core.geometry.plausibility import MAX_POSITION
+from unicycle_tracking.core.geometry.se2 import Pose
+from unicycle_tracking.core.loop.answer_tally import FleetTally
+from unicycle_tracking.core.loop.health import HealthReport
+from unicycle_tracking.core.sim.sim_clock import PhasedClock
+from unicycle_tracking.core.sim.unicycle_model import UnicycleModel
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.cdr import encode_odometry_fields, OdometryFields, TwistFields
 from unicycle_tracking.ros.clock import clock_ns

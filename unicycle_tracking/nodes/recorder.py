@@ -45,9 +45,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from unicycle_tracking.bag.errors import BagError, BagExists
 from unicycle_tracking.bag.metadata import TopicRecord
 from unicycle_tracking.bag.writer import BagWriter, DEFAULT_CHUNK_SIZE
-from unicycle_tracking.core import validation
-from unicycle_tracking.core.health import HealthReport, Level
-from unicycle_tracking.core.settings import setting, settings_of
+from unicycle_tracking.core.config import validation
+from unicycle_tracking.core.config.settings import setting, settings_of
+from unicycle_tracking.core.loop.health import HealthReport, Level
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.clock import clock_ns
 from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC

@@ -20,7 +20,7 @@ configures and activates itself.
 Start and stop on command: the ``start`` and ``stop`` services
 (std_srvs/Trigger) run and hold the reference, which slows to a stand (or
 speeds up) over ``pause_ramp`` seconds where it is, by a time-scaling of the
-reference (:mod:`unicycle_tracking.core.time_scaling`): the path stays the
+reference (:mod:`unicycle_tracking.core.trajectory.time_scaling`): the path stays the
 same, driven slower. Pause instead of sprint: with ``max_lag`` the same
 happens while the robot's ``odom`` is further than ``max_lag`` from the
 reference or older than ``odom_timeout``, so a robot that fell behind is
@@ -43,7 +43,7 @@ current samples are re-sent every 0.1 s of wall time, so a controller that
 starts late still gets the sample it waits for. With ``wait_for_subscribers``
 = n nothing is published (and t = 0 does not start) until ``reference`` has n
 matched subscriptions. Which samples go out when, the holds, the lag and the
-plans are :class:`unicycle_tracking.core.reference_timeline.ReferenceTimeline`'s
+plans are :class:`unicycle_tracking.core.trajectory.timeline.ReferenceTimeline`'s
 decisions; this node wires topics, services and timers to it.
 """
 
@@ -66,18 +66,18 @@ from std_srvs.srv import Trigger
 
 from unicycle_tracking.bag.errors import BagError
 from unicycle_tracking.bag.trajectory import timed_poses_from_bag
-from unicycle_tracking.core import validation
-from unicycle_tracking.core.path_timing import load_waypoints, MotionLimits
-from unicycle_tracking.core.plausibility import MAX_POSITION
-from unicycle_tracking.core.reference_grid import SampleGrid
-from unicycle_tracking.core.reference_timeline import (
-    check_plausible, LagRule, PATH_TIMINGS, PlanTiming, ReferenceTimeline, Sample)
-from unicycle_tracking.core.references import (
+from unicycle_tracking.core.config import validation
+from unicycle_tracking.core.config.settings import setting, settings_of
+from unicycle_tracking.core.geometry.plausibility import MAX_POSITION
+from unicycle_tracking.core.geometry.se2 import Pose
+from unicycle_tracking.core.trajectory.path_timing import load_waypoints, MotionLimits
+from unicycle_tracking.core.trajectory.reference_grid import SampleGrid
+from unicycle_tracking.core.trajectory.references import (
     make_reference, PAPER_ANGULAR_FREQUENCY, PAPER_SEMI_AXES, REFERENCES)
-from unicycle_tracking.core.se2 import Pose
-from unicycle_tracking.core.settings import setting, settings_of
-from unicycle_tracking.core.time_scaling import TimeScaling
-from unicycle_tracking.core.timed_poses import load_timed_poses
+from unicycle_tracking.core.trajectory.time_scaling import TimeScaling
+from unicycle_tracking.core.trajectory.timed_poses import load_timed_poses
+from unicycle_tracking.core.trajectory.timeline import (
+    check_plausible, LagRule, PATH_TIMINGS, PlanTiming, ReferenceTimeline, Sample)
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.cdr import encode_odometry_fields, OdometryFields
 from unicycle_tracking.ros.clock import clock_ns

@@ -29,8 +29,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 import sys
 
-from unicycle_tracking.core import validation
-from unicycle_tracking.core.settings import setting, settings_of
+from unicycle_tracking.core.config import validation
+from unicycle_tracking.core.config.settings import setting, settings_of
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.nodes.recorder import Recorder
 from unicycle_tracking.nodes.reference_publisher import ReferencePublisher

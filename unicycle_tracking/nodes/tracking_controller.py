@@ -26,7 +26,7 @@ Diagnostics (stamped like the odometry): ``tracking_error``
 ``tracking_error_metrics`` (geometry_msgs/Vector3Stamped: x = Lyapunov value
 L(E), y = position error |p - p_d| in m, z = heading error theta - theta_d in rad).
 
-Safety (the timing rules are :mod:`unicycle_tracking.core.gate`'s): never a
+Safety (the timing rules are :mod:`unicycle_tracking.core.loop.gate`'s): never a
 non-finite command. Odometry that stops for ``odom_timeout`` (wall time; on
 /clock the clock must have moved that far past it too, so a lockstep
 simulation waiting for an answer never gets a zero for one):
@@ -38,7 +38,7 @@ skew), a reference that jumps by more than ``reference_jump_tolerance``
 between samples (until it continues), or more than one publisher on
 ``reference``: a zero command for that odometry and a throttled warning
 naming the reason. Messages with NaN/Inf, a pose or twist beyond what a
-wheeled robot can be (:mod:`unicycle_tracking.core.plausibility`), a
+wheeled robot can be (:mod:`unicycle_tracking.core.geometry.plausibility`), a
 quaternion far from unit norm or an unexpected frame_id: dropped with a
 throttled error. Time going backwards: state reset. A second publisher on
 ``cmd_vel``: a warning. SIGINT/SIGTERM: a zero command (when active), then
@@ -82,34 +82,33 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import Header
 
-from unicycle_tracking.core import validation
-from unicycle_tracking.core.controllers import Controller, CONTROLLERS
-from unicycle_tracking.core.error_origin import (
+from unicycle_tracking.core.config import validation
+from unicycle_tracking.core.config.settings import from_values, setting, settings_of
+from unicycle_tracking.core.control.controllers import Controller, CONTROLLERS
+from unicycle_tracking.core.control.error_origin import (
     auto_error_origin, AutoOrigin, DEFAULT_RADIUS, distance_to_lap, ERROR_ORIGIN_MODES,
     FollowingOrigin, LAP_FIT, MAX_LAP_POSES)
-from unicycle_tracking.core.feedforward import FEEDFORWARD_MODES
-from unicycle_tracking.core.gate import (
+from unicycle_tracking.core.control.feedforward import FEEDFORWARD_MODES
+from unicycle_tracking.core.control.limits import CommandLimits, from_optional, from_parameter
+from unicycle_tracking.core.control.mismatch import ScaleEstimator
+from unicycle_tracking.core.geometry.plausibility import (
+    MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION)
+from unicycle_tracking.core.loop.gate import (
     AnswerHold, CommandGate, Event, GateConfig, Notice, Publish)
-from unicycle_tracking.core.health import GraphFacts, HealthReport, TrackingHealth
-from unicycle_tracking.core.limits import CommandLimits, from_optional, from_parameter
-from unicycle_tracking.core.mismatch import ScaleEstimator
-from unicycle_tracking.core.plausibility import MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION
-from unicycle_tracking.core.reference_buffer import Continuity
-from unicycle_tracking.core.settings import from_values, setting, settings_of
-from unicycle_tracking.core.tracking import Status, TrackingLoop, TrackingOutput
+from unicycle_tracking.core.loop.health import GraphFacts, HealthReport, TrackingHealth
+from unicycle_tracking.core.loop.reference_buffer import Continuity
+from unicycle_tracking.core.loop.tracking import Status, TrackingLoop, TrackingOutput
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.cdr import (
     encode_pose_stamped, encode_twist_fields, encode_vector3_stamped, OdometryFields, TwistFields)
 from unicycle_tracking.ros.clock import clock_ns
 from unicycle_tracking.ros.conversions import (
-    BadMessage, check_odometry, check_reference, odometry_from, read_timed_lap,
-    report_dropped)
+    BadMessage, check_odometry, check_reference, odometry_from, read_timed_lap, report_dropped)
 from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
 from unicycle_tracking.ros.graph import matched_publishers, matched_subscriptions, SubscriberWait
 from unicycle_tracking.ros.intra_process import in_process, LocalTopics
 from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
-from unicycle_tracking.ros.parameters import (
-    live_update_callback, ParameterError, read_declared)
+from unicycle_tracking.ros.parameters import live_update_callback, ParameterError, read_declared
 from unicycle_tracking.ros.runner import AUTOSTART, ManagedLifecycleNode, run
 
 WATCHDOG_PERIOD = 0.05  # s of wall time

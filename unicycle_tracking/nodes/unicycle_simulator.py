@@ -12,7 +12,7 @@ pose and twist) with it while anyone subscribes (volatile: a subscriber gets
 the messages from its matching on either way).
 
 A base that misbehaves like a real one (every option off by default, so
-exact runs stay exact; :class:`unicycle_tracking.core.unicycle_model.Impairments`):
+exact runs stay exact; :class:`unicycle_tracking.core.sim.unicycle_model.Impairments`):
 command ``latency``, a first-order ``actuator_lag``, wheels (``wheel_radius``,
 ``track``) with speed and acceleration limits, skid (``track_scale`` > 1 turns
 less than commanded) and a ``speed_scale`` error, noise on the reported pose
@@ -37,7 +37,7 @@ Time modes:
   use TwistStamped where that matters). Runs are deterministic and as fast as
   the nodes answer.
 
-The time modes are :mod:`unicycle_tracking.core.sim_clock`'s clocks; this node
+The time modes are :mod:`unicycle_tracking.core.sim.sim_clock`'s clocks; this node
 wires them to the timers and topics.
 
 With ``wait_for_subscribers`` = n the first odometry (and, in simulated
@@ -63,19 +63,19 @@ from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rosgraph_msgs.msg import Clock as ClockMsg
 
-from unicycle_tracking.core import validation
-from unicycle_tracking.core.limits import CommandLimits, from_parameter
-from unicycle_tracking.core.plausibility import MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION
-from unicycle_tracking.core.se2 import Pose
-from unicycle_tracking.core.settings import setting, settings_of
-from unicycle_tracking.core.sim_clock import LockstepClock, RealTimeClock, SimulatedClock
-from unicycle_tracking.core.unicycle_model import Impairments, UnicycleModel
+from unicycle_tracking.core.config import validation
+from unicycle_tracking.core.config.settings import setting, settings_of
+from unicycle_tracking.core.control.limits import CommandLimits, from_parameter
+from unicycle_tracking.core.geometry.plausibility import (
+    MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION)
+from unicycle_tracking.core.geometry.se2 import Pose
+from unicycle_tracking.core.sim.sim_clock import LockstepClock, RealTimeClock, SimulatedClock
+from unicycle_tracking.core.sim.unicycle_model import Impairments, UnicycleModel
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.cdr import (
     encode_clock, encode_odometry_fields, OdometryFields, TwistFields)
 from unicycle_tracking.ros.clock import clock_ns
-from unicycle_tracking.ros.conversions import (
-    BadMessage, command_from, report_dropped)
+from unicycle_tracking.ros.conversions import BadMessage, command_from, report_dropped
 from unicycle_tracking.ros.graph import matched_subscriptions, SubscriberWait, SubscriberWaitConfig
 from unicycle_tracking.ros.intra_process import in_process, LocalTopics, TaskDelivery
 from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth

@@ -42,8 +42,8 @@ import functools
 import struct
 from typing import NamedTuple
 
-from unicycle_tracking.core import se2
-from unicycle_tracking.core.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.geometry import se2
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 
 HEADER = b'\x00\x01\x00\x00'  # CDR, little endian
 _STAMP = struct.Struct('<iI')

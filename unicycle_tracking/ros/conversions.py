@@ -18,12 +18,11 @@ from nav_msgs.msg import Odometry, Path
 import numpy as np
 from rclpy.node import Node
 
-from unicycle_tracking.core import plausibility, se2
-from unicycle_tracking.core.path_timing import Waypoints
-from unicycle_tracking.core.reference_buffer import ReferenceSample
-from unicycle_tracking.core.se2 import Pose, UnicycleInput
-from unicycle_tracking.ros.cdr import (
-    decode_odometry, decode_twist, OdometryFields, TwistFields)
+from unicycle_tracking.core.geometry import plausibility, se2
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
+from unicycle_tracking.core.trajectory.path_timing import Waypoints
+from unicycle_tracking.ros.cdr import decode_odometry, decode_twist, OdometryFields, TwistFields
 
 
 DROPPED_THROTTLE = 2.0  # s between repeats of the same complaint about a dropped message

@@ -7,7 +7,7 @@ from __future__ import annotations
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
-from unicycle_tracking.core.health import HealthReport
+from unicycle_tracking.core.loop.health import HealthReport
 
 DIAGNOSTICS_TOPIC = '/diagnostics'
 

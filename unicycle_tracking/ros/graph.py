@@ -28,8 +28,8 @@ from dataclasses import dataclass
 from rclpy.publisher import Publisher
 from rclpy.subscription import Subscription
 
-from unicycle_tracking.core import validation
-from unicycle_tracking.core.settings import setting
+from unicycle_tracking.core.config import validation
+from unicycle_tracking.core.config.settings import setting
 
 
 def matched_subscriptions(publisher: Publisher) -> int:

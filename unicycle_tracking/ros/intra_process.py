@@ -67,8 +67,8 @@ from rclpy.publisher import Publisher
 from rclpy.qos import HistoryPolicy, qos_check_compatible, QoSCompatibility, QoSProfile
 from rclpy.subscription import Subscription
 
-from unicycle_tracking.core import validation
-from unicycle_tracking.core.settings import setting
+from unicycle_tracking.core.config import validation
+from unicycle_tracking.core.config.settings import setting
 from unicycle_tracking.ros.graph import matched_subscriptions
 
 Message = Any  # a message's fields (:mod:`ros.cdr`), handed over in process

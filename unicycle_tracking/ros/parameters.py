@@ -36,7 +36,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from unicycle_tracking.core.settings import (
+from unicycle_tracking.core.config.settings import (
     checked_value, Config, from_values, Setting, settings_of)
 
 _TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,

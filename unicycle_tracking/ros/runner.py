@@ -58,8 +58,8 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
-from unicycle_tracking.core import validation
-from unicycle_tracking.core.settings import Setting, setting, settings_of
+from unicycle_tracking.core.config import validation
+from unicycle_tracking.core.config.settings import Setting, setting, settings_of
 from unicycle_tracking.ros.parameters import (
     allowed, configure_time_callback, declare_only, ParameterError, read_config,
     unknown_parameters)

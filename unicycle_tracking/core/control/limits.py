@@ -1,0 +1,127 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+Speed and acceleration limits on a unicycle command u = (Omega, v).
+
+A limit of ``math.inf`` is no limit. The speed-limit parameters use 0 for
+"off" (:func:`from_parameter`); the controller's acceleration parameters use
+NaN for "off", as diff_drive_controller does (:func:`from_optional`), and
+refuse 0, which would freeze the command.
+
+Two ways to saturate (``keep_curvature``):
+
+* per component (default): |Omega| and |v| are clipped separately, and each
+  moves from the previous command by at most its acceleration x dt -- the
+  simulator's base does this, like a wheel-speed limiter;
+* keeping the curvature: the command is scaled by one factor, the largest
+  s in [0, 1] with every speed limit met, so Omega / v is unchanged and a
+  clipped command stays on the commanded arc; the step from the previous
+  command is likewise shortened by one factor along its direction
+  (previous + lambda (wanted - previous)).
+
+Deceleration (|v| decreasing) has its own bound, ``max_linear_deceleration``
+(None: the same as ``max_linear_acceleration``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+
+from unicycle_tracking.core.geometry.se2 import UnicycleInput
+
+ZERO = UnicycleInput(0.0, 0.0)
+
+
+def from_parameter(value: float) -> float:
+    """Map a limit parameter to a bound: 0 (off) -> inf; must be >= 0."""
+    if not (math.isfinite(value) and value >= 0.0):
+        raise ValueError(f'got {value!r}, allowed: a finite number >= 0 (0 = no limit)')
+    return math.inf if value == 0.0 else value
+
+
+def from_optional(value: float) -> float:
+    """Map an optional limit parameter to a bound: NaN (off) -> inf; else must be > 0."""
+    if math.isnan(value):
+        return math.inf
+    if not (math.isfinite(value) and value > 0.0):
+        raise ValueError(f'got {value!r}, allowed: a finite number > 0, or NaN (no limit)')
+    return value
+
+
+@dataclass(frozen=True)
+class CommandLimits:
+    """Bounds on |Omega|, |v| and on their rates of change (inf: none)."""
+
+    max_angular_speed: float = math.inf
+    max_linear_speed: float = math.inf
+    max_angular_acceleration: float = math.inf
+    max_linear_acceleration: float = math.inf
+    max_linear_deceleration: float | None = None  # None: max_linear_acceleration
+    keep_curvature: bool = False
+
+    @property
+    def limits_rates(self) -> bool:
+        """Return True when any acceleration bound is finite."""
+        return not all(math.isinf(b) for b in (
+            self.max_angular_acceleration, self.max_linear_acceleration,
+            self.linear_deceleration))
+
+    @property
+    def linear_deceleration(self) -> float:
+        """Return the bound on a decreasing |v|."""
+        return (self.max_linear_acceleration if self.max_linear_deceleration is None
+                else self.max_linear_deceleration)
+
+
+def _clip(value: float, bound: float) -> float:
+    return min(max(value, -bound), bound)
+
+
+def _share(change: float, bound: float) -> float:
+    """Return the fraction of ``change`` that ``bound`` allows (1 when it is within)."""
+    return 1.0 if abs(change) <= bound else bound / abs(change)
+
+
+def _step_bound(acceleration: float, dt: float) -> float:
+    """Return the largest change in dt (inf for no limit, also when dt is 0)."""
+    return math.inf if math.isinf(acceleration) else acceleration * dt
+
+
+def saturate(command: UnicycleInput, limits: CommandLimits) -> UnicycleInput:
+    """Bring |Omega| and |v| within the speed limits (per component or one scale)."""
+    if limits.keep_curvature:
+        scale = min(_share(command.omega, limits.max_angular_speed),
+                    _share(command.v, limits.max_linear_speed))
+        return UnicycleInput(command.omega * scale, command.v * scale)
+    return UnicycleInput(_clip(command.omega, limits.max_angular_speed),
+                         _clip(command.v, limits.max_linear_speed))
+
+
+def limit_command(command: UnicycleInput, previous: UnicycleInput, dt: float,
+                  limits: CommandLimits) -> UnicycleInput:
+    """
+    Saturate speeds, then move from ``previous`` by at most acceleration x dt.
+
+    A change of v towards zero (previous.v and the change of opposite signs)
+    is a deceleration and uses ``linear_deceleration``. ``dt`` <= 0 or NaN
+    (no interval known yet) allows no change while a rate is limited.
+    """
+    wanted = saturate(command, limits)
+    if not limits.limits_rates:
+        return wanted
+    dt = dt if dt > 0.0 else 0.0  # also NaN
+    d_omega, d_v = wanted.omega - previous.omega, wanted.v - previous.v
+    v_bound = _step_bound(limits.linear_deceleration if previous.v * d_v < 0.0
+                          else limits.max_linear_acceleration, dt)
+    omega_bound = _step_bound(limits.max_angular_acceleration, dt)
+    if limits.keep_curvature:
+        share = min(_share(d_omega, omega_bound), _share(d_v, v_bound))
+        return UnicycleInput(previous.omega + share * d_omega, previous.v + share * d_v)
+    return UnicycleInput(previous.omega + _clip(d_omega, omega_bound),
+                         previous.v + _clip(d_v, v_bound))
+
+
+def is_finite(command: UnicycleInput) -> bool:
+    """Return True when both components are finite numbers."""
+    return math.isfinite(command.omega) and math.isfinite(command.v)

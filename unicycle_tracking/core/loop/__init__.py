@@ -1,0 +1,9 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+One tracking step, and the safety around it.
+
+reference_buffer: the reference at an odometry stamp; tracking: one step;
+gate: when to command and what; health: /diagnostics; answer_tally: a
+fleet's answers by cycle.
+"""

@@ -1,0 +1,289 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+When the tracking controller commands, and what: its timing, without ROS.
+
+:class:`CommandGate` takes what reaches the controller node -- a reference
+sample, an odometry message, a watchdog tick, a fixed-rate tick, lifecycle
+activation -- each with the wall time (s, monotonic) it happened at, and
+returns the :class:`Publish` and :class:`Notice` events the node carries
+out. The node only wires topics and timers to it.
+
+The rules:
+
+* one command per odometry message, for the reference at its stamp
+  (:class:`~tracking.TrackingLoop`); with ``fixed_rate`` instead one per
+  rate tick from the latest odometry;
+* with ``wait_for_reference``, odometry newer than the reference waits for
+  it: until the reference catches up, or ``reference_wait`` of wall time
+  counted from the later of the odometry's arrival and the first reference
+  sample's (until the first one, a lockstep start, it waits on);
+* odometry that stops for ``odom_timeout`` while the robot may be moving:
+  a zero command at each watchdog tick until it returns; before any odometry
+  nothing is published (a base never commanded stands still, and in
+  lockstep a zero would be taken for an answer);
+* time going backwards (odometry, or a reference older than all samples):
+  every time-dependent state is reset;
+* more than one publisher on ``reference``: a zero command instead of the
+  law, whatever the samples say (two sources cannot both be right); more
+  than one on ``cmd_vel``: a warning (the other is not ours to stop);
+* inactive (lifecycle): no command at all; deactivation sends one zero;
+* every zero the gate sends itself (watchdog, deactivation, two reference
+  publishers) is told to the loop, whose rate limits then ramp from it.
+
+Notices repeat at most once per ``throttle`` seconds each (a clock going
+backwards must not print 70 lines a second).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+from typing import NamedTuple
+
+from unicycle_tracking.core.control.limits import ZERO
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
+from unicycle_tracking.core.loop.tracking import Status, TrackingLoop, TrackingOutput
+
+THROTTLE = 2.0  # s between repeats of the same notice
+
+
+@dataclass(frozen=True)
+class GateConfig:
+    """The timing parameters of the controller (s of wall time unless said)."""
+
+    odom_timeout: float = 0.5
+    wait_for_reference: bool = False
+    reference_wait: float = 0.2
+    fixed_rate: bool = False
+    sim_time: bool = False  # the node runs on /clock: staleness needs the clock to move too
+
+
+class Publish(NamedTuple):
+    """Publish ``command`` stamped ``stamp_ns``; ``output`` is None for a stop (no law)."""
+
+    command: UnicycleInput
+    stamp_ns: int
+    output: TrackingOutput | None = None
+
+
+class AnswerHold:
+    """
+    Hold the answers until the command topic is subscribed (``wait_for_cmd_vel_subscribers``).
+
+    Only the latest answer waits (the one a lockstep simulator waits on); a
+    stop, with no law output behind it, is dropped: nothing was published
+    yet, so nothing moves, and a held zero would be taken for an answer.
+    """
+
+    def __init__(self) -> None:
+        self.held: Publish | None = None
+
+    def offer(self, event: Publish, ready: bool) -> list[Publish]:
+        """Return what of ``event`` to publish now (``ready``: the subscribers are there)."""
+        if ready:
+            return [event]
+        if event.output is not None:
+            self.held = event
+        return []
+
+    def release(self, ready: bool) -> list[Publish]:
+        """Return the held answer once ``ready``."""
+        if not ready or self.held is None:
+            return []
+        held, self.held = self.held, None
+        return [held]
+
+
+class Notice(NamedTuple):
+    """Something the node should log (a warning), keyed by what it is about."""
+
+    key: str
+    text: str
+
+
+Event = Publish | Notice
+
+
+class Odometry(NamedTuple):
+    """The latest good odometry: stamp (s and ns) and pose."""
+
+    t: float
+    stamp_ns: int
+    pose: Pose
+
+
+class Throttle:
+    """Say yes at most once per ``period`` seconds for each key."""
+
+    def __init__(self, period: float = THROTTLE) -> None:
+        self.period = period
+        self._last: dict[str, float] = {}
+
+    def due(self, key: str, wall: float) -> bool:
+        """Return True (and remember it) if ``key`` was not said within the period."""
+        if wall - self._last.get(key, -math.inf) < self.period:
+            return False
+        self._last[key] = wall
+        return True
+
+
+class CommandGate:
+    """The controller's timing decisions around one :class:`TrackingLoop`."""
+
+    def __init__(self, loop: TrackingLoop, config: GateConfig = GateConfig(),
+                 active: bool = True) -> None:
+        self.loop = loop
+        self.config = config
+        self.active = active
+        self.reference_publishers = 1  # from the ROS graph; > 1 stops the robot
+        self.cmd_vel_publishers = 1  # from the ROS graph, ours included; > 1 is a warning
+        self.latest: Odometry | None = None
+        self.last_odometry_wall = -math.inf
+        self.pending_since: float | None = None  # odometry waiting for the reference
+        self.first_reference_at: float | None = None  # wall time, since the last reset
+        self.moving = False  # the last command published was not zero
+        self.throttle = Throttle()
+
+    # --- inputs -----------------------------------------------------------
+    def on_reference(self, sample: ReferenceSample, wall: float) -> list[Event]:
+        """Store a sample (reset if time went backwards); act on odometry waiting for it."""
+        events = []
+        if not self.loop.add_reference(sample):
+            events += self._notice('reset', 'reference time went backwards: state reset', wall)
+            self.reset()
+            self.loop.add_reference(sample)
+        if self.first_reference_at is None:
+            self.first_reference_at = wall
+        broken = self.loop.references.discontinuity
+        if broken is not None:
+            events += self._notice('jump', f'the reference jumps by {broken[0]:.3g} m / '
+                                   f'{broken[1]:.3g} rad between samples: zero command until '
+                                   'it continues', wall)
+        if self.pending_since is not None and self.reference_caught_up():
+            events += self._act(wall)
+        return events
+
+    def on_odometry(self, t: float, stamp_ns: int, pose: Pose, wall: float) -> list[Event]:
+        """Command for this odometry, or hold it for the reference."""
+        events = []
+        if self.loop.odometry_goes_back(t):
+            events += self._notice('reset', 'odometry time went backwards: state reset', wall)
+            self.reset()
+        self.last_odometry_wall = wall
+        self.latest = Odometry(t, stamp_ns, pose)
+        if self.config.fixed_rate or not self.active:
+            return events
+        if self.config.wait_for_reference and not self.reference_caught_up():
+            if self.pending_since is None:
+                self.pending_since = wall
+            return events
+        return events + self._act(wall)
+
+    def on_rate_tick(self, wall: float) -> list[Event]:
+        """Fixed-rate mode: command from the latest odometry while it is fresh."""
+        if self.active and self.latest is not None and not self.odometry_stale(wall):
+            return self._act(wall)
+        return []
+
+    def on_watchdog(self, wall: float, now_ns: int) -> list[Event]:
+        """
+        Stop the robot on stale odometry; end an over-long wait for the reference.
+
+        A robot standing still (last command zero) that waits for its first
+        reference is left alone: in lockstep a zero here would be taken for
+        the answer to the pending odometry.
+        """
+        if not self.active:
+            return []
+        events: list[Event] = []
+        if self.cmd_vel_publishers > 1:
+            events += self._notice('cmd_vel', f'{self.cmd_vel_publishers} publishers on cmd_vel: '
+                                   'another node commands this robot too', wall)
+        idle_wait = self.pending_since is not None and not self.moving
+        if self.odometry_stale(wall, now_ns) and not idle_wait:
+            return [*events, *self._notice('watchdog', 'zero command: no odometry within '
+                                           'odom_timeout', wall), self._publish(ZERO, now_ns)]
+        if (self.pending_since is not None
+                and (self.moving or self.first_reference_at is not None)
+                and wall - max(self.pending_since, self.first_reference_at or -math.inf)
+                > self.config.reference_wait):
+            return events + self._act(wall)
+        return events
+
+    # --- lifecycle --------------------------------------------------------
+    def activate(self) -> None:
+        """Start commanding (from the next odometry)."""
+        self.active = True
+
+    def deactivate(self, now_ns: int) -> list[Event]:
+        """Stop commanding: one zero command, then silence."""
+        events = [self._publish(ZERO, now_ns)] if self.active else []
+        self.active = False
+        self.pending_since = None
+        return events
+
+    def stop(self, now_ns: int) -> list[Event]:
+        """Return the last command before the process exits: zero."""
+        return [self._publish(ZERO, now_ns)]
+
+    # --- state ------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget everything time-dependent."""
+        self.loop.reset()
+        self.pending_since = None
+        self.first_reference_at = None
+
+    def odometry_stale(self, wall: float, now_ns: int | None = None) -> bool:
+        """
+        Return True when odometry came once but not within odom_timeout.
+
+        On /clock (``sim_time``, given the clock's ``now_ns``) the clock must
+        also have moved odom_timeout past the odometry's stamp: a simulation
+        whose clock stands still (lockstep, waiting for this controller's
+        answer, or a stalled machine) has no stale odometry, and a zero sent
+        then would be taken for the answer to the pending step.
+        """
+        if self.latest is None or wall - self.last_odometry_wall <= self.config.odom_timeout:
+            return False
+        return (not self.config.sim_time or now_ns is None
+                or (now_ns - self.latest.stamp_ns) * 1e-9 > self.config.odom_timeout)
+
+    def reference_caught_up(self) -> bool:
+        """Return True when the reference reaches what the latest odometry needs."""
+        latest = self.loop.references.latest
+        return latest is not None and self.latest is not None and (
+            latest.t >= self.loop.reference_needed_until(self.latest.t))
+
+    # --- output -----------------------------------------------------------
+    def _act(self, wall: float) -> list[Event]:
+        """Compute and publish the command for the latest odometry."""
+        self.pending_since = None
+        odometry = self.latest
+        if self.reference_publishers > 1:
+            output = TrackingOutput(Status.REFERENCE_PUBLISHERS, ZERO)
+            self.loop.sent(ZERO)
+        else:
+            output = self.loop.step(odometry.t, odometry.pose)
+        events = []
+        mismatch = self.loop.mismatch
+        if mismatch is not None and mismatch.fault is not None:
+            events += self._notice('base', mismatch.fault, wall)
+        if output.status is not Status.OK:
+            text = f'zero command: {output.status.value}'
+            if math.isfinite(output.reference_offset):
+                text += f' (odometry stamp - reference stamp = {output.reference_offset:+.3f} s)'
+            events += self._notice(output.status.name, text, wall)
+        return events + [self._publish(output.command, odometry.stamp_ns, output)]
+
+    def _publish(self, command: UnicycleInput, stamp_ns: int,
+                 output: TrackingOutput | None = None) -> Publish:
+        """Return the event; tell the loop of a stop it did not compute (limits ramp from it)."""
+        if output is None:
+            self.loop.sent(command)
+        self.moving = command != ZERO
+        return Publish(command, stamp_ns, output)
+
+    def _notice(self, key: str, text: str, wall: float) -> list[Notice]:
+        return [Notice(key, text)] if self.throttle.due(key, wall) else []

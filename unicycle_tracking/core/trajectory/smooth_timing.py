@@ -1,0 +1,433 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+A dense path (a planner's plan) driven as a unicycle along it: on its tangent, without stops.
+
+A planner's nav_msgs/Path is a point every few centimetres along straights
+and curves. Driven straight with a turn in place at each vertex
+(:mod:`path_timing`) it stops every few centimetres; here it becomes one
+unicycle motion (paper eq. (desired_trajectory_dynamics): Xdot_d = X_d u_d^)
+that slows only where the curvature or the goal asks for it:
+
+* **Geometry.** Each vertex of the polyline is rounded by the circular arc
+  tangent to its two segments, its tangent points at L_k = min(l_{k-1}/2,
+  l_k/2, tol / tan(|D_k|/4)) from the vertex (D_k the turn there, l the
+  segment lengths): the arc passes L_k tan(|D_k|/4) <= ``tolerance`` inside
+  the vertex, and neighbouring arcs never overlap. The result is lines and
+  arcs with a continuous heading: the heading is the tangent everywhere, a
+  densely sampled curve becomes arcs of (nearly) its own radius. A turn of
+  more than ``CUSP`` at a vertex (the path reverses) is a cusp: the robot
+  stops there and turns in place, as at a start or goal heading that needs
+  it.
+* **Speed.** Along the arc length s, on a grid of ``SPACING``, v(s) is the
+  largest profile with v <= max_linear_speed, |Omega| = v |kappa| <=
+  max_angular_speed, the lateral acceleration v^2 |kappa| <=
+  ``lateral_acceleration``, |dv/dt| <= max_linear_acceleration and, on an
+  arc, |dOmega/dt| = |kappa dv/dt| <= max_angular_acceleration; it starts at
+  ``start_speed`` and ends at rest. The forward and backward passes
+  u_j = min(cap_j, u_{j-1} + 2 a_j ds) on u = v^2 have the closed form of a
+  running minimum (numpy's ``minimum.accumulate``): linear in the path's
+  length. Where the curvature steps (a straight meets an arc) Omega = v kappa
+  steps with it; the controller's own rate limits bound the command there.
+* **Time.** Between grid points the acceleration is constant, so v is
+  continuous and piecewise linear in t (t_{j+1} - t_j = 2 ds / (v_j +
+  v_{j+1})); the pose is the path's at s(t) and u_d = (kappa v, v): an exact
+  unicycle motion (:class:`SmoothReference`).
+
+:func:`takeover` replaces a moving reference by a new plan at its current
+speed (a replan): the new plan is joined at the point nearest the current
+reference, the join rounded like any vertex, so pose, heading and speed
+continue; only a new plan that turns back (a cusp at the join) brakes first.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput, wrap_angle
+from unicycle_tracking.core.trajectory.path_timing import MotionLimits
+from unicycle_tracking.core.trajectory.timed_poses import require_finite
+
+CUSP = math.pi / 2  # rad: a sharper turn at a vertex is a stop and a turn in place
+SPACING = 0.01  # m between rows of the reference (the speed profile's grid)
+MAX_ROWS = 400_000  # grid points of one drive: 4 km of path on the SPACING grid
+MAX_CUSPS = 1_000  # stops and turns in place in one path
+MIN_LENGTH = 1e-9  # m: closer points are one
+MIN_TURN = 1e-9  # rad: a smaller heading change needs no turn
+
+
+def _directions(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    steps = np.diff(points, axis=0)
+    return np.arctan2(steps[:, 1], steps[:, 0]), np.hypot(steps[:, 0], steps[:, 1])
+
+
+def distinct_points(points: Sequence[Sequence[float]]) -> np.ndarray:
+    """Return the (N x 2) points with repeats (closer than MIN_LENGTH) dropped; ValueError."""
+    table = np.asarray(points, dtype=float)
+    if table.ndim != 2 or table.shape[1] != 2:
+        raise ValueError('a path is a list of [x, y] points')
+    require_finite(table, 'point')
+    if len(table) == 0:
+        raise ValueError('a path needs at least 2 distinct points, got 0')
+    keep = np.concatenate(([True], np.hypot(*np.diff(table, axis=0).T) >= MIN_LENGTH))
+    distinct = table[keep]
+    if len(distinct) < 2:
+        raise ValueError(f'a path needs at least 2 distinct points, got {len(distinct)}')
+    return distinct
+
+
+class RoundedPath:
+    """A polyline without cusps, its vertices rounded by tangent arcs: lines and arcs."""
+
+    def __init__(self, points: np.ndarray, tolerance: float) -> None:
+        theta, length = _directions(points)
+        turn = wrap_angle(np.diff(theta)) if len(theta) > 1 else np.zeros(0)
+        bent = np.abs(turn) > MIN_TURN
+        with np.errstate(divide='ignore'):
+            by_tolerance = np.where(bent, tolerance / np.tan(np.abs(turn) / 4.0), 0.0)
+        tangent = np.where(bent, np.minimum(np.minimum(length[:-1], length[1:]) / 2.0,
+                                            by_tolerance), 0.0)
+        radius = np.where(bent, tangent / np.tan(np.abs(turn) / 2.0 + (~bent)), np.inf)
+        into = np.concatenate(([0.0], tangent))  # along segment k: cut at its start
+        out = np.concatenate((tangent, [0.0]))  # and at its end
+        m = len(theta)
+        # pieces: line k, then arc at vertex k + 1 (zero length where unbent)
+        self.x0 = np.empty(2 * m - 1)
+        self.y0 = np.empty(2 * m - 1)
+        self.theta0 = np.empty(2 * m - 1)
+        self.length = np.empty(2 * m - 1)
+        self.curvature = np.zeros(2 * m - 1)
+        start = points[:-1] + into[:, None] * np.column_stack((np.cos(theta), np.sin(theta)))
+        self.x0[0::2], self.y0[0::2] = start[:, 0], start[:, 1]
+        self.theta0[0::2] = np.concatenate(([theta[0]], theta[0] + np.cumsum(turn)))
+        self.length[0::2] = np.maximum(length - into - out, 0.0)
+        if m > 1:  # (inf x 0 where unbent is masked)
+            arc_start = points[1:-1] - tangent[:, None] * np.column_stack(
+                (np.cos(theta[:-1]), np.sin(theta[:-1])))
+            self.x0[1::2], self.y0[1::2] = arc_start[:, 0], arc_start[:, 1]
+            self.theta0[1::2] = self.theta0[0::2][:-1]
+            with np.errstate(invalid='ignore'):
+                self.length[1::2] = np.where(bent, radius * np.abs(turn), 0.0)
+            self.curvature[1::2] = np.where(bent, np.sign(turn) / np.where(bent, radius, 1.0),
+                                            0.0)
+        self.start = np.concatenate(([0.0], np.cumsum(self.length)[:-1]))
+        self.total = float(np.sum(self.length))
+
+    def _piece(self, s: np.ndarray) -> np.ndarray:
+        return np.clip(np.searchsorted(self.start, s, side='right') - 1, 0, len(self.start) - 1)
+
+    def pose(self, s: np.ndarray) -> Pose:
+        """Return the poses at arc lengths ``s`` (an array)."""
+        k = self._piece(s)
+        u = np.clip(s - self.start[k], 0.0, self.length[k])
+        half = 0.5 * self.curvature[k] * u
+        chord = u * np.sinc(half / np.pi)  # sin(half) / half, 1 on a line
+        heading = self.theta0[k] + half
+        return Pose(self.x0[k] + chord * np.cos(heading), self.y0[k] + chord * np.sin(heading),
+                    self.theta0[k] + 2.0 * half)
+
+    def curvature_at(self, s: np.ndarray) -> np.ndarray:
+        """Return |kappa| of the piece each arc length ``s`` falls in."""
+        return np.abs(self.curvature[self._piece(s)])
+
+    def signed_curvature_at(self, s: np.ndarray) -> np.ndarray:
+        """Return kappa (positive: turning left) of the piece each arc length ``s`` falls in."""
+        return self.curvature[self._piece(s)]
+
+
+def _speed_profile(path: RoundedPath, s: np.ndarray, limits: MotionLimits, lateral: float,
+                   start_speed: float) -> np.ndarray:
+    """Return v at the grid ``s``: the largest within every limit, from start_speed to rest."""
+    ds = float(s[1] - s[0])
+    middle = 0.5 * (s[:-1] + s[1:])
+    kappa_step = np.maximum(path.curvature_at(middle),
+                            np.maximum(path.curvature_at(s[:-1]), path.curvature_at(s[1:])))
+    with np.errstate(divide='ignore'):
+        cap_step = np.minimum.reduce([
+            np.full_like(kappa_step, limits.max_linear_speed),
+            limits.max_angular_speed / kappa_step, np.sqrt(lateral / kappa_step)])
+        accel = np.minimum(limits.max_linear_acceleration,
+                           limits.max_angular_acceleration / kappa_step)
+    cap = np.concatenate(([cap_step[0]], np.minimum(cap_step[:-1], cap_step[1:]),
+                          [cap_step[-1]])) ** 2
+    cap[0] = start_speed ** 2  # the speed it already has
+    cap[-1] = 0.0  # at rest at the end
+    gain = np.concatenate(([0.0], np.cumsum(2.0 * accel * ds)))
+    forward = gain + np.minimum.accumulate(cap - gain)
+    back_gain = np.concatenate(([0.0], np.cumsum((2.0 * accel * ds)[::-1])))
+    backward = (back_gain + np.minimum.accumulate(cap[::-1] - back_gain))[::-1]
+    return np.sqrt(np.maximum(np.minimum(forward, backward), 0.0))
+
+
+class _Drive:
+    """A drive along a rounded path: v piecewise linear in t between the grid's arc lengths."""
+
+    def __init__(self, path: RoundedPath, s: np.ndarray, v: np.ndarray) -> None:
+        self.path, self.s, self.v = path, s, v
+        ds = np.diff(s)
+        self.accel = (v[1:] ** 2 - v[:-1] ** 2) / (2.0 * ds)  # constant on each step
+        mean = v[:-1] + v[1:]
+        dt = np.where(mean > 0.0, 2.0 * ds / np.where(mean > 0.0, mean, 1.0), 0.0)
+        self.t = np.concatenate(([0.0], np.cumsum(dt)))
+        self.duration = float(self.t[-1])
+
+    def _state(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Return (s, v) at times ``t`` within the drive."""
+        k = np.clip(np.searchsorted(self.t, t, side='right') - 1, 0, len(self.t) - 2)
+        tau = np.clip(t - self.t[k], 0.0, self.t[k + 1] - self.t[k])
+        v = self.v[k] + self.accel[k] * tau
+        return np.minimum(self.s[k] + self.v[k] * tau + 0.5 * self.accel[k] * tau ** 2,
+                          self.s[k + 1]), v
+
+    def pose(self, t: np.ndarray) -> Pose:
+        return self.path.pose(self._state(t)[0])
+
+    def control_input(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        s, v = self._state(t)
+        return self.path.signed_curvature_at(s) * v, v
+
+
+class _Turn:
+    """A turn in place by ``turn`` (trapezoidal rate, rest to rest)."""
+
+    def __init__(self, x: float, y: float, theta: float, turn: float,
+                 limits: MotionLimits) -> None:
+        self.x, self.y, self.theta, self.sign = x, y, theta, math.copysign(1.0, turn)
+        self.magnitude = abs(turn)
+        self.peak, self.accel = limits.max_angular_speed, limits.max_angular_acceleration
+        if self.magnitude * self.accel >= self.peak ** 2:
+            self.duration = self.magnitude / self.peak + self.peak / self.accel
+        else:
+            self.peak = math.sqrt(self.magnitude * self.accel)
+            self.duration = 2.0 * self.peak / self.accel
+
+    def _angle_rate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        t = np.clip(t, 0.0, self.duration)
+        ramp, total, a = self.peak / self.accel, self.duration, self.accel
+        angle = np.where(t < ramp, 0.5 * a * t ** 2,
+                         np.where(t > total - ramp, self.magnitude - 0.5 * a * (total - t) ** 2,
+                                  0.5 * a * ramp ** 2 + self.peak * (t - ramp)))
+        rate = np.where(t < ramp, a * t, np.where(t > total - ramp, a * (total - t), self.peak))
+        return self.sign * angle, self.sign * rate
+
+    def pose(self, t: np.ndarray) -> Pose:
+        ones = np.ones_like(t)
+        return Pose(self.x * ones, self.y * ones, self.theta + self._angle_rate(t)[0])
+
+    def control_input(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self._angle_rate(t)[1], np.zeros_like(t)
+
+
+class SmoothReference:
+    """
+    Drives and turns in place, one after the other: the reference interface.
+
+    ``pose(t)`` and ``control_input(t)`` take a time or an array of times
+    (reference time, 0 at the start); after ``period`` the reference stands
+    at the last pose with zero input. The speed is continuous and piecewise
+    linear in time: |dv/dt| is within the limits between any two instants.
+    """
+
+    def __init__(self, legs: list[_Drive | _Turn]) -> None:
+        self.legs = legs
+        self.start = np.concatenate(([0.0], np.cumsum([leg.duration for leg in legs])))
+        self.period = float(self.start[-1])
+
+    def _legs(self, t: np.ndarray) -> np.ndarray:
+        return np.clip(np.searchsorted(self.start, t, side='right') - 1, 0, len(self.legs) - 1)
+
+    def _evaluate(self, t: object, what: str) -> tuple[np.ndarray, ...]:
+        times = np.atleast_1d(np.asarray(t, dtype=float))
+        index = self._legs(times)
+        out = None
+        for k in np.unique(index).tolist():
+            mask = index == k
+            values = getattr(self.legs[k], what)(np.minimum(times[mask] - self.start[k],
+                                                            self.legs[k].duration))
+            if out is None:
+                out = [np.empty_like(times) for _ in values]
+            for column, value in zip(out, values):
+                column[mask] = value
+        return tuple(out)
+
+    def pose(self, t: object) -> Pose:
+        """Return X_d(t)."""
+        x, y, theta = self._evaluate(t, 'pose')
+        if np.ndim(t):
+            return Pose(x, y, theta)
+        return Pose(float(x[0]), float(y[0]), float(theta[0]))
+
+    def control_input(self, t: object) -> UnicycleInput:
+        """Return u_d(t) = (Omega_d, v_d); zero after the end."""
+        omega, v = self._evaluate(t, 'control_input')
+        after = np.atleast_1d(np.asarray(t, dtype=float)) >= self.period
+        omega, v = np.where(after, 0.0, omega), np.where(after, 0.0, v)
+        return (UnicycleInput(omega, v) if np.ndim(t)
+                else UnicycleInput(float(omega[0]), float(v[0])))
+
+
+def _drive_leg(path: RoundedPath, limits: MotionLimits, lateral: float, start_speed: float,
+               begin: float = 0.0) -> _Drive:
+    """Return the drive along ``path`` from arc length ``begin`` to its end, at rest there."""
+    steps = max(1, math.ceil((path.total - begin) / SPACING))
+    s = np.linspace(begin, path.total, steps + 1)
+    return _Drive(path, s, _speed_profile(path, s, limits, lateral, start_speed))
+
+
+def _parts(points: np.ndarray) -> list[np.ndarray]:
+    """
+    Split a polyline at its cusps (turns sharper than CUSP): each part is driven forward.
+
+    ValueError (one line) for a path longer than MAX_ROWS rows of SPACING or
+    with more than MAX_CUSPS cusps: its timing would take minutes and its
+    rows gigabytes (the stop-and-go timing takes any length).
+    """
+    theta, length = _directions(points)
+    total = float(np.sum(length))
+    if total > MAX_ROWS * SPACING:
+        raise ValueError(f'the path is {total:.6g} m long: path_timing smooth takes up to '
+                         f'{MAX_ROWS * SPACING:g} m (path_timing stop takes any)')
+    turn = np.abs(wrap_angle(np.diff(theta))) if len(theta) > 1 else np.zeros(0)
+    cusps = np.flatnonzero(turn > CUSP) + 1  # vertex indices
+    if len(cusps) > MAX_CUSPS:
+        raise ValueError(f'the path turns back {len(cusps)} times: path_timing smooth takes up '
+                         f'to {MAX_CUSPS} cusps (path_timing stop takes any)')
+    bounds = [0, *cusps.tolist(), len(points) - 1]
+    return [points[a:b + 1] for a, b in zip(bounds[:-1], bounds[1:])]
+
+
+class _Legs:
+    """Legs of a reference appended one by one, each starting where the last ended."""
+
+    def __init__(self, limits: MotionLimits, start: Pose) -> None:
+        self.limits, self.legs, self.end = limits, [], start
+
+    def add(self, leg: _Drive | _Turn) -> None:
+        self.legs.append(leg)
+        self.end = leg.pose(np.array([leg.duration]))
+        self.end = Pose(float(self.end.x[0]), float(self.end.y[0]), float(self.end.theta[0]))
+
+    def turn_to(self, heading: float) -> None:
+        turn = float(wrap_angle(heading - self.end.theta))
+        if abs(turn) > MIN_TURN:
+            self.add(_Turn(self.end.x, self.end.y, self.end.theta, turn, self.limits))
+
+    def timed(self) -> SmoothReference:
+        if not self.legs:  # nothing to do: stand where it is
+            self.add(_Turn(self.end.x, self.end.y, self.end.theta, MIN_TURN, self.limits))
+        return SmoothReference(self.legs)
+
+
+def _check(limits: MotionLimits, lateral: float, tolerance: float) -> None:
+    if not (math.isfinite(lateral) and lateral > 0.0):
+        raise ValueError(f'lateral acceleration: got {lateral!r}, allowed: a finite number > 0')
+    if not (math.isfinite(tolerance) and tolerance > 0.0):
+        raise ValueError(f'tolerance: got {tolerance!r}, allowed: a finite number > 0')
+
+
+def _drive(legs: _Legs, points: np.ndarray, lateral: float, tolerance: float,
+           start_speed: float = 0.0, begin: float = 0.0) -> None:
+    """Append the legs driving ``points``, stopping and turning in place at each cusp."""
+    for index, part in enumerate(_parts(points)):
+        path = RoundedPath(part, tolerance)
+        if index > 0:
+            legs.turn_to(float(path.theta0[0]))
+        legs.add(_drive_leg(path, legs.limits, lateral, start_speed if index == 0 else 0.0,
+                            begin if index == 0 else 0.0))
+
+
+def time_smooth(points: Sequence[Sequence[float]], limits: MotionLimits, lateral: float,
+                start_heading: float | None = None, end_heading: float | None = None,
+                tolerance: float = 0.01) -> SmoothReference:
+    """
+    Return the reference driving the polyline ``points`` along its tangent, from rest to rest.
+
+    ``start_heading``: turn from it in place before moving when the path
+    starts elsewhere; ``end_heading``: turn to it at the end. ValueError (one
+    line) on a path that cannot be driven.
+    """
+    _check(limits, lateral, tolerance)
+    distinct = distinct_points(points)
+    first = math.atan2(*(distinct[1] - distinct[0])[::-1])
+    legs = _Legs(limits, Pose(float(distinct[0, 0]), float(distinct[0, 1]),
+                              first if start_heading is None else start_heading))
+    legs.turn_to(first)
+    _drive(legs, distinct, lateral, tolerance)
+    if end_heading is not None:
+        legs.turn_to(end_heading)
+    return legs.timed()
+
+
+def _lead_in(here: np.ndarray, heading: np.ndarray, speed: float, target: np.ndarray,
+             limits: MotionLimits, lateral: float, tolerance: float) -> float:
+    """
+    Return how far to go on along the current heading before turning towards ``target``.
+
+    Far enough for the rounded turn to be taken at ``speed`` (its radius at
+    least speed / max_angular_speed and speed^2 / lateral), or, where the
+    tolerance allows only a tighter turn, to brake to that turn's speed first.
+    """
+    lead = 2.0 * tolerance
+    for _ in range(3):  # the turn depends on the lead: a few rounds settle it
+        corner = here + heading * lead
+        turn = abs(float(wrap_angle(math.atan2(*(target - corner)[::-1])
+                                    - math.atan2(heading[1], heading[0]))))
+        if turn <= MIN_TURN:
+            return lead
+        radius = max(speed / limits.max_angular_speed, speed * speed / lateral)
+        needed = radius * math.tan(turn / 2.0)
+        allowed = tolerance / math.tan(turn / 4.0)
+        if needed <= allowed:
+            lead = max(2.0 * needed, 2.0 * tolerance)
+        else:
+            tight = allowed / math.tan(turn / 2.0)
+            slow = min(limits.max_angular_speed * tight, math.sqrt(lateral * tight))
+            lead = 2.0 * allowed + max(speed * speed - slow * slow, 0.0) / (
+                2.0 * limits.max_linear_acceleration)
+        lead = min(lead, 0.5 * float(np.hypot(*(target - here))))
+    return lead
+
+
+def takeover(current: Pose, speed: float, points: Sequence[Sequence[float]],
+             limits: MotionLimits, lateral: float, end_heading: float | None = None,
+             tolerance: float = 0.01) -> SmoothReference:
+    """
+    Return the reference that takes over from one at ``current`` moving at ``speed`` (>= 0).
+
+    The new plan is joined at its vertex nearest ``current`` (after it,
+    when that vertex is already behind): the reference goes on along its
+    heading for the lead-in (:func:`_lead_in`), then turns onto the plan,
+    rounded as every vertex; pose, heading and speed continue. A join sharper than CUSP (the plan
+    turns back) brakes along the current heading first and turns in place.
+    """
+    _check(limits, lateral, tolerance)
+    plan = distinct_points(points) if len(points) >= 2 else np.asarray(points, dtype=float)
+    here = np.array([current.x, current.y])
+    heading = np.array([math.cos(current.theta), math.sin(current.theta)])
+    nearest = int(np.argmin(np.hypot(*(plan - here).T)))
+    # the nearest vertex is joined unless it is already behind (or at) the reference
+    behind = float(np.dot(plan[nearest] - here, heading)) <= tolerance
+    ahead = plan[nearest + 1:] if behind else plan[nearest:]
+    legs = _Legs(limits, current)
+    speed = min(max(speed, 0.0), limits.max_linear_speed)
+    if len(ahead) == 0:  # at the plan's end already: brake where it goes
+        ahead = (here + heading * (speed * speed / (2.0 * limits.max_linear_acceleration)
+                                   + 1e-6))[None]
+    join = math.atan2(*(ahead[0] - here)[::-1])
+    if abs(wrap_angle(join - current.theta)) > CUSP:
+        stop = speed * speed / (2.0 * limits.max_linear_acceleration)
+        if stop > MIN_LENGTH:
+            _drive(legs, np.array([here, here + heading * stop]), lateral, tolerance, speed)
+            here = here + heading * stop
+        legs.turn_to(math.atan2(*(ahead[0] - here)[::-1]))
+        _drive(legs, np.vstack(([here], ahead)), lateral, tolerance)
+    else:
+        lead = _lead_in(here, heading, speed, ahead[0], limits, lateral, tolerance)
+        _drive(legs, np.vstack(([here, here + heading * lead], ahead)), lateral, tolerance,
+               speed)
+    if end_heading is not None:
+        legs.turn_to(end_heading)
+    return legs.timed()

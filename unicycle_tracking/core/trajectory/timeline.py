@@ -1,0 +1,249 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+What a reference publisher sends, and when, without ROS: the counterpart of :mod:`gate`.
+
+:class:`ReferenceTimeline` takes what reaches the publisher -- a clock tick,
+an odometry message, the start and stop services, a new plan, lifecycle
+pause and resume -- each with its clock time (ns), and returns the samples
+to publish (:class:`Sample`) and the lines to log. The node only wires
+topics, services and timers to it. Its parts:
+
+* the sample grid (:class:`~reference_grid.SampleGrid`): which stamps are
+  due, re-sent while the clock stands still (``resend_after`` of wall time
+  without a publication), paused and resumed on one timeline;
+* the time-scaling (:class:`~time_scaling.TimeScaling`): ``stop`` holds the
+  reference (it slows to a stand over the ramp), ``start`` runs it; while
+  held nothing restarts it -- a new plan included -- until ``start``;
+* the lag watch (``max_lag``): odometry further than max_lag from the
+  reference *at the odometry's own stamp*, or none within
+  ``odom_timeout``, holds it; within half of max_lag releases it;
+* ``start_at_robot``: the first odometry moves the curve rigidly to the
+  robot and sets t = 0 there;
+* plans (:class:`PlanTiming`): the first one starts from rest (held if
+  stopped); a later one takes over at the first stamp not yet sent, at the
+  reference's pose and speed there (:func:`~smooth_timing.takeover`, or,
+  with the stop-and-go timing, :func:`~path_timing.replan_from`), so the
+  samples already sent stay valid and the controller sees no jump.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+from typing import NamedTuple, Protocol
+
+import numpy as np
+
+from unicycle_tracking.core.geometry import plausibility
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.trajectory.path_timing import MotionLimits, replan_from, Waypoints
+from unicycle_tracking.core.trajectory.reference_grid import SampleGrid
+from unicycle_tracking.core.trajectory.references import anchored_at
+from unicycle_tracking.core.trajectory.smooth_timing import takeover, time_smooth
+from unicycle_tracking.core.trajectory.time_scaling import TimeScaling
+
+PATH_TIMINGS = ('smooth', 'stop')
+CHECKED_SAMPLES = 2000  # poses of a new reference checked against the plausible range
+
+
+class Reference(Protocol):
+    """A reference X_d(t), u_d(t): curves, timed poses, timed paths."""
+
+    period: float
+
+    def pose(self, t: float) -> Pose:
+        """Return X_d(t)."""
+
+    def control_input(self, t: float) -> UnicycleInput:
+        """Return u_d(t) = (Omega_d, v_d)."""
+
+
+class Sample(NamedTuple):
+    """One reference sample: its stamp (clock ns), pose and input (already time-scaled)."""
+
+    stamp_ns: int
+    pose: Pose
+    control_input: UnicycleInput
+
+
+@dataclass(frozen=True)
+class PlanTiming:
+    """How a path without times becomes a reference (``mode`` one of PATH_TIMINGS)."""
+
+    limits: MotionLimits
+    lateral_acceleration: float = 1.0
+    tolerance: float = 0.01
+    mode: str = 'smooth'
+
+    def timed(self, waypoints: Waypoints) -> Reference:
+        """Return the reference driving ``waypoints`` from rest to rest."""
+        if self.mode == 'stop':
+            return waypoints.timed(self.limits, self.tolerance)
+        return time_smooth(waypoints.points, self.limits, self.lateral_acceleration,
+                           waypoints.start_heading, waypoints.end_heading, self.tolerance)
+
+    def takeover(self, current: Pose, speed: float, waypoints: Waypoints) -> Reference:
+        """Return the reference that drives ``waypoints`` on from ``current`` at ``speed``."""
+        if self.mode == 'stop':
+            return replan_from(current, speed, waypoints.points, self.limits,
+                               waypoints.end_heading, self.tolerance)
+        return takeover(current, max(speed, 0.0), waypoints.points, self.limits,
+                        self.lateral_acceleration, waypoints.end_heading, self.tolerance)
+
+
+def check_plausible(reference: Reference) -> None:
+    """Raise ValueError unless the reference stays where a controller accepts it (sampled)."""
+    t = np.linspace(0.0, reference.period, CHECKED_SAMPLES)
+    poses, inputs = reference.pose(t), reference.control_input(t)
+    far = int(np.argmax(np.hypot(poses.x, poses.y)))
+    try:
+        plausibility.check_position(float(poses.x[far]), float(poses.y[far]))
+        plausibility.check_twist(float(np.max(np.abs(inputs.v))),
+                                 float(np.max(np.abs(inputs.omega))))
+    except ValueError as error:
+        raise ValueError(f'the reference leaves what a controller accepts: {error}') from None
+
+
+@dataclass(frozen=True)
+class LagRule:
+    """Hold the reference while the robot is further than ``max_lag`` (m) or its odom is old."""
+
+    max_lag: float
+    odom_timeout: float  # s of the clock
+
+
+class ReferenceTimeline:
+    """The publisher's decisions: samples, holds, lag, plans, pause and resume."""
+
+    def __init__(self, reference: Reference | None, grid: SampleGrid, scaling: TimeScaling,
+                 lag: LagRule | None = None, plans: PlanTiming | None = None,
+                 start_at_robot: bool = False, resend_after: float = 0.1) -> None:
+        self.reference = reference  # None: a path reference before its first plan
+        self.grid = grid
+        self.scaling = scaling
+        self.lag = lag
+        self.plans = plans
+        self.waiting_for_robot = start_at_robot
+        self.resend_after = resend_after
+        self.paused = True  # until resume (lifecycle activate)
+        self.last_odometry_ns: int | None = None
+        self.last_publication = -math.inf  # wall time (s)
+        self.path_changed = True  # the lap to publish on reference_path is new
+
+    # --- lifecycle --------------------------------------------------------
+    def resume(self, now_ns: int) -> None:
+        """Run (lifecycle activate): continue after the last sample sent."""
+        self.grid.resume(now_ns)
+        self.paused = False
+
+    def pause(self, now_ns: int) -> None:
+        """Stop publishing (lifecycle deactivate); the reference's time stands."""
+        self.paused = True
+        self.grid.pause(now_ns)
+
+    # --- services ---------------------------------------------------------
+    def start(self) -> str:
+        """Release the stop hold: the reference speeds up over the ramp."""
+        self.scaling.release('stop service')
+        return self.state()
+
+    def stop(self) -> str:
+        """Hold the reference: it slows to a stand where it is, and stays until start."""
+        self.scaling.hold('stop service')
+        return self.state()
+
+    def state(self) -> str:
+        """Return 'running' or what holds the reference."""
+        holds = self.scaling.holds
+        return 'running' if not holds else 'holding: ' + ', '.join(sorted(holds))
+
+    # --- input ------------------------------------------------------------
+    def on_odometry(self, stamp_ns: int, pose: Pose) -> list[str]:
+        """Anchor the curve at the robot (start_at_robot); hold it while the robot lags."""
+        lines = []
+        if self.waiting_for_robot and self.reference is not None:
+            self.reference = anchored_at(self.reference, pose)
+            self.grid.start_ns = stamp_ns
+            self.waiting_for_robot = False
+            self.path_changed = True
+            lines.append(f'reference starts at the robot: {pose}')
+        if self.lag is None:
+            return lines
+        self.last_odometry_ns = stamp_ns
+        if self.reference is None or self.grid.start_ns is None or self.grid.next_ns is None:
+            return lines
+        tau, _ = self.scaling.peek(self.grid.time_of(stamp_ns))  # the reference at this stamp
+        want = self.reference.pose(tau)
+        lag = math.hypot(pose.x - want.x, pose.y - want.y)
+        if lag > self.lag.max_lag:
+            if 'robot behind' not in self.scaling.holds:
+                lines.append(f'robot {lag:.2f} m behind the reference: holding it')
+            self.scaling.hold('robot behind')
+        elif lag < 0.5 * self.lag.max_lag:
+            self.scaling.release('robot behind')
+        return lines
+
+    def new_plan(self, waypoints: Waypoints) -> str:
+        """
+        Drive a new plan; return the line to log. ValueError (one line) leaves the old one.
+
+        From rest if nothing was sent yet (held, if stopped); else taking
+        over at the first stamp not yet sent, at the pose and speed the
+        reference has there.
+        """
+        if self.plans is None:
+            raise ValueError('this reference takes no plans')
+        if self.reference is None or self.grid.next_ns is None:
+            reference = self.plans.timed(waypoints)
+            check_plausible(reference)
+            self.reference = reference
+            self.grid.start_ns = None  # t = 0 at the next publication
+            self.scaling.restart(rate=0.0 if self.scaling.holds else 1.0)
+        else:
+            switch_ns = self.grid.next_ns
+            tau, rate = self.scaling.at(self.grid.time_of(switch_ns))
+            speed = rate * float(self.reference.control_input(tau).v)
+            reference = self.plans.takeover(self.reference.pose(tau), speed, waypoints)
+            check_plausible(reference)
+            self.reference = reference
+            self.grid.start_ns = switch_ns
+            # the new reference starts at the speed sent (rate 1 carries it); at rest
+            # and held it stays at rest until start
+            self.scaling.restart(rate=1.0 if speed != 0.0 or not self.scaling.holds else 0.0)
+        self.path_changed = True
+        return f'new plan: {len(waypoints.points)} poses, {self.reference.period:.1f} s'
+
+    # --- output -----------------------------------------------------------
+    def ready(self) -> bool:
+        """Return True when there is something to publish (active, a reference, anchored)."""
+        return not self.paused and not self.waiting_for_robot and self.reference is not None
+
+    def due(self, now_ns: int, wall: float) -> list[Sample]:
+        """Return the samples due at clock time ``now_ns`` (``wall``: s, monotonic)."""
+        if not self.ready():
+            return []
+        if self.lag is not None:
+            timeout_ns = self.lag.odom_timeout * 1e9
+            if self.last_odometry_ns is None or now_ns - self.last_odometry_ns > timeout_ns:
+                self.scaling.hold('odometry lost')
+            else:
+                self.scaling.release('odometry lost')
+        return self._samples(self.grid.due(now_ns), wall)
+
+    def resend(self, now_ns: int, wall: float) -> list[Sample]:
+        """Return what to send when the timer finds nothing new: the current samples again."""
+        if not self.ready() or wall - self.last_publication <= self.resend_after:
+            return []
+        return self.due(now_ns, wall) or self._samples(self.grid.repeat(now_ns), wall)
+
+    def _samples(self, stamps: list[int], wall: float) -> list[Sample]:
+        samples = []
+        for stamp_ns in stamps:
+            tau, rate = self.scaling.at(self.grid.time_of(stamp_ns))
+            pose, u = self.reference.pose(tau), self.reference.control_input(tau)
+            samples.append(Sample(stamp_ns, pose,
+                                  UnicycleInput(rate * float(u.omega), rate * float(u.v))))
+        if samples:
+            self.last_publication = wall
+        return samples
