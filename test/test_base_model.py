@@ -80,7 +80,7 @@ def test_noise_is_deterministic_for_a_seed():
 
 def test_the_robustness_study_finds_turning_loss_the_impairment_that_matters():
     """
-    Issue 10's study, a subset (core.robustness; the whole table is in the README).
+    The robustness study, a subset (study.robustness; the whole table: docs/robustness.md).
 
     On the exact base Kanayama tracks the real-robot ellipse to micrometres
     and the spatial law to millimetres; 40 ms latency or 0.1 s lag cost them

@@ -183,7 +183,7 @@ def test_live_parameters_rejected_with_reason_and_old_value_kept(rig):
     assert not result.successful
     assert "parameter 'kanayama.k_x': got -1.0, allowed: a number in (0, 100]" in result.reason
     assert rig.get_parameter('kanayama.k_x') == 1.0
-    # implausible values are refused live as at start-up (issue 13: 1e300, a watchdog of 1e9 s)
+    # implausible values are refused live as at start-up (1e300, a watchdog of 1e9 s)
     assert not rig.set_parameter('kanayama.k_x', 1e300).successful
     result = rig.set_parameter('odom_timeout', 1e9)
     assert not result.successful and 'allowed: a number in (0, 5]' in result.reason

@@ -1,7 +1,7 @@
 # Copyright 2026 The unicycle_tracking authors
 # Licensed under the Apache License, Version 2.0 (see LICENSE)
 """
-The spatial law far from the odometry origin (issue 12, part 0), through the tracking loop.
+The spatial law far from the odometry origin, through the tracking loop.
 
 The closed loop here is what the controller node runs: the tracking loop with
 exact reference samples at every odometry stamp, the unicycle integrated
@@ -146,7 +146,7 @@ def test_body_fixed_laws_are_untouched_by_the_rule():
 
 def test_the_rate_map_centre_is_slowest_the_path_fastest_far_away_slow_again():
     """
-    The linearised decay rate of the spatial law by error origin (issue 12, part 1).
+    The linearised decay rate of the spatial law by error origin.
 
     On the paper's ellipse (centred at 0): 0.157 /s at the centre (the paper's
     (0, 0) run), 0.69 /s on the path at the ends of the short axis, 0.48 at
@@ -169,7 +169,7 @@ def test_the_rate_map_centre_is_slowest_the_path_fastest_far_away_slow_again():
 
 def test_the_best_origin_is_found_and_tracks_at_least_as_fast_as_the_centre():
     """
-    ``analysis.best_error_origin`` (issue 12, part 1) on the paper's ellipse.
+    ``linearisation.best_error_origin`` on the paper's ellipse.
 
     Its rate is within 5 % of the best of a fine 31 x 31 grid over the same box
     (it beats it: the fast origins lie on a thin ridge along the path), and in
@@ -201,7 +201,7 @@ def test_the_best_origin_is_found_and_tracks_at_least_as_fast_as_the_centre():
 
 def test_auto_converges_at_least_as_fast_as_the_centre_from_the_papers_start():
     """
-    Issue 12: the paper's ellipse and initial error, the spatial law at three origins.
+    The paper's ellipse and initial error, the spatial law at three origins.
 
     Measured (30 s at 100 Hz): the centre settles in 27.7 s (IAE 38.2), the paper's (3, 3)
     geometry in 8.0 s (12.4), the auto origin in 7.8 s (13.2): the linear rate (0.16,

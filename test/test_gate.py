@@ -182,7 +182,7 @@ def test_watchdog_zero_on_stale_odometry_never_before_the_first():
 
 def test_on_a_clock_that_stands_still_odometry_is_never_stale():
     # lockstep: the simulator's clock waits for this controller's answer; a zero sent on a
-    # stalled machine would be taken for that answer (seen once in CI: the run diverged)
+    # stalled machine would be taken for that answer (and the run diverge)
     gate = make_gate(odom_timeout=0.5, sim_time=True)
     gate.on_reference(reference_at(10.0), 0.0)
     gate.on_odometry(10.0, 10 * NS, STATE, 0.0)

@@ -35,7 +35,9 @@ LAYERS = ['core.geometry', 'core.config', 'core.trajectory', 'core.control', 'co
 
 def layer_of(module):
     """Return the index in LAYERS of a module's layer ('' for the top-level programs)."""
-    rest = module.split('.', 1)[1] if '.' in module else ''
+    if module == 'unicycle_tracking':
+        return -1  # the package root: only the exception root, below every layer
+    rest = module.split('.', 1)[1]
     for index, name in enumerate(LAYERS[:-1]):
         if rest == name or rest.startswith(name + '.'):
             return index
@@ -48,6 +50,8 @@ def test_every_import_goes_down_the_layers():
     for path in sorted((ROOT / 'unicycle_tracking').rglob('*.py')):
         module = '.'.join(path.relative_to(ROOT).with_suffix('').parts)
         module = module.removesuffix('.__init__')
+        if module == 'unicycle_tracking':
+            continue
         for imported in re.findall(r'^\s*(?:from|import) (unicycle_tracking[\w.]*)',
                                    path.read_text(), re.M):
             if layer_of(imported) > layer_of(module):
@@ -61,3 +65,17 @@ def test_the_core_root_holds_only_its_sub_packages():
     assert sorted(p.name for p in core.glob('*.py')) == ['__init__.py']
     assert {p.name for p in core.iterdir() if p.is_dir() and p.name != '__pycache__'} == {
         name.split('.')[1] for name in LAYERS if name.startswith('core.')}
+
+
+def test_every_exception_of_the_package_has_one_root():
+    import unicycle_tracking
+    from unicycle_tracking.bag.errors import BagError, BagExists
+    from unicycle_tracking.experiment import RunFailed
+    from unicycle_tracking.ros.conversions import BadMessage
+    from unicycle_tracking.ros.parameters import ParameterError
+    from unicycle_tracking.ros.runner import StartupError
+    for error, second in ((BagError, None), (BagExists, FileExistsError),
+                          (RunFailed, RuntimeError), (BadMessage, ValueError),
+                          (ParameterError, ValueError), (StartupError, None)):
+        assert issubclass(error, unicycle_tracking.Error), error
+        assert second is None or issubclass(error, second), error

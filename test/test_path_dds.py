@@ -110,7 +110,7 @@ def test_a_plan_is_driven_in_real_time():
         commands = probe.record(Twist, 'cmd_vel')
         plan = probe.publisher(Path, 'plan')
         # matched before the plan's clock starts, whatever discovery's delays on a loaded
-        # machine (NOTES, round 4: 2-3 s): the reference waits for its two subscribers (the
+        # machine (2-3 s seen): the reference waits for its two subscribers (the
         # probe, the controller); the controller holds its answers until cmd_vel has its two
         # (the probe, the simulator), so a command the probe sees reaches the simulator too
         with NodeProcess('reference_publisher', '-p', 'trajectory:=path',

@@ -267,7 +267,7 @@ def test_replay_topic_selection_clock_and_loop(experiment_runs, tmp_path):
     with Probe() as probe, NodeProcess('recorder', '-p', f'output:={tmp_path / "looped2"}',
                                        '-p', 'topics:=[odom]') as recorder:
         # the recorder's own progress on /diagnostics, not a time: its reader may match the
-        # replay's writer seconds late (NOTES, round 4)
+        # replay's writer seconds late on a loaded machine
         written = recorder_progress(probe, '/odom')
         probe.wait_for(lambda: written() > 2 * recorded_odometry, 60,
                        'the looped bag recorded more than twice')
@@ -399,7 +399,7 @@ def test_bad_durations_are_refused():
 
 def test_a_robustness_run_over_ros_equals_the_offline_study(tmp_path):
     """
-    Issue 10's study as a lockstep ROS run: turning loss, Kanayama, compensate_mismatch.
+    The robustness study as a lockstep ROS run: turning loss, Kanayama, compensate_mismatch.
 
     Without noise the simulator, controller and reference over DDS are the offline
     study's loop step for step, so the judged figures agree to rounding.

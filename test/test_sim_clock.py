@@ -94,3 +94,18 @@ def test_phased_groups_count_their_lost_instants_together():
     assert clock.next_group() == 0  # due at 12.0, group 1 at 13.5
     with pytest.raises(ValueError):
         PhasedClock(0.0, 1.0, phases=0)
+
+
+def test_each_clock_says_what_the_simulator_asks_of_it():
+    from unicycle_tracking.core.sim.sim_clock import LockstepClock, RealTimeClock, SimulatedClock
+    real, free, lockstep = RealTimeClock(0.0, 0.01), SimulatedClock(10, 20), LockstepClock(10, 20)
+    assert (real.simulated, free.simulated, lockstep.simulated) == (False, True, True)
+    assert (real.lockstep, free.lockstep, lockstep.lockstep) == (False, False, True)
+    for clock in (free, lockstep):
+        clock.advance()
+        clock.advance()
+    assert free.finished and free.ends_run  # its duration reached: publishing it ends the run
+    assert lockstep.finished and not lockstep.ends_run  # ends when the last instant is answered
+    assert not real.finished and not real.ends_run
+    lockstep.sent(5.0)
+    assert not lockstep.resend_due(5.5) and lockstep.resend_due(6.5)

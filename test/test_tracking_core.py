@@ -257,3 +257,22 @@ def test_validation(check, value, ok):
             check(value)
     else:
         assert check(value) == ok
+
+
+def test_reconfigure_takes_the_new_settings_and_keeps_what_the_loop_learnt():
+    from unicycle_tracking.core.control.error_origin import FollowingOrigin
+    loop = TrackingLoop(make_controller('spatial'), 'discrete', CommandLimits(),
+                        origin=FollowingOrigin(radius=10.0))
+    reference = circle(2.0, angular_frequency=0.5)
+    for t in (0.0, 0.02, 0.04):
+        loop.add_reference(sample(reference, t))
+    state = Pose(2.1, 0.1, 1.6)
+    first = loop.step(0.0, state)
+    followed = loop.origin.origin
+    loop.reconfigure(TrackingLoop(make_controller('kanayama'), 'continuous',
+                                  CommandLimits(max_linear_speed=0.1),
+                                  origin=FollowingOrigin(radius=3.0)))
+    assert loop.controller.name == 'kanayama' and loop.feedforward == 'continuous'
+    assert loop.origin.radius == 3.0 and loop.origin.origin == followed  # still followed
+    assert len(loop.references) == 3 and loop._previous == first.command
+    assert abs(loop.step(0.02, state).command.v) <= 0.1

@@ -24,7 +24,7 @@ A run that fails (a node dies, a time-out) is reported with that node's log
 and makes the exit code 1; the runs that finished are kept. Runs are
 deterministic: the same configuration gives the same numbers.
 
-With ``--robustness`` the runs are issue 10's robustness study instead
+With ``--robustness`` the runs are the robustness study instead
 (:mod:`unicycle_tracking.study.robustness`): the real-robot ellipse on each
 simulated base, every controller as written and with ``compensate_mismatch``,
 judged on ``/ground_truth``; each run's generated ``params.yaml`` is kept
@@ -54,6 +54,7 @@ import sys
 import time
 from typing import Callable, Sequence
 
+from unicycle_tracking import Error
 from unicycle_tracking.bag.reader import BagError
 from unicycle_tracking.bag.trajectory import trajectory_from_bag
 from unicycle_tracking.core.config import validation
@@ -77,7 +78,7 @@ ROBUSTNESS_STEADY = 10.0  # s: the steady state is the last this many seconds
 INTERRUPTED_EXIT = 130  # 128 + SIGINT, what a shell reports for Ctrl-C
 
 
-class RunFailed(RuntimeError):
+class RunFailed(Error, RuntimeError):
     """A run that did not finish; the message carries the failing node's log."""
 
 

@@ -7,9 +7,9 @@ Offline reproduction of the paper's Section 6, without ROS.
 controller and writes ``DIR/<origin>.png`` (the four panels) and
 ``DIR/metrics.md`` / ``DIR/metrics.csv``, and ``DIR/rate_map.png``: the
 spatial law's linearised decay rate for every error origin on a grid
-around the paper's ellipse (the paper's open question, issue 12), and
-``DIR/planner_path.png``: a planner-style path driven with turns in place
-(issue 9). With
+around the paper's ellipse (the paper's open question), and
+``DIR/planner_path.png``: a planner-style path driven with turns in place.
+With
 ``--robustness`` it runs the robustness study instead
 (:mod:`unicycle_tracking.study.robustness`: every controller on the real-robot
 ellipse, on bases with each impairment alone and all of them, judged on the
@@ -142,7 +142,7 @@ def write_planner_path(path: Path, controllers: Sequence[str]) -> Path:
 
     The path is timed at 80 % of a base's limits (core.path_timing) and the
     controller commands within them (v 0.5 m/s, dv/dt 0.5 m/s^2, Omega 1
-    rad/s, dOmega/dt 2 rad/s^2), issue 9's measured case.
+    rad/s, dOmega/dt 2 rad/s^2).
     """
     reference = time_path(PLANNER_PATH, MotionLimits(0.4, 0.4, 0.8, 0.8), start_heading=0.0)
     limits = CommandLimits(1.0, 0.5, 2.0, 0.5, 0.5)

@@ -2,8 +2,10 @@
 # Licensed under the Apache License, Version 2.0 (see LICENSE)
 """The bag layer's exceptions: one root, :class:`BagError`, each message one line."""
 
+from unicycle_tracking import Error
 
-class BagError(Exception):
+
+class BagError(Error):
     """A bag that cannot be read or written; the message is one line."""
 
 

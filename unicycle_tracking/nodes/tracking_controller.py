@@ -237,8 +237,8 @@ def tracking_config(values: Mapping[str, Any]) -> TrackingConfig:
     law not in use is refused too: switching to it live must not fail);
     ValueError in one line naming the parameter.
     """
-    laws = {name: from_values(cls, values, f'{name}.', **(
-                {'error_origin': tuple(values['error_origin'])} if name == 'spatial' else {}))
+    origin = tuple(values['error_origin'])
+    laws = {name: from_values(cls, values, f'{name}.').with_frame_origin(origin)
             for name, cls in CONTROLLERS.items()}
     return from_values(TrackingConfig, values, laws=laws)
 
@@ -387,15 +387,7 @@ class TrackingController(ManagedLifecycleNode):
         if self.gate is None:
             return  # checked one by one; configure reads them all
         config = tracking_config(values)
-        loop = build_loop(config)
-        current = self.gate.loop
-        current.controller, current.limits = loop.controller, loop.limits
-        current.feedforward, current.reference_timeout = loop.feedforward, loop.reference_timeout
-        current.references.continuity = loop.references.continuity
-        if current.origin is not None and type(loop.origin) is type(current.origin):
-            current.origin.radius = loop.origin.radius  # keep the origin it follows
-        else:
-            current.origin = loop.origin
+        self.gate.loop.reconfigure(build_loop(config))
         self.gate.config = gate_config(config, self.sim_time())
         self.health.controller = config.controller
         self.config = config
@@ -432,7 +424,10 @@ class TrackingController(ManagedLifecycleNode):
         """Start the search for the pending lap in a daemon thread."""
         data, self.pending = self.pending, None
         controller = self.gate.loop.controller
-        gains = (getattr(controller, 'k_omega', 1.0), getattr(controller, 'k_v', 1.0))
+        if not controller.has_error_frame:
+            self.keep_following(f'{controller.name} has no error frame')
+            return
+        gains = controller.linearisation_gains()
         cancel = self.search_cancel = threading.Event()
         result = self.search_result = {}
 
@@ -562,8 +557,8 @@ class TrackingController(ManagedLifecycleNode):
         if self.gate is None:
             return {}
         loop, values = self.gate.loop, {}
-        origin = getattr(loop.controller, 'error_origin', None)
-        if origin is not None:
+        if loop.controller.has_error_frame:
+            origin = loop.controller.frame_origin
             values['error origin'] = f'{origin[0]:.6g}, {origin[1]:.6g}'
         if isinstance(loop.origin, AutoOrigin):
             values['error origin (auto)'] = loop.origin.outcome

@@ -223,19 +223,15 @@ class UnicycleSimulator(ManagedNode):
     # --- time -------------------------------------------------------------
     def now_ns(self) -> int:
         """Return the simulated time, or the wall-clock ROS time in real-time mode."""
-        if isinstance(self.clock, SimulatedClock):
-            return self.clock.now_ns
-        return clock_ns(self.get_clock())
+        return self.clock.now_ns if self.clock.simulated else clock_ns(self.get_clock())
 
     def publish_state(self) -> None:
         """Publish /clock (simulated time) and the odometry and ground truth of this instant."""
         stamp = self.now_ns()
-        if isinstance(self.clock, SimulatedClock):
+        if self.clock.simulated:
             self.clock_publisher.publish(encode_clock(stamp))  # raw: no message objects
-            # lockstep ends once the last instant is answered (on_command)
-            self.finished = self.clock.finished and not isinstance(self.clock, LockstepClock)
-        if isinstance(self.clock, LockstepClock):
-            self.clock.sent(time.monotonic())
+            self.finished = self.clock.ends_run  # lockstep: once answered (on_command)
+        self.clock.sent(time.monotonic())
         frame, child = self.config.frame_id, self.config.child_frame_id
         self.steps_since_odometry = 0
         self.delivery.publish(self.odom_publisher, OdometryFields.from_planar(
@@ -252,12 +248,12 @@ class UnicycleSimulator(ManagedNode):
         self.steps_since_odometry += 1
         if self.steps_since_odometry >= self.steps_per_odometry or self.finished_now():
             self.publish_state()
-        elif isinstance(self.clock, SimulatedClock):
+        elif self.clock.simulated:
             self.clock_publisher.publish(encode_clock(self.now_ns()))
 
     def finished_now(self) -> bool:
         """Return True when a simulated clock has reached its duration."""
-        return isinstance(self.clock, SimulatedClock) and self.clock.finished
+        return self.clock.finished
 
     def advance(self) -> None:
         """Integrate one simulated step with the held command and publish what is due."""
@@ -280,7 +276,7 @@ class UnicycleSimulator(ManagedNode):
         except BadMessage as error:
             report_dropped(self, 'cmd_vel', error)
             return
-        if isinstance(self.clock, LockstepClock):
+        if self.clock.lockstep:
             if not self.subscribers.ready:
                 return  # nothing sent yet, so nothing to answer
             if not self.clock.answers(stamp):

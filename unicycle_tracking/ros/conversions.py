@@ -18,6 +18,7 @@ from nav_msgs.msg import Odometry, Path
 import numpy as np
 from rclpy.node import Node
 
+from unicycle_tracking import Error
 from unicycle_tracking.core.geometry import plausibility, se2
 from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
@@ -28,7 +29,7 @@ from unicycle_tracking.ros.cdr import decode_odometry, decode_twist, OdometryFie
 DROPPED_THROTTLE = 2.0  # s between repeats of the same complaint about a dropped message
 
 
-class BadMessage(ValueError):
+class BadMessage(Error, ValueError):
     """A message that must be dropped; the text says why."""
 
 

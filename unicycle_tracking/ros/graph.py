@@ -14,7 +14,7 @@ The matched counts are read several times a robot-step in a fleet (each
 in-process publication, each tracking_error topic), so
 :func:`matched_subscriptions` and :func:`matched_publishers` read them off
 rclpy's handle, without the use guard of ``get_subscription_count`` /
-``get_publisher_count`` (3.5 against 0.7 us a read on round 10's machine).
+``get_publisher_count`` (3.5 against 0.7 us a read, measured on a 2-core machine).
 The guard defers a destruction requested while the handle is in use; a
 count is read under the GIL, which no other thread can take to destroy the
 endpoint meanwhile, and after a destruction the read raises rclpy's

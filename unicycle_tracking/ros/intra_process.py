@@ -7,8 +7,8 @@ rclpy has no intra-process path (rclcpp has one): a message published and
 taken inside one process still goes through Fast DDS -- the writer's
 history, its delivery to the reader's history, the executor's event queue,
 the take -- and in a fleet the reference sample and the command that every
-robot-step sends inside the process were about half of its CPU (NOTES,
-round 6). A :class:`LocalTopics` joins the raw publishers and raw
+robot-step sends inside the process were about half of its CPU (measured
+with py-spy: docs/benchmarks.md). A :class:`LocalTopics` joins the raw publishers and raw
 subscriptions that one process creates on one topic: a publication calls the
 local subscriptions' callbacks in the publisher's thread and skips DDS, while
 nobody else is matched.
@@ -17,8 +17,8 @@ What a local callback is handed is the message's fields
 (:class:`~unicycle_tracking.ros.cdr.OdometryFields`,
 :class:`~unicycle_tracking.ros.cdr.TwistFields`): what decoding the CDR
 bytes DDS would have delivered reads, without writing and reading them (a
-fleet of 20 robots in one process: 11 % less CPU per robot-step, NOTES
-round 10). Each raw callback therefore takes either, its CDR bytes from DDS
+fleet of 20 robots in one process: 11 % less CPU per robot-step, benchmark
+7). Each raw callback therefore takes either, its CDR bytes from DDS
 or its fields in process (``conversions.odometry_from``,
 ``conversions.command_from``); a publisher encodes the fields only for DDS,
 and for a local subscription that keeps the bytes themselves (``takes_bytes``:

@@ -36,6 +36,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from unicycle_tracking import Error
 from unicycle_tracking.core.config.settings import (
     checked_value, Config, from_values, Setting, settings_of)
 
@@ -43,7 +44,7 @@ _TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEG
           float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING}
 
 
-class ParameterError(ValueError):
+class ParameterError(Error, ValueError):
     """A parameter value that cannot be used; the message is one line."""
 
 

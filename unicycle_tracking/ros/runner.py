@@ -58,6 +58,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
+from unicycle_tracking import Error
 from unicycle_tracking.core.config import validation
 from unicycle_tracking.core.config.settings import Setting, setting, settings_of
 from unicycle_tracking.ros.parameters import (
@@ -70,7 +71,7 @@ DRAIN_TIMEOUT = 2.0  # s a node may keep working after a stop signal (recorder b
 EXIT_DEADLINE = 5.0  # s from the first stop signal to the end of the process, whatever runs
 
 
-class StartupError(Exception):
+class StartupError(Error):
     """A node that cannot start for a reason other than a parameter (exit 1)."""
 
 

@@ -1,7 +1,7 @@
 # Copyright 2026 The unicycle_tracking authors
 # Licensed under the Apache License, Version 2.0 (see LICENSE)
 """
-Two readings of the paper's Figure 6 claim, each a reproducible configuration (issue 12).
+Two readings of the paper's Figure 6 claim, each a reproducible configuration.
 
 The paper says the spatial law converges *slower* with the ellipse centred
 at (3, 3) than at (0, 0) (Section 6.3). On the printed ellipse with unit

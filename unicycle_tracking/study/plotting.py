@@ -91,7 +91,7 @@ def robustness_figure(rows: list[dict], path: Path) -> Path:
 
     ``rows`` carry ``base``, ``controller``, ``compensated`` and ``rms_position``
     (m); bars without and with the mismatch compensation side by side, on a
-    log scale, the goal of issue 10 (3 cm) marked.
+    log scale, the goal (3 cm RMS) marked.
     """
     bases = list(dict.fromkeys(r['base'] for r in rows))
     controllers = sorted({r['controller'] for r in rows})

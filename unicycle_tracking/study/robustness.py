@@ -1,7 +1,7 @@
 # Copyright 2026 The unicycle_tracking authors
 # Licensed under the Apache License, Version 2.0 (see LICENSE)
 """
-The controllers on a base that misbehaves, offline (issue 10's robustness study).
+The controllers on a base that misbehaves, offline: the robustness study.
 
 Each run is what the node does on such a base: the tracking loop
 (:class:`~tracking.TrackingLoop`, with the real-robot speed limits and the

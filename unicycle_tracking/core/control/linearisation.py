@@ -110,7 +110,7 @@ def best_error_origin(reference: CurveReference, gains: tuple[float, float] = (1
                       cancelled: Callable[[], bool] = lambda: False
                       ) -> tuple[tuple[float, float], float]:
     """
-    Return the error origin with the fastest linearised decay, and its rate (issue 12).
+    Return the error origin with the fastest linearised decay, and its rate.
 
     A ``cells`` x ``cells`` grid over the path's bounding box (10 % margin: the
     fast origins lie on or near the path, far ones are slow), then ``rounds``

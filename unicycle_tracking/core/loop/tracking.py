@@ -36,7 +36,6 @@ controller's own, fixed.
 
 from __future__ import annotations
 
-import dataclasses
 import enum
 import math
 from typing import NamedTuple
@@ -103,6 +102,23 @@ class TrackingLoop:
         self._last_odometry_time: float | None = None
         self._last_step = math.nan
         self._previous = ZERO  # the last command sent: the rate limits start from it
+
+    def reconfigure(self, new: 'TrackingLoop') -> None:
+        """
+        Take the law, feed-forward, limits, timeouts and origin rule of ``new`` (a live change).
+
+        What this loop has learnt stays: the reference samples, the control
+        step, the last command sent (the limits ramp from it), the base's
+        scale, and the origin a rule of the same kind already follows.
+        """
+        self.controller, self.feedforward = new.controller, new.feedforward
+        self.limits = new.limits
+        self.reference_timeout = new.reference_timeout
+        self.references.continuity = new.references.continuity
+        if self.origin is not None and type(new.origin) is type(self.origin):
+            self.origin.radius = new.origin.radius
+        else:
+            self.origin = new.origin
 
     def sent(self, command: UnicycleInput) -> None:
         """Note a command sent that :meth:`step` did not return (a stop): limits ramp from it."""
@@ -194,10 +210,9 @@ class TrackingLoop:
         if references.discontinuity is not None:
             return TrackingOutput(Status.REFERENCE_JUMP, ZERO, reference_offset=offset)
         reference = references.at(t)
-        if self.origin is not None and hasattr(self.controller, 'error_origin'):
-            origin = self.origin.update(reference.pose)
-            if self.controller.error_origin != origin:
-                self.controller = dataclasses.replace(self.controller, error_origin=origin)
+        if self.origin is not None and self.controller.has_error_frame:
+            self.controller = self.controller.with_frame_origin(
+                self.origin.update(reference.pose))
         u_d = reference.control_input
         if self.feedforward == 'discrete' and dt > 0.0:
             u_d = discrete_input_from_poses(reference.pose, references.at(t + dt).pose, dt)
@@ -219,5 +234,5 @@ class TrackingLoop:
 
 def _in_error_frame(controller: Controller, *poses: Pose) -> list[Pose]:
     """Return poses relative to the controller's error origin ((0, 0) for a law without one)."""
-    ox, oy = getattr(controller, 'error_origin', (0.0, 0.0))
+    ox, oy = controller.frame_origin
     return [Pose(p.x - ox, p.y - oy, p.theta) for p in poses]

@@ -28,6 +28,14 @@ import math
 class RealTimeClock:
     """Steps as long as the wall time between ticks, due every ``period`` (s)."""
 
+    simulated = False  # time is ROS time (wall or another /clock); no /clock of its own
+    lockstep = False  # steps on its timer, not on answers
+    finished = False  # runs until stopped
+    ends_run = False
+
+    def sent(self, wall: float) -> None:
+        """Note that an instant went out (nothing to remember in real time)."""
+
     def __init__(self, wall: float, period: float) -> None:
         if period <= 0.0:
             raise ValueError('period must be > 0')
@@ -71,6 +79,9 @@ class PhasedClock:
 class SimulatedClock:
     """Simulated time in integer nanoseconds, advanced one step at a time."""
 
+    simulated = True  # the simulator owns /clock and publishes it
+    lockstep = False
+
     def __init__(self, step_ns: int, duration_ns: int = 0) -> None:
         if step_ns <= 0 or duration_ns < 0:
             raise ValueError('step must be > 0 and duration >= 0')
@@ -94,14 +105,29 @@ class SimulatedClock:
         """Return True once the duration has been simulated."""
         return self.duration_ns > 0 and self.now_ns >= self.duration_ns
 
+    @property
+    def ends_run(self) -> bool:
+        """Return True when publishing this instant ends the run (its duration reached)."""
+        return self.finished
+
+    def sent(self, wall: float) -> None:
+        """Note that the current instant went out (a free-running clock does not wait)."""
+
 
 class LockstepClock(SimulatedClock):
     """A simulated clock that waits for the answer to its current instant."""
+
+    lockstep = True
 
     def __init__(self, step_ns: int, duration_ns: int = 0, resend_after: float = 1.0) -> None:
         super().__init__(step_ns, duration_ns)
         self.resend_after = resend_after
         self.last_sent = -math.inf
+
+    @property
+    def ends_run(self) -> bool:
+        """Return False: lockstep ends once the last instant is answered, not when sent."""
+        return False
 
     def answers(self, stamp_ns: int | None) -> bool:
         """Return True when a command stamped ``stamp_ns`` (None: unstamped) answers now."""

@@ -56,6 +56,25 @@ class Controller(ABC):
                 m: Any = math) -> UnicycleInput:
         """Return u = (Omega, v) for the state, the reference and its input."""
 
+    # --- the error frame: a law whose error depends on where it is taken ------
+    #: True for a law computed in an error frame with an origin (the spatial law,
+    #: whose E = X X_d^-1 is not invariant to translations of the frame): the loop's
+    #: error-origin rule places and moves that origin (core.control.error_origin).
+    has_error_frame: ClassVar[bool] = False
+
+    @property
+    def frame_origin(self) -> tuple[float, float]:
+        """Return the origin [x, y] of the frame the law's error is taken in ((0, 0): none)."""
+        return (0.0, 0.0)
+
+    def with_frame_origin(self, origin: tuple[float, float]) -> 'Controller':
+        """Return the law with its error frame at ``origin`` (the same law without one)."""
+        return self
+
+    def linearisation_gains(self) -> tuple[float, float]:
+        """Return (k_Omega, k_v) of F = Ad B K B^T Ad^T S near E = I (linearisation)."""
+        raise NotImplementedError(f'{self.name} has no error frame to linearise')
+
 
 CONTROLLERS: dict[str, type[Controller]] = {}
 ControllerType = TypeVar('ControllerType', bound=type[Controller])

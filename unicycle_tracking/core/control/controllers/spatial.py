@@ -61,6 +61,22 @@ class SpatialController(Controller):
         metadata={'description': 'origin [x, y] (m) of the frame in which E = X X_d^-1 is '
                                  'computed; the paper uses the odometry frame origin'})
 
+    has_error_frame = True
+
+    @property
+    def frame_origin(self) -> tuple[float, float]:
+        """Return ``error_origin``."""
+        return self.error_origin
+
+    def with_frame_origin(self, origin: tuple[float, float]) -> 'SpatialController':
+        """Return the law with ``error_origin`` = ``origin``."""
+        return self if origin == self.error_origin else dataclasses.replace(
+            self, error_origin=origin)
+
+    def linearisation_gains(self) -> tuple[float, float]:
+        """Return (k_omega, k_v): K of eq. (u_tilde) linearised about E = I."""
+        return (self.k_omega, self.k_v)
+
     def __post_init__(self) -> None:
         super().__post_init__()
         if len(self.error_origin) != 2 or not all(math.isfinite(c) for c in self.error_origin):
