@@ -1,6 +1,9 @@
 # A real differential-drive base (no simulator): the reference starts where the
-# robot stands, the controller speaks TwistStamped (Jazzy diff_drive_controller),
-# with speed limits and timeouts on. Remap odometry and command to the base's
+# robot stands and waits there for the start service (ros2 service call
+# /start std_srvs/srv/Trigger), holds while the robot lags or its odometry is lost,
+# the controller speaks TwistStamped (Jazzy diff_drive_controller), never backs up,
+# releases cmd_vel after five zeros when the reference is gone, with speed limits
+# and timeouts on. Remap odometry and command to the base's
 # topics on the command line (or use launch/tracking.launch.py real_robot:=true):
 #
 #   ros2 run unicycle_tracking reference_publisher --ros-args --params-file real_robot.yaml \
@@ -21,6 +24,8 @@ reference_publisher:
     angular_frequency: 0.3  # one lap in about 21 s
     rate_hz: 50.0
     start_at_robot: true
+    wait_for_start: true  # stands until the start service
+    max_lag: 0.5  # m: further behind, the reference holds for the robot
 
 tracking_controller:
   ros__parameters:
@@ -32,6 +37,8 @@ tracking_controller:
     max_linear_acceleration: 1.0  # m/s^2; NaN (.nan) = none
     max_linear_deceleration: 2.0  # m/s^2
     max_angular_acceleration: 4.0  # rad/s^2
+    allow_reversing: false
+    idle_zeros: 5  # then silence: teleop or a mux may command the base
     # A skid-steer base turns less than commanded: estimate and command through it
     # (README, "A controller that copes"); base_delay = its latency + lag time constant.
     compensate_mismatch: false

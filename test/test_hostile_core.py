@@ -203,3 +203,49 @@ def test_an_auto_origin_holds_only_while_the_reference_is_on_its_lap():
     # a reference 42 m away is not the one the lap describes: follow it
     assert rule.update(Pose(42.0, 0.0, 0.0)) == (42.0, 0.0)
     assert rule.chosen is None and 'left the lap' in rule.outcome
+
+
+def test_the_goal_checker_wants_the_reference_there_and_the_robot_within_both_tolerances():
+    from unicycle_tracking.core.loop.goal_checks import GoalChecker
+    checker = GoalChecker(0.25, 0.25)
+    goal = Pose(4.0, 2.0, 0.0)
+    assert checker.reached(Pose(4.2, 2.1, 0.2), goal, True)
+    assert not checker.reached(Pose(4.2, 2.1, 0.2), goal, False)  # the reference is not there
+    assert not checker.reached(Pose(4.3, 2.0, 0.0), goal, True)
+    assert not checker.reached(Pose(4.0, 2.0, 0.3), goal, True)
+
+
+def test_the_progress_checker_counts_only_while_the_reference_moves():
+    from unicycle_tracking.core.loop.goal_checks import ProgressChecker
+    checker = ProgressChecker(radius=0.5, allowance=10.0)
+    stuck = Pose(1.0, 1.0, 0.0)
+    for k in range(200):  # 20 s of a reference on hold: no blame
+        assert checker.progressing(k * 0.1, stuck, reference_moving=False)
+    # each interval counts when the reference moves at its end: 9.9 s of it, then 10.2 s
+    assert all(checker.progressing(19.9 + k * 0.1, stuck, True) for k in range(1, 100))
+    assert not checker.progressing(19.9 + 102 * 0.1, stuck, True)
+    checker.reset()
+    assert checker.progressing(40.0, Pose(2.0, 1.0, 0.0), True)  # moved: progress
+
+
+def test_cmd_vel_is_released_after_a_few_zeros_once_the_reference_is_gone():
+    loop = TrackingLoop(make_controller('spatial'), 'continuous')
+    gate = CommandGate(loop, GateConfig(odom_timeout=0.5, idle_zeros=3))
+    sent = []
+    for k in range(100):
+        t = k * DT
+        if k < 50:
+            gate.on_reference(sample(t), t)
+        events = gate.on_odometry(t, round(t * NS), sample(t).pose, t)
+        for event in events + gate.on_watchdog(t, round(t * NS)):
+            if isinstance(event, Publish):
+                sent.append((k, event.command))
+    # the reference goes stale reference_timeout after its last sample (the law goes on
+    # with it propagated until then): then three zeros, then silence
+    last_law = max(i for i, (_, u) in enumerate(sent) if u != ZERO)
+    assert [u for _, u in sent[last_law + 1:]] == [ZERO] * 3
+    assert sent[-1][0] < 99
+    # and it comes back with the reference
+    gate.on_reference(sample(2.0), 2.0)
+    back = gate.on_odometry(2.0, 2 * NS, sample(2.0).pose, 2.0)
+    assert any(isinstance(e, Publish) for e in back)

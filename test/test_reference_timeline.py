@@ -154,3 +154,17 @@ def test_a_plan_whose_first_pose_faces_back_turns_first_and_drives_forwards():
     end = reference.pose(reference.period + 1.0)
     assert (end.x, end.y) == pytest.approx((2.0, 0.0), abs=1e-9)
     assert math.cos(end.theta) == pytest.approx(1.0, abs=1e-9)
+
+
+def test_a_reference_that_waits_for_start_stands_until_then():
+    grid = SampleGrid(PERIOD, 100 * MS, 1_000 * MS)
+    line = ReferenceTimeline(Ellipse(), grid, TimeScaling(1.0, rate=0.0))
+    line.stop()
+    line.resume(0)
+    clock = Clock(line)
+    clock.run(3.0)
+    assert {s.pose for s in clock.order} == {clock.order[0].pose}
+    assert all(s.control_input == (0.0, 0.0) for s in clock.order)
+    line.start()
+    clock.run(3.0)
+    assert clock.order[-1].pose != clock.order[0].pose

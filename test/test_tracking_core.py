@@ -276,3 +276,9 @@ def test_reconfigure_takes_the_new_settings_and_keeps_what_the_loop_learnt():
     assert loop.origin.radius == 3.0 and loop.origin.origin == followed  # still followed
     assert len(loop.references) == 3 and loop._previous == first.command
     assert abs(loop.step(0.02, state).command.v) <= 0.1
+
+
+def test_without_reversing_a_command_to_back_up_is_a_stop_that_may_turn():
+    limits = CommandLimits(allow_reversing=False)
+    assert saturate(UnicycleInput(0.4, -0.3), limits) == (0.4, 0.0)
+    assert saturate(UnicycleInput(0.4, 0.3), limits) == (0.4, 0.3)

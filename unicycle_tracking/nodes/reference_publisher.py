@@ -152,6 +152,9 @@ class ReferenceConfig(SubscriberWaitConfig):
     start_time: float = setting(
         -1.0, 'node-clock time (s) at which t = 0; negative: at the first publication',
         validation.bounded(-1.0, 1e10))
+    wait_for_start: bool = setting(
+        False, 'start held: the reference stands at its start until the start service (then '
+        'speeds up over pause_ramp)', validation.boolean)
     start_at_robot: bool = setting(
         False, 'wait for odom and start the curve at the robot', validation.boolean)
     lookahead: float = setting(
@@ -229,8 +232,10 @@ class ReferencePublisher(ManagedLifecycleNode):
                           None if p.start_time < 0.0 else round(p.start_time * 1e9))
         lag = None if math.isnan(p.max_lag) else LagRule(p.max_lag, p.odom_timeout)
         self.timeline = ReferenceTimeline(
-            reference, grid, TimeScaling(p.pause_ramp), lag,
+            reference, grid, TimeScaling(p.pause_ramp, 0.0 if p.wait_for_start else 1.0), lag,
             plans if p.trajectory == 'path' else None, p.start_at_robot, RESEND_AFTER)
+        if p.wait_for_start:
+            self.timeline.stop()
         # keep a whole lookahead burst (11 samples by default) until acknowledged: with the
         # default depth of 10 a fast burst overwrote its own first sample
         burst = int(p.lookahead * p.rate_hz) + 1

@@ -170,6 +170,9 @@ class TrackingConfig:
     max_angular_acceleration: float = setting(
         math.nan, 'change of Omega per s (rad/s^2), NaN = none',
         ACCELERATION_RANGE, live=True)
+    allow_reversing: bool = setting(
+        True, 'false: never command v < 0 (the law may still turn in place); a robot that must '
+        'not back up blindly', validation.boolean, live=True)
     keep_curvature: bool = setting(
         False, 'saturate by one factor on (Omega, v), keeping Omega/v (the commanded arc), '
         'instead of clipping each', validation.boolean, live=True)
@@ -215,6 +218,10 @@ class TrackingConfig:
     reference_wait: float = setting(
         0.2, 'longest wait for the reference (s, wall)',
         validation.bounded(0.0, MAX_TIMEOUT, low_open=True))
+    idle_zeros: int = setting(
+        0, 'zero commands sent once the reference is gone (none, or stale), then silence: '
+        'cmd_vel is released for teleop, a mux or another controller until it is back; 0 = a '
+        'zero for every odometry meanwhile', validation.bounded_integer(0, 1000), live=True)
     wait_for_cmd_vel_subscribers: int = setting(
         0, 'hold the answers until cmd_vel has this many matched subscriptions (e.g. 2: a '
         'simulator and a recorder), keeping only the latest; 0 = publish at once',
@@ -251,7 +258,7 @@ def build_loop(config: TrackingConfig) -> TrackingLoop:
         max_angular_acceleration=from_optional(config.max_angular_acceleration),
         max_linear_acceleration=from_optional(config.max_linear_acceleration),
         max_linear_deceleration=from_optional(config.max_linear_deceleration),
-        keep_curvature=config.keep_curvature)
+        keep_curvature=config.keep_curvature, allow_reversing=config.allow_reversing)
     position, heading = config.reference_jump_tolerance
     continuity = Continuity(position, heading, config.reference_timeout)
     rule = {'follow': FollowingOrigin, 'auto': AutoOrigin}.get(config.error_origin_mode)
@@ -267,7 +274,7 @@ def gate_config(config: TrackingConfig, sim_time: bool) -> GateConfig:
     """Return the gate's timing parameters (``sim_time``: the node runs on /clock)."""
     wait = config.wait_for_reference
     return GateConfig(config.odom_timeout, sim_time if wait == 'auto' else wait,
-                      config.reference_wait, config.rate_hz > 0.0, sim_time)
+                      config.reference_wait, config.rate_hz > 0.0, sim_time, config.idle_zeros)
 
 
 class TrackingController(ManagedLifecycleNode):

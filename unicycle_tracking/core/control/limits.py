@@ -19,6 +19,9 @@ Two ways to saturate (``keep_curvature``):
   command is likewise shortened by one factor along its direction
   (previous + lambda (wanted - previous)).
 
+With ``allow_reversing`` false a command to back up (v < 0) becomes v = 0
+(it may still turn in place): a base with no eyes behind it.
+
 Deceleration (|v| decreasing) has its own bound, ``max_linear_deceleration``
 (None: the same as ``max_linear_acceleration``).
 """
@@ -59,6 +62,7 @@ class CommandLimits:
     max_linear_acceleration: float = math.inf
     max_linear_deceleration: float | None = None  # None: max_linear_acceleration
     keep_curvature: bool = False
+    allow_reversing: bool = True  # False: v is never below 0 (a base that must not back up)
 
     @property
     def limits_rates(self) -> bool:
@@ -89,7 +93,9 @@ def _step_bound(acceleration: float, dt: float) -> float:
 
 
 def saturate(command: UnicycleInput, limits: CommandLimits) -> UnicycleInput:
-    """Bring |Omega| and |v| within the speed limits (per component or one scale)."""
+    """Bring |Omega| and |v| within the speed limits (per component or one scale); no reverse."""
+    if not limits.allow_reversing and command.v < 0.0:
+        command = UnicycleInput(command.omega, 0.0)
     if limits.keep_curvature:
         scale = min(_share(command.omega, limits.max_angular_speed),
                     _share(command.v, limits.max_linear_speed))

@@ -28,6 +28,11 @@ The rules:
   law, whatever the samples say (two sources cannot both be right); more
   than one on ``cmd_vel``: a warning (the other is not ours to stop);
 * inactive (lifecycle): no command at all; deactivation sends one zero;
+* with ``idle_zeros`` = n > 0, once the reference is gone (none, or stale)
+  n zero commands go out and then nothing -- cmd_vel is released for
+  teleop, a mux or another controller, as Nav2's controller server does
+  when a goal ends -- until the reference is back (the watchdog is silent
+  then too: the base has had its zeros);
 * every zero the gate sends itself (watchdog, deactivation, two reference
   publishers) is told to the loop, whose rate limits then ramp from it.
 
@@ -58,6 +63,7 @@ class GateConfig:
     reference_wait: float = 0.2
     fixed_rate: bool = False
     sim_time: bool = False  # the node runs on /clock: staleness needs the clock to move too
+    idle_zeros: int = 0  # zeros sent once the reference is gone, then silence; 0: never silent
 
 
 class Publish(NamedTuple):
@@ -144,6 +150,7 @@ class CommandGate:
         self.pending_since: float | None = None  # odometry waiting for the reference
         self.first_reference_at: float | None = None  # wall time, since the last reset
         self.moving = False  # the last command published was not zero
+        self.idle = 0  # zeros sent in a row because the reference is gone
         self.throttle = Throttle()
 
     # --- inputs -----------------------------------------------------------
@@ -202,7 +209,7 @@ class CommandGate:
             events += self._notice('cmd_vel', f'{self.cmd_vel_publishers} publishers on cmd_vel: '
                                    'another node commands this robot too', wall)
         idle_wait = self.pending_since is not None and not self.moving
-        if self.odometry_stale(wall, now_ns) and not idle_wait:
+        if self.odometry_stale(wall, now_ns) and not idle_wait and not self.released():
             return [*events, *self._notice('watchdog', 'zero command: no odometry within '
                                            'odom_timeout', wall), self._publish(ZERO, now_ns)]
         if (self.pending_since is not None
@@ -256,6 +263,10 @@ class CommandGate:
         return latest is not None and self.latest is not None and (
             latest.t >= self.loop.reference_needed_until(self.latest.t))
 
+    def released(self) -> bool:
+        """Return True once cmd_vel is released: idle_zeros zeros went out for a gone reference."""
+        return 0 < self.config.idle_zeros < self.idle
+
     # --- output -----------------------------------------------------------
     def _act(self, wall: float) -> list[Event]:
         """Compute and publish the command for the latest odometry."""
@@ -270,6 +281,10 @@ class CommandGate:
         mismatch = self.loop.mismatch
         if mismatch is not None and mismatch.fault is not None:
             events += self._notice('base', mismatch.fault, wall)
+        gone = output.status in (Status.NO_REFERENCE, Status.STALE_REFERENCE)
+        self.idle = self.idle + 1 if gone else 0
+        if self.released():
+            return events  # cmd_vel released: its zeros went out
         if output.status is not Status.OK:
             text = f'zero command: {output.status.value}'
             if math.isfinite(output.reference_offset):
