@@ -6,7 +6,8 @@
   <description>
     Trajectory tracking for the kinematic unicycle with the spatial (right-invariant) group error
     on SE(2) (Hampsey, van Goor, Mahony), with body-fixed controllers for comparison: reference
-    publisher, kinematic simulator, tracking controller, MCAP recorder and analysis tools.
+    publisher, kinematic simulator, tracking controller, a path follower for Nav2 (follow_path),
+    MCAP recorder and analysis tools.
   </description>
   <maintainer email="dev@unicycle-tracking.invalid">unicycle_tracking developers</maintainer>
   <license>Apache-2.0</license>
@@ -24,6 +25,9 @@
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
+  <exec_depend>tf2_ros_py</exec_depend>
+  <exec_depend>nav2_msgs</exec_depend>
+  <exec_depend>bondpy</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

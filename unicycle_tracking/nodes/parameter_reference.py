@@ -23,15 +23,15 @@ from typing import Any, Sequence
 from unicycle_tracking.core.config.settings import Setting
 from unicycle_tracking.ros.parameters import allowed
 
-LIFECYCLE = ('tracking_controller', 'reference_publisher')
+LIFECYCLE = ('tracking_controller', 'reference_publisher', 'path_follower')
 
 
 def executables() -> list[tuple[str, str, Sequence[Setting]]]:
     """Return (name, first line of its description, settings) of every node executable."""
     from unicycle_tracking.nodes import (
-        fleet, fleet_simulator, recorder, reference_publisher, stack, tracking_controller,
-        unicycle_simulator)
-    modules = {'tracking_controller': tracking_controller,
+        fleet, fleet_simulator, path_follower, recorder, reference_publisher, stack,
+        tracking_controller, unicycle_simulator)
+    modules = {'path_follower': path_follower, 'tracking_controller': tracking_controller,
                'reference_publisher': reference_publisher,
                'unicycle_simulator': unicycle_simulator, 'recorder': recorder, 'stack': stack,
                'fleet': fleet, 'fleet_simulator': fleet_simulator}

@@ -57,6 +57,8 @@ MAX_ROWS = 400_000  # grid points of one drive: 4 km of path on the SPACING grid
 MAX_CUSPS = 1_000  # stops and turns in place in one path
 MIN_LENGTH = 1e-9  # m: closer points are one
 MIN_TURN = 1e-9  # rad: a smaller heading change needs no turn
+JOIN_DISTANCE = 0.05  # m: a takeover joins the new plan no closer than this ...
+JOIN_TIME = 0.5  # s: ... nor than this long at the current speed
 
 
 def _directions(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -407,12 +409,17 @@ def takeover(current: Pose, speed: float, points: Sequence[Sequence[float]],
     plan = distinct_points(points) if len(points) >= 2 else np.asarray(points, dtype=float)
     here = np.array([current.x, current.y])
     heading = np.array([math.cos(current.theta), math.sin(current.theta)])
+    speed = min(max(speed, 0.0), limits.max_linear_speed)
     nearest = int(np.argmin(np.hypot(*(plan - here).T)))
     # the nearest vertex is joined unless it is already behind (or at) the reference
     behind = float(np.dot(plan[nearest] - here, heading)) <= tolerance
     ahead = plan[nearest + 1:] if behind else plan[nearest:]
+    # join no closer than JOIN_TIME at the current speed: a vertex millimetres ahead and
+    # beside the reference would make a tight turn of the join (and a stop)
+    reach = max(JOIN_DISTANCE, JOIN_TIME * speed)
+    far = np.flatnonzero(np.hypot(*(ahead - here).T) >= reach) if len(ahead) else ahead
+    ahead = ahead[far[0]:] if len(far) else ahead[-1:]
     legs = _Legs(limits, current)
-    speed = min(max(speed, 0.0), limits.max_linear_speed)
     if len(ahead) == 0:  # at the plan's end already: brake where it goes
         ahead = (here + heading * (speed * speed / (2.0 * limits.max_linear_acceleration)
                                    + 1e-6))[None]

@@ -237,6 +237,12 @@ class ReferenceTimeline:
             return []
         return self.due(now_ns, wall) or self._samples(self.grid.repeat(now_ns), wall)
 
+    def window(self, now_ns: int, wall: float) -> list[Sample]:
+        """Return the samples due, and those already sent from ``now_ns`` on, again."""
+        if not self.ready():
+            return []
+        return self.due(now_ns, wall) + self._samples(self.grid.repeat(now_ns), wall)
+
     def _samples(self, stamps: list[int], wall: float) -> list[Sample]:
         samples = []
         for stamp_ns in stamps:

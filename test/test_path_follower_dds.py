@@ -1,0 +1,183 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+path_follower as Nav2's bt_navigator meets it, over DDS with the real nav2_msgs and tf2.
+
+The probe plays bt_navigator: it publishes a moving ``map -> odom`` on /tf
+(as AMCL does), sends a map-frame plan through ``follow_path``, replans half
+way from where the robot is, reads the feedback and the result; the
+``unicycle_simulator`` in real time is the base. One test per error code,
+and a cancel. Waits are on conditions (a result, odometry seen), never on
+a fixed sleep.
+"""
+
+import math
+
+from geometry_msgs.msg import PoseStamped, TransformStamped, Twist
+from nav2_msgs.action import FollowPath
+from nav_msgs.msg import Odometry, Path
+import pytest
+from rclpy.action import ActionClient
+from ros_harness import NodeProcess, Probe
+import tf2_ros
+
+pytestmark = pytest.mark.dds
+
+SIMULATOR = ('-p', 'rate_hz:=50.0', '-p', 'initial_pose:=[0.5, 0.0, 0.0]')
+FOLLOWER = ('-p', 'xy_goal_tolerance:=0.05', '-p', 'yaw_goal_tolerance:=0.1')
+
+
+def curve(step=0.05):
+    """Return a plan in map as a planner makes it: a point every 5 cm, line, arc, line."""
+    points, x, y, theta = [(0.0, 0.0)], 0.0, 0.0, 0.0
+    for kind, a, b in (('line', 1.5, 0), ('arc', 1.5, math.pi / 2), ('line', 1.5, 0)):
+        if kind == 'line':
+            for _ in range(round(a / step)):
+                x, y = x + step * math.cos(theta), y + step * math.sin(theta)
+                points.append((x, y))
+        else:
+            cx, cy = x - a * math.sin(theta), y + a * math.cos(theta)
+            n = round(a * b / step)
+            for _ in range(n):
+                theta += b / n
+                x, y = cx + a * math.sin(theta), cy - a * math.cos(theta)
+                points.append((x, y))
+    return points
+
+
+def path_msg(points, frame='map'):
+    msg = Path()
+    msg.header.frame_id = frame
+    for k, (x, y) in enumerate(points):
+        pose = PoseStamped()
+        pose.header.frame_id = frame
+        pose.pose.position.x, pose.pose.position.y = float(x), float(y)
+        a, b = points[max(k - 1, 0)], points[min(k + 1, len(points) - 1)]
+        heading = math.atan2(b[1] - a[1], b[0] - a[0])
+        pose.pose.orientation.z, pose.pose.orientation.w = (math.sin(heading / 2),
+                                                            math.cos(heading / 2))
+        msg.poses.append(pose)
+    return msg
+
+
+class Navigator:
+    """The probe as bt_navigator: TF map -> odom, the follow_path client, what comes back."""
+
+    def __init__(self, probe, offset=(-0.5, 0.0)):
+        self.probe = probe
+        self.offset = offset  # map -> odom: map's origin in odom, drifting slowly (AMCL)
+        self.client = ActionClient(probe.node, FollowPath, 'follow_path')
+        self.broadcaster = tf2_ros.TransformBroadcaster(probe.node)
+        self.commands = probe.record(Twist, 'cmd_vel')
+        self.odometry = probe.record(Odometry, 'odom')
+        self.feedback = []
+        self.drift = 0.0
+        probe.node.create_timer(0.05, self.publish_tf)
+
+    def publish_tf(self):
+        self.drift += 0.0005  # 1 cm/s of AMCL correction
+        msg = TransformStamped()
+        msg.header.stamp = self.probe.node.get_clock().now().to_msg()
+        msg.header.frame_id, msg.child_frame_id = 'odom', 'map'
+        msg.transform.translation.x = self.offset[0] + self.drift
+        msg.transform.translation.y = self.offset[1]
+        msg.transform.rotation.w = 1.0
+        self.broadcaster.sendTransform(msg)
+
+    def send(self, path):
+        assert self.client.wait_for_server(timeout_sec=30.0), 'follow_path'
+        goal = FollowPath.Goal(path=path, controller_id='FollowPath')
+        sent = self.client.send_goal_async(goal, feedback_callback=self.feedback.append)
+        self.probe.wait_for(sent.done, 30, 'the goal response')
+        handle = sent.result()
+        assert handle.accepted
+        return handle
+
+    def result(self, handle, timeout=120.0):
+        future = handle.get_result_async()
+        self.probe.wait_for(future.done, timeout, 'the result')
+        return future.result().result
+
+    def robot(self):
+        """Return the robot's latest position in map."""
+        p = self.odometry[-1].pose.pose.position
+        return p.x - (self.offset[0] + self.drift), p.y - self.offset[1]
+
+
+def test_a_plan_through_follow_path_is_driven_and_replanned_then_cmd_vel_is_released():
+    points = curve()
+    with Probe() as probe, NodeProcess('unicycle_simulator', *SIMULATOR), \
+            NodeProcess('path_follower', *FOLLOWER) as follower:
+        navigator = Navigator(probe)
+        probe.wait_for(lambda: navigator.odometry, 30, 'odometry')
+        first = navigator.send(path_msg(points))
+        probe.wait_for(lambda: len(navigator.feedback) > 20 and navigator.robot()[0] > 1.0, 60,
+                       'the robot under way')
+        x, y = navigator.robot()
+        rest = [p for p in points if math.hypot(p[0] - x, p[1] - y) > 0.1
+                and points.index(p) > min(range(len(points)), key=lambda k: math.hypot(
+                    points[k][0] - x, points[k][1] - y))]
+        second = navigator.send(path_msg([(x, y), *rest]))  # the replan, from the robot
+        assert navigator.result(first).error_code == FollowPath.Result.NONE  # replaced
+        result = navigator.result(second)
+        assert result.error_code == FollowPath.Result.NONE, result.error_msg
+        end = points[-1]
+        assert math.dist(navigator.robot(), end) < 0.05 + 0.02
+        speeds = [f.feedback.speed for f in navigator.feedback]
+        assert max(speeds) > 0.3
+        # silence: after the result at most idle_zeros (3) zeros, for a second of odometry
+        with probe.lock:
+            count, seen = len(navigator.commands), len(navigator.odometry)
+        probe.wait_for(lambda: len(navigator.odometry) > seen + 50, 30, 'a second of odometry')
+        later = [(c.linear.x, c.angular.z) for c in navigator.commands[count:]]
+        assert len(later) <= 3 and all(c == (0.0, 0.0) for c in later), later
+        assert follower.stop() == 0
+
+
+@pytest.mark.parametrize('case', ['empty', 'nan', 'no_tf', 'stale_tf'])
+def test_bad_paths_and_bad_tf_end_with_nav2_error_codes(case):
+    expected = {'empty': FollowPath.Result.INVALID_PATH, 'nan': FollowPath.Result.INVALID_PATH,
+                'no_tf': FollowPath.Result.TF_ERROR, 'stale_tf': FollowPath.Result.TF_ERROR}
+    with Probe() as probe, NodeProcess('unicycle_simulator', *SIMULATOR), \
+            NodeProcess('path_follower', *FOLLOWER):
+        navigator = Navigator(probe)
+        probe.wait_for(lambda: navigator.odometry, 30, 'odometry')
+        path = {'empty': Path(), 'nan': path_msg([(0.0, 0.0), (math.nan, 1.0)]),
+                'no_tf': path_msg(curve(), frame='elsewhere'),
+                'stale_tf': path_msg(curve(), frame='stale')}[case]
+        if case == 'stale_tf':  # a transform last heard 5 s ago
+            msg = TransformStamped()
+            stamp = probe.node.get_clock().now().nanoseconds - 5_000_000_000
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+            msg.header.frame_id, msg.child_frame_id = 'odom', 'stale'
+            msg.transform.rotation.w = 1.0
+            navigator.broadcaster.sendTransform(msg)
+        if case == 'empty':
+            path.header.frame_id = 'map'
+        result = navigator.result(navigator.send(path))
+        assert result.error_code == expected[case], result.error_msg
+
+
+def test_a_robot_that_does_not_move_fails_to_make_progress_and_a_cancel_stops_it():
+    with Probe() as probe, NodeProcess('path_follower', *FOLLOWER, '-p',
+                                       'movement_time_allowance:=2.0'):
+        navigator = Navigator(probe)
+        odom = probe.publisher(Odometry, 'odom')
+
+        def stand():  # a base that reports the same pose whatever it is told
+            msg = Odometry()
+            msg.header.stamp = probe.node.get_clock().now().to_msg()
+            msg.header.frame_id, msg.child_frame_id = 'odom', 'base_link'
+            msg.pose.pose.position.x = 0.5
+            msg.pose.pose.orientation.w = 1.0
+            odom.publish(msg)
+        probe.node.create_timer(0.02, stand)
+        result = navigator.result(navigator.send(path_msg(curve())), timeout=60)
+        assert result.error_code == FollowPath.Result.FAILED_TO_MAKE_PROGRESS, result.error_msg
+        handle = navigator.send(path_msg(curve()))
+        probe.wait_for(lambda: any(c.linear.x > 0.0 for c in navigator.commands[-5:]), 30,
+                       'commands')
+        cancel = handle.cancel_goal_async()
+        probe.wait_for(cancel.done, 30, 'the cancel')
+        navigator.result(handle)
+        probe.wait_for(lambda: navigator.commands[-1].linear.x == 0.0, 10, 'a zero')
