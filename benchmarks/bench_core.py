@@ -10,7 +10,7 @@ Benchmarks 1 and 2: the control law and the batch simulation (no ROS).
 2. 10,000 initial conditions x 30 s at 100 Hz under ``spatial`` on the
    paper's ellipse, against looping the scalar path over the same runs
    (a sample of them timed and scaled).
-8. The search for the best error origin (``analysis.best_error_origin``),
+8. The search for the best error origin (``core.control.linearisation.best_error_origin``),
    against one origin's Floquet rate.
 """
 

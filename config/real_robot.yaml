@@ -40,7 +40,7 @@ tracking_controller:
     allow_reversing: false
     idle_zeros: 5  # then silence: teleop or a mux may command the base
     # A skid-steer base turns less than commanded: estimate and command through it
-    # (README, "A controller that copes"); base_delay = its latency + lag time constant.
+    # (docs/robustness.md); base_delay = its latency + lag time constant.
     compensate_mismatch: false
     base_delay: 0.0  # s
     odom_timeout: 0.25  # s

@@ -100,8 +100,8 @@ def test_on_a_long_reference_the_moving_origin_bounds_the_command_but_not_the_er
     With the origin fixed at the start the reference goes 60 m from it and the
     law commands over 1000 rad/s; moved every 10 m, the command stays a few
     rad/s -- but the robot does not converge either way (measured: 20 m off
-    after 100 s; Kanayama tracks it to 1e-6 m). The README's "error origin"
-    section says so: the spatial law is for references a few metres across.
+    after 100 s; Kanayama tracks it to 1e-6 m). docs/controllers.md
+    says so: the spatial law is for references a few metres across.
     """
     reference = circle(30.0, angular_frequency=0.05)
     moving = closed_loop(reference, TrackingLoop(make_controller('spatial'),

@@ -95,7 +95,7 @@ from unicycle_tracking.core.geometry.plausibility import (
     MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION)
 from unicycle_tracking.core.loop.gate import (
     AnswerHold, CommandGate, Event, GateConfig, Notice, Publish)
-from unicycle_tracking.core.loop.health import GraphFacts, HealthReport, TrackingHealth
+from unicycle_tracking.core.loop.health import GraphFacts, HealthReport, Level, TrackingHealth
 from unicycle_tracking.core.loop.reference_buffer import Continuity
 from unicycle_tracking.core.loop.tracking import Status, TrackingLoop, TrackingOutput
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
@@ -441,10 +441,14 @@ class TrackingController(ManagedLifecycleNode):
         def search() -> None:
             try:
                 t, lap = read_timed_lap(deserialize_message(data, Path))
+            except Exception as error:  # noqa: B902 - BadMessage, or bytes rclpy cannot decode
+                result['error'] = f'reference_path unusable: {error}'
+                return
+            try:
                 result['found'] = auto_error_origin(t, lap, gains, cancel.is_set)
                 result['lap'] = np.column_stack((lap.x, lap.y))
-            except (BadMessage, ValueError) as error:
-                result['error'] = f'reference_path unusable: {error}'
+            except ValueError as error:
+                result['error'] = str(error)
         self.origin_search = threading.Thread(target=search, name='origin search', daemon=True)
         self.origin_search.start()
 
@@ -569,6 +573,8 @@ class TrackingController(ManagedLifecycleNode):
             values['error origin'] = f'{origin[0]:.6g}, {origin[1]:.6g}'
         if isinstance(loop.origin, AutoOrigin):
             values['error origin (auto)'] = loop.origin.outcome
+        if loop.mismatch is not None and loop.mismatch.fault is not None:
+            values['base fault'] = loop.mismatch.fault
         if loop.mismatch is not None:
             values['base scale (Omega, v)'] = (f'{loop.mismatch.scale.omega:.4g}, '
                                                f'{loop.mismatch.scale.v:.4g}')
@@ -591,8 +597,12 @@ class TrackingController(ManagedLifecycleNode):
             odometry_stale=gate is not None and gate.active and gate.odometry_stale(
                 wall, self.get_clock().now().nanoseconds),
             graph=graph)
+        values = {**report.values, **self.loop_values()}
+        level, message = report.level, report.message
+        if 'base fault' in values and level < Level.WARN:  # the base ignores its commands
+            level, message = Level.WARN, values['base fault']
         self.diagnostics_publisher.publish(diagnostic_array(self, 'tracking', HealthReport(
-            report.level, report.message, {**report.values, **self.loop_values()})))
+            level, message, values)))
 
     def emergency_stop(self) -> None:
         """Publish a zero command from the signal's thread: the process ends at once."""

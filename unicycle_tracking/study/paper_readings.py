@@ -20,7 +20,7 @@ paper would give its claim:
   case). The Omega correction grows with |p_d|^2, so the (3, 3) run needs
   a small step: at 100 Hz it does not converge, at 1 kHz it does.
 
-:func:`reading` returns each as a list of runs to simulate; the README and
+:func:`reading` returns each as a list of runs to simulate; docs/paper_notes.md and
 ``reproduce_paper --reading`` report which reproduce the claim.
 """
 

@@ -9,8 +9,8 @@ correction Omega_tilde carries p_d^T 1^x w with p_d measured from o (eq.
 (u_tilde) in components): the heading correction grows with |p_d - o|^2.
 With o at the odometry origin, a reference tens of metres away (any real
 robot, and every curve ``start_at_robot`` moves there) saturates or diverges
-(offline, on the real-robot ellipse centred at (20, 20): 11.8 m of error and
-984 rad/s).
+(offline, on the real-robot ellipse centred at (20, 20), the law asks for
+hundreds of rad/s: a zero command instead, the robot metres off).
 
 Modes (the ``error_origin_mode`` parameter):
 

@@ -16,7 +16,7 @@ eps of eq. (error_dynamics) under eq. (u_tilde)), and L = eps^T S eps / 2 to
 second order. In mu = S^(1/2) eps the system matrix S^(1/2) M S^(1/2) is
 symmetric positive semi-definite (M = Ad^vee B B^T Ad^vee^T), which is the
 form the paper's Proposition A.2 needs; the paper's printed P(t) is M and its
-printed scaling differs (README, "Notes on the paper").
+printed scaling differs (docs/paper_notes.md).
 """
 
 from __future__ import annotations

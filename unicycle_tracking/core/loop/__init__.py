@@ -4,6 +4,6 @@
 One tracking step, and the safety around it.
 
 reference_buffer: the reference at an odometry stamp; tracking: one step;
-gate: when to command and what; health: /diagnostics; answer_tally: a
-fleet's answers by cycle.
+gate: when to command and what; health: /diagnostics; goal_checks: Nav2's goal
+and progress checkers; answer_tally: a fleet's answers by cycle.
 """

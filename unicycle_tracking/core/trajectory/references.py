@@ -10,8 +10,8 @@ curve's derivatives, so that dX_d/dt = X_d (B u_d)^wedge holds exactly
     theta_d = atan2(y', x'),  v_d = |p'|,  Omega_d = (x' y'' - y' x'') / |p'|^2.
 
 The paper's Section 6 prints Omega_d = h and theta_d = h t for its ellipse;
-that is only true for a circle (a = b), so it is not used here (README,
-"Notes on the paper").
+that is only true for a circle (a = b), so it is not used here
+(docs/paper_notes.md).
 
 All methods accept a float or an array of times; a float is computed with
 :mod:`math` (the reference publisher's one sample a step: a third of the
