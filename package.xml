@@ -28,6 +28,8 @@
   <exec_depend>tf2_ros_py</exec_depend>
   <exec_depend>nav2_msgs</exec_depend>
   <exec_depend>bondpy</exec_depend>
+  <!-- the physics test bench's bases (core.sim.physics, imported only there) -->
+  <exec_depend>python3-pybullet-pip</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

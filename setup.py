@@ -32,6 +32,7 @@ setup(
             'unicycle_simulator = unicycle_tracking.nodes.unicycle_simulator:main',
             'tracking_controller = unicycle_tracking.nodes.tracking_controller:main',
             'path_follower = unicycle_tracking.nodes.path_follower:main',
+            'physics_base = unicycle_tracking.nodes.physics_base:main',
             'fleet = unicycle_tracking.nodes.fleet:main',
             'fleet_simulator = unicycle_tracking.nodes.fleet_simulator:main',
             'stack = unicycle_tracking.nodes.stack:main',

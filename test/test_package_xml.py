@@ -34,7 +34,9 @@ UBUNTU_RELEASE = 'noble'  # Jazzy's Ubuntu (distribution.yaml release_platforms)
 PYTHON_KEYS = {'numpy': 'python3-numpy', 'yaml': 'python3-yaml',
                'matplotlib': 'python3-matplotlib', 'rosbags': 'python3-rosbags-pip',
                'mcap': 'mcap-ros2-support',  # a pip dependency of mcap-ros2-support
-               'mcap_ros2': 'mcap-ros2-support', 'pytest': 'python3-pytest'}
+               'mcap_ros2': 'mcap-ros2-support', 'pytest': 'python3-pytest',
+               'tf2_ros': 'tf2_ros_py', 'pybullet': 'python3-pybullet-pip',
+               'pybullet_data': 'python3-pybullet-pip'}
 DEPEND_TAGS = ('depend', 'build_depend', 'buildtool_depend', 'exec_depend', 'test_depend',
                'build_export_depend')
 

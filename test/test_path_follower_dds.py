@@ -23,7 +23,7 @@ import tf2_ros
 
 pytestmark = pytest.mark.dds
 
-SIMULATOR = ('-p', 'rate_hz:=50.0', '-p', 'initial_pose:=[0.5, 0.0, 0.0]')
+SIMULATOR = ('-p', 'rate_hz:=50.0', '-p', 'initial_pose:=[-0.5, 0.0, 0.0]')  # map (0, 0)
 FOLLOWER = ('-p', 'xy_goal_tolerance:=0.05', '-p', 'yaw_goal_tolerance:=0.1')
 
 
@@ -168,7 +168,7 @@ def test_a_robot_that_does_not_move_fails_to_make_progress_and_a_cancel_stops_it
             msg = Odometry()
             msg.header.stamp = probe.node.get_clock().now().to_msg()
             msg.header.frame_id, msg.child_frame_id = 'odom', 'base_link'
-            msg.pose.pose.position.x = 0.5
+            msg.pose.pose.position.x = -0.5
             msg.pose.pose.orientation.w = 1.0
             odom.publish(msg)
         probe.node.create_timer(0.02, stand)

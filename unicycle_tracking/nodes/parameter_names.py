@@ -20,8 +20,8 @@ def package_parameter_names() -> frozenset[str]:
     # Imported when called (from a main()), not at import: each of these
     # modules imports this one.
     from unicycle_tracking.nodes import (
-        fleet, fleet_simulator, path_follower, recorder, reference_publisher, stack,
-        tracking_controller, unicycle_simulator)
-    modules = (fleet, fleet_simulator, path_follower, recorder, reference_publisher, stack,
-               tracking_controller, unicycle_simulator)
+        fleet, fleet_simulator, path_follower, physics_base, recorder, reference_publisher,
+        stack, tracking_controller, unicycle_simulator)
+    modules = (fleet, fleet_simulator, path_follower, physics_base, recorder,
+               reference_publisher, stack, tracking_controller, unicycle_simulator)
     return frozenset(item.name for module in modules for item in module.SETTINGS)

@@ -29,12 +29,12 @@ LIFECYCLE = ('tracking_controller', 'reference_publisher', 'path_follower')
 def executables() -> list[tuple[str, str, Sequence[Setting]]]:
     """Return (name, first line of its description, settings) of every node executable."""
     from unicycle_tracking.nodes import (
-        fleet, fleet_simulator, path_follower, recorder, reference_publisher, stack,
-        tracking_controller, unicycle_simulator)
+        fleet, fleet_simulator, path_follower, physics_base, recorder, reference_publisher,
+        stack, tracking_controller, unicycle_simulator)
     modules = {'path_follower': path_follower, 'tracking_controller': tracking_controller,
                'reference_publisher': reference_publisher,
                'unicycle_simulator': unicycle_simulator, 'recorder': recorder, 'stack': stack,
-               'fleet': fleet, 'fleet_simulator': fleet_simulator}
+               'fleet': fleet, 'fleet_simulator': fleet_simulator, 'physics_base': physics_base}
     return [(name, (module.__doc__ or '').strip().splitlines()[0], module.SETTINGS)
             for name, module in modules.items()]
 

@@ -26,8 +26,9 @@ Results, with Nav2's error codes (FollowPath.Result):
   of the path's last pose, with the reference there too;
 * INVALID_PATH: an empty path, fewer than 2 distinct points, a non-finite
   or implausible pose;
-* TF_ERROR: no transform from the path's frame to ``odom_frame_id``, or
-  one older than ``transform_tolerance``;
+* TF_ERROR: no transform from the path's frame to ``odom_frame_id`` (for
+  longer than ``TF_GRACE`` after the goal came), or one older than
+  ``transform_tolerance``;
 * FAILED_TO_MAKE_PROGRESS: the robot moved less than
   ``required_movement_radius`` in ``movement_time_allowance`` of moving
   reference (Nav2's SimpleProgressChecker);
@@ -72,7 +73,6 @@ from unicycle_tracking.core.trajectory.timeline import PATH_TIMINGS, PlanTiming,
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.nodes.tracking_controller import (
     build_loop, CONFIGURED, gate_config, tracking_config)
-from unicycle_tracking.ros.cdr import TwistFields
 from unicycle_tracking.ros.clock import clock_ns
 from unicycle_tracking.ros.conversions import (
     BadMessage, check_odometry, odometry_from, read_path, report_dropped)
@@ -85,6 +85,7 @@ BOND_HEARTBEAT_PERIOD = 0.1  # s, as nav2_util::LifecycleNode
 BOND_HEARTBEAT_TIMEOUT = 4.0  # s, the manager's default bond_timeout
 PERIOD_NS = 10_000_000  # the reference's sample grid: 100 Hz
 LOOKAHEAD_NS = 100_000_000  # samples sent ahead of the clock (discrete feed-forward)
+TF_GRACE = 1.0  # s a new goal may wait for its first transform before TF_ERROR
 
 
 @dataclass(frozen=True)
@@ -144,8 +145,8 @@ def transform(pose: Pose, by: Pose) -> Pose:
 class Goal:
     """The goal being followed: its handle, path frame, last pose, and the future it ends."""
 
-    def __init__(self, handle: Any, frame: str, end: Pose) -> None:
-        self.handle, self.frame, self.end = handle, frame, end
+    def __init__(self, handle: Any, frame: str, end: Pose, start_ns: int) -> None:
+        self.handle, self.frame, self.end, self.start_ns = handle, frame, end, start_ns
         self.done: Future = Future()
 
 
@@ -185,6 +186,7 @@ class PathFollower(ManagedLifecycleNode):
         import tf2_ros  # where the feature needs it: the paper study runs without tf2
         self.tracking = tracking
         self.gate = CommandGate(loop, gate_config(tracking, self.sim_time()), active=False)
+        self.gate.release()  # no goal yet: nothing to command, cmd_vel is free
         self.goals = GoalChecker(self.config.xy_goal_tolerance, self.config.yaw_goal_tolerance)
         self.progress = ProgressChecker(self.config.required_movement_radius,
                                         self.config.movement_time_allowance)
@@ -282,11 +284,6 @@ class PathFollower(ManagedLifecycleNode):
             result.error_code, result.error_msg = result.INVALID_PATH, f'invalid path: {error}'
             handle.abort()
             return result
-        into_odom = self.frame_pose(frame)
-        if isinstance(into_odom, str):
-            result.error_code, result.error_msg = result.TF_ERROR, into_odom
-            handle.abort()
-            return result
         try:
             line = self.timeline.new_plan(waypoints)
         except ValueError as error:
@@ -294,7 +291,7 @@ class PathFollower(ManagedLifecycleNode):
             handle.abort()
             return result
         self.end_goal('abort', result.NONE, 'replaced by a new goal')
-        self.goal = Goal(handle, frame, end)
+        self.goal = Goal(handle, frame, end, clock_ns(self.get_clock()))
         self.progress.reset()
         self.get_logger().info(line)
         return await self.goal.done
@@ -341,10 +338,12 @@ class PathFollower(ManagedLifecycleNode):
             self.perform(self.gate.stop(clock_ns(self.get_clock())))
             return
         into_odom = self.frame_pose(goal.frame)
-        if isinstance(into_odom, str):
-            self.end_goal('abort', self.action.Result.TF_ERROR, into_odom)
-            return
         now_ns = clock_ns(self.get_clock())
+        if isinstance(into_odom, str):
+            # a listener that just started may not have heard the transform yet
+            if (now_ns - goal.start_ns) * 1e-9 > max(TF_GRACE, self.config.transform_tolerance):
+                self.end_goal('abort', self.action.Result.TF_ERROR, into_odom)
+            return
         wall = time.monotonic()
         samples = self.timeline.window(now_ns, wall)
         for sample in samples:  # re-sent ones replace theirs: the latest transform wins
@@ -402,11 +401,10 @@ class PathFollower(ManagedLifecycleNode):
 
     def publish_command(self, command: UnicycleInput, stamp_ns: int) -> None:
         """Publish a command on cmd_vel."""
-        self.last_v = command.v
-        fields = TwistFields.of(command, stamp_ns if self.tracking.stamped_cmd_vel else None)
+        self.last_v = float(command.v)
         msg = TwistStamped() if self.tracking.stamped_cmd_vel else Twist()
         twist = msg.twist if self.tracking.stamped_cmd_vel else msg
-        twist.linear.x, twist.angular.z = float(fields.v), float(fields.omega)
+        twist.linear.x, twist.angular.z = float(command.v), float(command.omega)
         if self.tracking.stamped_cmd_vel:
             msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
             msg.header.frame_id = self.tracking.base_frame_id

@@ -263,6 +263,11 @@ class CommandGate:
         return latest is not None and self.latest is not None and (
             latest.t >= self.loop.reference_needed_until(self.latest.t))
 
+    def release(self) -> None:
+        """Leave cmd_vel released until a reference comes (with idle_zeros > 0): no zeros."""
+        if self.config.idle_zeros > 0:
+            self.idle = self.config.idle_zeros + 1
+
     def released(self) -> bool:
         """Return True once cmd_vel is released: idle_zeros zeros went out for a gone reference."""
         return 0 < self.config.idle_zeros < self.idle

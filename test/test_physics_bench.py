@@ -1,0 +1,160 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+The physics test bench (pybullet): deterministic, plausible bases, a closed loop, the node.
+
+Each base is stepped in pybullet's DIRECT mode at a fixed time step, so a run
+repeats to the last bit; the constant-command probe gives each base's
+realised / commanded ratios; the real-robot loop tracks a lap of its ellipse
+on each; ``physics_base`` answers in lockstep over DDS.
+"""
+
+import math
+from pathlib import Path
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from unicycle_tracking.core.geometry.se2 import Pose
+from unicycle_tracking.core.sim.physics import diff_drive_urdf, PhysicsBase, ROBOTS
+from unicycle_tracking.study.physics import measure
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_the_same_run_gives_the_same_numbers():
+    first, second = (measure.probe('husky', duration=3.0) for _ in range(2))
+    assert first == second
+    runs = [measure.track('diff_drive', 'kanayama', laps=0.2) for _ in range(2)]
+    for name in ('truth', 'command', 'scale'):
+        assert np.array_equal(np.array(getattr(runs[0], name)), np.array(getattr(runs[1], name)))
+
+
+@pytest.mark.parametrize('robot, k_v, k_omega', [
+    ('husky', (0.85, 1.05), (0.15, 0.9)),  # skid steering: turns by less than commanded
+    ('diff_drive', (0.95, 1.05), (0.9, 1.05)),
+])
+def test_the_probe_gives_ratios_in_a_sane_range(robot, k_v, k_omega):
+    result = measure.probe(robot)
+    assert k_v[0] < result.k_v < k_v[1], result
+    assert k_omega[0] < result.k_omega < k_omega[1], result
+    assert result.v == pytest.approx(result.k_v * measure.PROBE_COMMAND[0])
+
+
+@pytest.mark.parametrize('robot', sorted(ROBOTS))
+def test_the_real_robot_loop_completes_a_lap(robot):
+    run = measure.track(robot, 'spatial', compensate=True, laps=1.0)
+    assert run.t[-1] == pytest.approx(run.period, abs=0.05)
+    for name in ('truth', 'odometry', 'command', 'scale'):
+        assert np.isfinite(np.array(getattr(run, name))).all(), name
+    judged = measure.judge(run, after=0.0)
+    assert judged.all_ok
+    assert judged.max_position < 1.5  # it stays with the reference, however badly
+    limits = measure.REAL_ROBOT_TRACKING
+    assert np.abs(run.command.v).max() <= limits['max_linear_speed'] + 1e-9
+    assert np.abs(run.command.omega).max() <= limits['max_angular_speed'] + 1e-9
+    assert (run.command.v >= 0.0).all()  # allow_reversing: false
+
+
+def test_the_study_uses_the_real_robot_configuration():
+    document = yaml.safe_load((ROOT / 'config' / 'real_robot.yaml').read_text())
+    controller = document['tracking_controller']['ros__parameters']
+    shared = document['/**']['ros__parameters']
+    for name, value in measure.REAL_ROBOT_TRACKING.items():
+        assert {**shared, **controller}[name] == value, name
+    reference = document['reference_publisher']['ros__parameters']
+    assert tuple(reference['semi_axes']) == measure.REAL_ROBOT_ELLIPSE.semi_axes
+    assert reference['angular_frequency'] == measure.REAL_ROBOT_ELLIPSE.angular_frequency
+    assert reference['start_at_robot']
+
+
+def turn_rate(robot, heading, **options):
+    """Return the mean turn rate over 1-2 s of (v 0.4, Omega 0.3) from ``heading``."""
+    with PhysicsBase(robot, initial_pose=Pose(1.0, -2.0, heading), **options) as bench:
+        headings = []
+        for _ in range(2 * 48):
+            bench.set_command(0.4, 0.3)
+            bench.step_odometry()
+            headings.append(bench.ground_truth()[0].theta)
+    headings = np.unwrap(headings)
+    return (headings[-1] - headings[47]) / (48 * bench.odometry_period)
+
+
+def test_body_friction_axes_turn_alike_at_every_heading():
+    rates = [turn_rate('husky', heading, body_friction_axes=True, cone_friction=False)
+             for heading in (0.0, math.pi / 5)]
+    assert rates[0] == pytest.approx(rates[1], rel=0.01)
+    assert 0.1 < rates[0] / 0.3 < 0.95  # it still skids
+
+
+def test_the_base_starts_where_told_and_stops_without_commands():
+    start = Pose(1.0, -2.0, 0.5)
+    with PhysicsBase('diff_drive', initial_pose=start, cmd_timeout=0.25) as bench:
+        pose, twist = bench.ground_truth()
+        assert (pose.x, pose.y, pose.theta) == pytest.approx(tuple(start), abs=0.01)
+        bench.set_command(0.3, 0.0)
+        bench.step(round(1.0 / bench.dt))  # 0.25 s of driving, then the timeout stops it
+        moved = math.hypot(bench.ground_truth()[0].x - start.x,
+                           bench.ground_truth()[0].y - start.y)
+        assert 0.02 < moved < 0.15
+        assert bench.command == (0.0, 0.0)
+        assert abs(bench.ground_truth()[1].v) < 0.01
+
+
+def test_wheel_odometry_of_a_skid_steer_base_turns_as_commanded():
+    with PhysicsBase('husky', odometry_source='wheels', odom_delay=0.1) as bench:
+        for _ in range(3 * 48):
+            bench.set_command(0.4, 0.3)
+            bench.step_odometry()
+        reported, truth = bench.odometry()[0], bench.ground_truth()[0]
+    assert reported.theta > 1.5 * truth.theta > 0.0  # the wheels say it turned more
+
+
+def test_bad_arguments_are_refused():
+    with pytest.raises(ValueError, match='robot'):
+        PhysicsBase('racecar')
+    with pytest.raises(ValueError, match='odom_rate'):
+        PhysicsBase('diff_drive', odom_rate=50.0)  # 240 / 50 is not a whole number
+    assert '<robot name="diff_drive">' in diff_drive_urdf()
+
+
+def test_the_node_answers_in_lockstep_over_dds():
+    from geometry_msgs.msg import TwistStamped
+    from nav_msgs.msg import Odometry
+    from ros_harness import Probe
+    with Probe() as probe:
+        odometry = probe.record(Odometry, 'odom')
+        commands = probe.publisher(TwistStamped, 'cmd_vel')
+        process = subprocess.Popen(
+            [sys.executable, '-m', 'unicycle_tracking.nodes.physics_base', '--ros-args',
+             '-p', 'robot:=diff_drive', '-p', 'publish_clock:=true', '-p', 'lockstep:=true',
+             '-p', 'stamped_cmd_vel:=true', '-p', 'duration:=0.5', '-p',
+             'wait_for_subscribers:=1'], stderr=subprocess.PIPE, text=True)
+        try:
+            answered = 0
+            while process.poll() is None and answered < 30:
+                probe.wait_for(lambda: len(odometry) > answered or process.poll() is not None,
+                               30, f'odometry {answered}')
+                with probe.lock:
+                    if len(odometry) <= answered:
+                        break
+                    stamp = odometry[answered].header.stamp
+                message = TwistStamped()
+                message.header.stamp = stamp
+                message.header.frame_id = 'base_link'
+                message.twist.linear.x = 0.3
+                commands.publish(message)
+                answered += 1
+            assert process.wait(timeout=30) == 0, process.stderr.read()
+        finally:
+            process.kill()
+            process.wait()
+        with probe.lock:
+            stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in odometry]
+            last = odometry[-1].pose.pose.position.x
+    steps = np.diff(sorted(set(stamps)))
+    assert steps == pytest.approx(1.0 / 48.0, abs=1e-6)
+    assert sorted(set(stamps))[-1] == pytest.approx(0.5, abs=1.0 / 48.0)
+    assert 0.05 < last < 0.2  # 0.3 m/s from rest for about half a second
