@@ -4,5 +4,6 @@
 Simulated bases and clocks.
 
 unicycle_model: the kinematic base and its impairments; simulation: offline
-closed loops; sim_clock: the simulator's clock strategies.
+closed loops; sim_clock: the simulator's clock strategies; physics: bases in
+Bullet physics (pybullet, imported only there) for the test bench.
 """
