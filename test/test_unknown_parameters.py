@@ -67,3 +67,17 @@ def test_the_package_names_cover_every_executable():
     for name in ('spatial.k_omega', 'lookahead', 'lockstep', 'odometry_phases', 'chunk_size',
                  'robots', 'record'):
         assert name in names
+
+
+def test_a_p_value_that_a_file_entry_overrides_is_named(tmp_path):
+    from unicycle_tracking.ros.parameters import shadowed_overrides
+    path = tmp_path / 'robot.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    controller: spatial\n'
+                    'tracking_controller:\n  ros__parameters:\n    compensate_mismatch: false\n')
+    argv = ['tracking_controller', '--ros-args', '--params-file', str(path),
+            '-p', 'compensate_mismatch:=true', '-p', 'controller:=kanayama']
+    lines = shadowed_overrides(argv, ['tracking_controller', '/tracking_controller'])
+    # the /** entry does not win over -p (same level: the later one); the node's own does
+    assert len(lines) == 1 and lines[0].startswith('-p compensate_mismatch is overridden by ')
+    assert shadowed_overrides(argv, ['reference_publisher', '/reference_publisher']) == []
+    assert shadowed_overrides(['x'], ['tracking_controller']) == []

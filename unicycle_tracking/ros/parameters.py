@@ -216,3 +216,46 @@ def configure_time_callback(settings: Sequence[Setting], configured: Callable[[]
         return SetParametersResult(successful=True)
 
     return callback
+
+
+def shadowed_overrides(argv: Sequence[str], node_names: Iterable[str]) -> list[str]:
+    """
+    Return one line for each ``-p name:=value`` that a parameter file's node entry overrides.
+
+    ROS's rule: a ``-p`` value is stored under ``/**``, and a node's own entry
+    in a ``--params-file`` (its name, ``/name`` or its namespaced name) wins
+    over it whatever the order on the command line -- so ``-p
+    compensate_mismatch:=true`` is silently ignored when the file says
+    ``tracking_controller: ros__parameters: compensate_mismatch: false``.
+    ``node_names`` are each node's name and fully qualified name.
+    """
+    import yaml  # only when called: parameter files are YAML
+    ros_args = _ros_arguments(argv)
+    given = [value.split(':=', 1)[0] for flag, value in zip(ros_args, ros_args[1:])
+             if flag in ('-p', '--param') and ':=' in value]
+    files = [value for flag, value in zip(ros_args, ros_args[1:]) if flag == '--params-file']
+    names = {n.strip('/') for n in node_names}
+    lines = []
+    for path in files:
+        try:
+            document = yaml.safe_load(open(path)) or {}
+        except (OSError, yaml.YAMLError):
+            continue  # rcl has already refused a file it could not read
+        for section, entry in document.items() if isinstance(document, dict) else ():
+            params = entry.get('ros__parameters', {}) if isinstance(entry, dict) else {}
+            if str(section).strip('/') not in names or not isinstance(params, dict):
+                continue
+            for name in given:
+                if name in params:
+                    lines.append(f"-p {name} is overridden by {path}'s {section} entry ({name}: "
+                                 f"{params[name]!r}): a node's own entry wins over -p; change "
+                                 'it in the file, or use a copy without that line')
+    return lines
+
+
+def _ros_arguments(argv: Sequence[str]) -> list[str]:
+    """Return the arguments after the first ``--ros-args`` (up to a closing ``--``)."""
+    if '--ros-args' not in argv:
+        return []
+    rest = list(argv[list(argv).index('--ros-args') + 1:])
+    return rest[:rest.index('--')] if '--' in rest else rest

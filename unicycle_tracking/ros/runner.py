@@ -63,7 +63,7 @@ from unicycle_tracking.core.config import validation
 from unicycle_tracking.core.config.settings import Setting, setting, settings_of
 from unicycle_tracking.ros.parameters import (
     allowed, configure_time_callback, declare_only, ParameterError, read_config,
-    unknown_parameters)
+    shadowed_overrides, unknown_parameters)
 
 
 SLICE = 0.05  # s the executor spins between two looks at rclpy.ok()
@@ -334,6 +334,10 @@ def run(name: str, factory: Callable[[], Managed | Sequence[Managed]], descripti
         rclpy.try_shutdown()
         return 2 if isinstance(error, ParameterError) else 1
     for line in unknown_parameters(nodes, package_parameters):
+        nodes[0].get_logger().warn(line)
+    names = [name for node in nodes for name in (node.get_name(),
+                                                 node.get_fully_qualified_name())]
+    for line in shadowed_overrides(argv, names):
         nodes[0].get_logger().warn(line)
     spinner = _make_executor(executor)
     for node in nodes:
