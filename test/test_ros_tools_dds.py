@@ -14,6 +14,7 @@ The package under the ROS tools its users run, for real: bond, ros2 launch, ros2
 
 import signal
 import subprocess
+import time
 
 from bondpy.bondpy import Bond
 from lifecycle_msgs.msg import State
@@ -26,8 +27,7 @@ pytestmark = pytest.mark.dds
 
 def test_a_lifecycle_manager_bond_forms_and_breaks_when_the_follower_dies():
     with Probe() as probe, NodeProcess('path_follower') as follower:
-        probe.wait_for(lambda: state(probe, 'path_follower') == State.PRIMARY_STATE_ACTIVE, 30,
-                       'path_follower active')
+        probe.wait_for(lambda: reached(probe, 'path_follower'), 60, 'path_follower active')
         bond = Bond(probe.node, 'bond', 'path_follower')
         bond.set_heartbeat_timeout(4.0)  # the manager's default bond_timeout
         bond.start()
@@ -38,9 +38,27 @@ def test_a_lifecycle_manager_bond_forms_and_breaks_when_the_follower_dies():
 
 
 def ros2(*args, timeout=60.0):
-    """Run the ros2 command line; return (exit code, output)."""
-    done = subprocess.run(['ros2', *args], capture_output=True, text=True, timeout=timeout)
-    return done.returncode, done.stdout + done.stderr
+    """
+    Run the ros2 command line; return (exit code, output).
+
+    A new ros2 process discovers the graph afresh; on a loaded machine it may
+    not see the node yet ('Node not found', 'Node ... not found'): asked again
+    until it does, within ``timeout``.
+    """
+    deadline = time.monotonic() + timeout
+    while True:
+        done = subprocess.run(['ros2', *args], capture_output=True, text=True, timeout=timeout)
+        out = done.stdout + done.stderr
+        if 'not found' not in out or time.monotonic() > deadline:
+            return done.returncode, out
+
+
+def reached(probe, node, wanted=State.PRIMARY_STATE_ACTIVE):
+    """Return True once ``node`` answers get_state with ``wanted`` (False while it cannot)."""
+    try:
+        return state(probe, node) == wanted
+    except AssertionError:  # its services are not matched yet
+        return False
 
 
 class Launch:
@@ -70,8 +88,7 @@ def test_ros2_launch_starts_the_lifecycle_nodes_in_a_namespace_and_ros2_cli_driv
     with Probe() as probe, Launch('tracking.launch.py', 'namespace:=robot1',
                                   'log_level:=warn') as launch:
         node = 'robot1/tracking_controller'
-        probe.wait_for(lambda: state(probe, node) == State.PRIMARY_STATE_ACTIVE, 60,
-                       'the launched controller active')
+        probe.wait_for(lambda: reached(probe, node), 60, 'the launched controller active')
         assert state(probe, 'robot1/reference_publisher') == State.PRIMARY_STATE_ACTIVE
         code, out = ros2('param', 'set', '/robot1/tracking_controller', 'max_linear_speed', '0.3')
         assert code == 0 and 'Set parameter successful' in out, out
@@ -86,8 +103,8 @@ def test_ros2_launch_starts_the_lifecycle_nodes_in_a_namespace_and_ros2_cli_driv
 
 def test_under_a_lifecycle_manager_the_follower_launches_unconfigured():
     with Probe() as probe, Launch('path_follower.launch.py', 'autostart:=false') as launch:
-        probe.wait_for(lambda: state(probe, 'path_follower') ==
-                       State.PRIMARY_STATE_UNCONFIGURED, 60, 'path_follower waiting')
+        probe.wait_for(lambda: reached(probe, 'path_follower', State.PRIMARY_STATE_UNCONFIGURED),
+                       60, 'path_follower waiting')
         code, out = ros2('lifecycle', 'set', '/path_follower', 'configure')
         assert code == 0 and 'successful' in out, out
         code, out = ros2('lifecycle', 'set', '/path_follower', 'activate')

@@ -91,12 +91,8 @@ def declare_only(node: Node, settings: Iterable[Setting], lifecycle: bool = Fals
 
 
 def read_config(node: Node, cls: type[Config]) -> Config:
-    """Return the configuration of declared settings; ParameterError on the first bad one."""
-    values = {item.name: node.get_parameter(item.name).value for item in settings_of(cls)}
-    try:
-        return from_values(cls, values)
-    except ValueError as error:
-        raise ParameterError(str(error)) from None
+    """Return the configuration of declared settings (:func:`read_declared`, then typed)."""
+    return from_values(cls, read_declared(node, settings_of(cls)))
 
 
 def read_declared(node: Node, settings: Iterable[Setting]) -> dict[str, Any]:
