@@ -19,6 +19,7 @@ import time
 from bondpy.bondpy import Bond
 from lifecycle_msgs.msg import State
 import pytest
+from rclpy.duration import Duration
 from ros_harness import NodeProcess, Probe
 from test_lifecycle_dds import state
 
@@ -31,9 +32,9 @@ def test_a_lifecycle_manager_bond_forms_and_breaks_when_the_follower_dies():
         bond = Bond(probe.node, 'bond', 'path_follower')
         bond.set_heartbeat_timeout(4.0)  # the manager's default bond_timeout
         bond.start()
-        assert bond.wait_until_formed(timeout=30.0), 'no bond with path_follower'
+        assert bond.wait_until_formed(Duration(seconds=30.0)), 'no bond with path_follower'
         follower.process.kill()  # a crash: no goodbye on the bond
-        assert bond.wait_until_broken(timeout=30.0), 'the manager did not see it die'
+        assert bond.wait_until_broken(Duration(seconds=30.0)), 'the manager did not see it die'
         bond.shutdown()
 
 
