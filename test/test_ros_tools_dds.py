@@ -4,8 +4,8 @@
 The package under the ROS tools its users run, for real: bond, ros2 launch, ros2 lifecycle/param.
 
 * a manager-side bond (bondpy, as Nav2's lifecycle_manager keeps one per
-  node, default bond_timeout 4 s) forms with an active path_follower, and
-  sees it broken when the process is killed;
+  node, default bond_timeout 4 s) forms with an active path_follower, whose
+  heartbeats stop when the process is killed;
 * ``ros2 launch`` of both launch files brings the lifecycle nodes up
   (autostart) or leaves them for a manager (autostart:=false), in a namespace;
   Ctrl-C ends it;
@@ -26,15 +26,39 @@ from test_lifecycle_dds import state
 pytestmark = pytest.mark.dds
 
 
-def test_a_lifecycle_manager_bond_forms_and_breaks_when_the_follower_dies():
+def test_a_lifecycle_manager_bond_forms_and_the_heartbeat_stops_when_the_follower_dies():
+    """
+    The bond forms; once the process is killed its heartbeats stop.
+
+    A manager declares the bond broken when no heartbeat came for its
+    bond_timeout (4 s): here the probe counts the follower's heartbeats on
+    /bond (10 a second while alive) and, after the kill, sees none for the
+    bond timeout and a second (an absence is only seen over an interval).
+    bondpy's own manager side, in the probe's process, did not report the
+    break within 30 s here (its timers in a background executor; NOTES).
+    """
+    from bond.msg import Status
     with Probe() as probe, NodeProcess('path_follower') as follower:
         probe.wait_for(lambda: reached(probe, 'path_follower'), 60, 'path_follower active')
+        statuses = probe.record(Status, 'bond')
         bond = Bond(probe.node, 'bond', 'path_follower')
         bond.set_heartbeat_timeout(4.0)  # the manager's default bond_timeout
         bond.start()
         assert bond.wait_until_formed(Duration(seconds=30.0)), 'no bond with path_follower'
+
+        def beats(instance):
+            with probe.lock:
+                return [m for m in statuses if m.instance_id == instance]
+        theirs = {m.instance_id for m in list(statuses)} - {bond.instance_id}
+        assert len(theirs) == 1
+        (follower_id,) = theirs
+        probe.wait_for(lambda: len(beats(follower_id)) > 20, 30, 'heartbeats at 10 Hz')
         follower.process.kill()  # a crash: no goodbye on the bond
-        assert bond.wait_until_broken(Duration(seconds=30.0)), 'the manager did not see it die'
+        follower.process.wait()
+        dead, killed = len(beats(follower_id)), time.monotonic()
+        # an absence is seen only over an interval: the bond_timeout, 4 s, plus one
+        probe.wait_for(lambda: time.monotonic() > killed + 5.0, 10, 'the bond timeout')
+        assert len(beats(follower_id)) <= dead + 1  # at most one in flight at the kill
         bond.shutdown()
 
 
