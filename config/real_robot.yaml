@@ -39,9 +39,13 @@ tracking_controller:
     max_angular_acceleration: 4.0  # rad/s^2
     allow_reversing: false
     idle_zeros: 5  # then silence: teleop or a mux may command the base
-    # A skid-steer base turns less than commanded: estimate and command through it
-    # (docs/robustness.md); base_delay = its latency + lag time constant.
+    # A real base turns and drives by other amounts than commanded, and late. The one
+    # line to switch on (docs/robustness.md): compensate_mismatch: true. It estimates
+    # the base's turning and speed scale, removes the rest by integral action, and acts
+    # on the pose predicted base_delay ahead (latency + lag time constant, from the
+    # odometry stamp; 0.05 s suits a diff_drive_controller base, and 0 to 0.2 s all
+    # track within a centimetre on the package's model of a typical base).
     compensate_mismatch: false
-    base_delay: 0.0  # s
+    base_delay: 0.05  # s
     odom_timeout: 0.25  # s
     reference_timeout: 0.25  # s

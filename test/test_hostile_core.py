@@ -11,9 +11,10 @@ what the case's own numbers give.
 
 import pytest
 
+from unicycle_tracking.core.control.base_compensation import BaseCompensation
 from unicycle_tracking.core.control.controllers import make_controller
 from unicycle_tracking.core.control.limits import CommandLimits, ZERO
-from unicycle_tracking.core.control.mismatch import MIN_SCALE, ScaleEstimator
+from unicycle_tracking.core.control.mismatch import MIN_SCALE
 from unicycle_tracking.core.geometry import se2
 from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 from unicycle_tracking.core.loop.gate import CommandGate, GateConfig, Notice, Publish
@@ -137,7 +138,7 @@ def estimated(bench):
 
 @pytest.mark.parametrize('gap', ['deactivate', 'odometry'])
 def test_compensation_after_a_pause_or_an_odometry_gap_is_what_it_was(gap):
-    bench = Bench(mismatch=ScaleEstimator(1.0, 3.0))
+    bench = Bench(mismatch=BaseCompensation(1.0, 3.0))
     bench.run(20.0)
     before = estimated(bench)
     commands_before = max(abs(u.v) for _, u in bench.sent[-200:])
@@ -154,7 +155,7 @@ def test_compensation_after_a_pause_or_an_odometry_gap_is_what_it_was(gap):
 
 
 def test_a_robot_stuck_against_a_wall_is_a_fault_not_a_scale():
-    bench = Bench(mismatch=ScaleEstimator(1.0, 3.0), limits=CommandLimits())
+    bench = Bench(mismatch=BaseCompensation(1.0, 3.0), limits=CommandLimits())
     bench.run(10.0)
     before = estimated(bench)
     bench.run(20.0, move=False)  # stuck: odometry stands still whatever it is sent

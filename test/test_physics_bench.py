@@ -158,3 +158,52 @@ def test_the_node_answers_in_lockstep_over_dds():
     assert steps == pytest.approx(1.0 / 48.0, abs=1e-6)
     assert sorted(set(stamps))[-1] == pytest.approx(0.5, abs=1.0 / 48.0)
     assert 0.05 < last < 0.2  # 0.3 m/s from rest for about half a second
+
+
+def test_the_compensation_defaults_are_the_nodes():
+    from unicycle_tracking.nodes.tracking_controller import TrackingConfig
+    defaults = TrackingConfig()
+    assert measure.MISMATCH_WINDOW == defaults.mismatch_window
+    assert measure.MISMATCH_TIME_CONSTANT == defaults.mismatch_time_constant
+    assert measure.MISMATCH_INTEGRAL_GAIN == defaults.mismatch_integral_gain
+
+
+# the base's latency and odometry age; the file's base_delay (0.05 s) is right for the second
+# and wrong for the others
+BASE_DELAYS = [{}, {'odom_delay': 1 / 48, 'cmd_delay': 0.03}, {'cmd_delay': 0.1}]
+
+
+@pytest.mark.parametrize('law', measure.LAWS)
+@pytest.mark.parametrize('delays', BASE_DELAYS, ids=['none', 'as-set', 'cmd-0.1'])
+def test_the_goal_holds_on_the_differential_drive_base(law, delays):
+    """The issue's goal with the file's one line (compensate_mismatch: true) switched on."""
+    run = measure.track('diff_drive', law, compensate=True, laps=3.0, **delays)
+    judged = measure.judge(run)
+    assert judged.all_ok
+    assert judged.rms_position < 0.03 and judged.max_position < 0.06, judged
+    assert judged.max_heading < 0.05, judged
+    limits = measure.REAL_ROBOT_TRACKING
+    assert np.abs(run.command.v).max() <= limits['max_linear_speed'] + 1e-9
+    assert np.abs(run.command.omega).max() <= limits['max_angular_speed'] + 1e-9
+    estimate = measure.estimate_behaviour(run)
+    assert max(estimate.spread_omega, estimate.spread_v) < 0.05, estimate
+
+
+def test_the_husky_cannot_turn_as_the_ellipse_asks_heading_along_a_world_axis():
+    """
+    Why the goal is not met on the husky: Bullet's friction directions are the world's axes.
+
+    The ellipse's tightest turns (0.45 rad/s at 0.3 m/s) come heading along x;
+    there the husky turns by at most about 0.4 rad/s for the largest command
+    the file allows (1.5 rad/s), and by 0.6 of its command at 45 degrees.
+    """
+    def realised(heading, omega):
+        with PhysicsBase('husky', initial_pose=Pose(0.0, 0.0, heading)) as bench:
+            headings = []
+            for _ in range(24):  # half a second
+                bench.set_command(0.3, omega)
+                bench.step_odometry()
+                headings.append(bench.ground_truth()[0].theta)
+        return (headings[-1] - headings[11]) / (12 * bench.odometry_period)
+    assert realised(0.0, 1.5) < 0.45
+    assert realised(math.pi / 4, 0.3) > 0.5 * 0.3

@@ -13,8 +13,9 @@ With
 ``--robustness`` it runs the robustness study instead
 (:mod:`unicycle_tracking.study.robustness`: every controller on the real-robot
 ellipse, on bases with each impairment alone and all of them, judged on the
-truth) into ``DIR/robustness.md`` / ``.csv``, and again with the turning and
-speed-scale estimate (``compensate_mismatch``) into ``robustness_compensated``.
+truth, and the physics bases of :mod:`unicycle_tracking.study.physics.measure`
+as rows ``physics <robot>``) into ``DIR/robustness.md`` / ``.csv``, and again
+with ``compensate_mismatch`` into ``robustness_compensated``.
 With ``--reading NAME`` it reproduces one reading of the paper's Figure 6
 claim (:mod:`unicycle_tracking.study.paper_readings`) into
 ``DIR/reading_<NAME>_<run>.png`` and ``DIR/reading_<NAME>.md`` / ``.csv``.
@@ -43,6 +44,7 @@ from unicycle_tracking.study import robustness
 from unicycle_tracking.study.metrics import tracking_metrics
 from unicycle_tracking.study.paper import PAPER_CASES, PAPER_DURATION, PAPER_RATE_HZ
 from unicycle_tracking.study.paper_readings import reading, READINGS
+from unicycle_tracking.study.physics import measure
 from unicycle_tracking.study.plotting import four_panel_figure, rate_map_figure, robustness_figure
 from unicycle_tracking.study.report import write_tables
 
@@ -77,6 +79,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         bars = []
         for compensate, name in ((False, 'robustness'), (True, 'robustness_compensated')):
             rows = robustness.study(tuple(args.controllers), compensate=compensate)
+            rows += physics_rows(args.controllers, compensate)
             md_path, _ = write_tables(rows, args.output / name)
             print(f'{name}:\n{md_path.read_text()}', end='')
             bars += [{'base': r['base'], 'controller': r['controller'],
@@ -101,6 +104,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f'wrote {write_rate_map(args.output / "rate_map.png")}')
     print(f'wrote {write_planner_path(args.output / "planner_path.png", args.controllers)}')
     return 0
+
+
+def physics_rows(controllers: Sequence[str], compensate: bool) -> list[dict]:
+    """Return the robustness rows of the physics bases, or none (one line) without pybullet."""
+    try:
+        return measure.robustness_rows(controllers, compensate)
+    except ImportError as error:
+        print(f'reproduce_paper: no physics bases in the robustness tables: pybullet is not '
+              f'installed ({error})', file=sys.stderr)
+        return []
 
 
 READING_DURATION = {'printed-inputs': 60.0, 'high-gains': 30.0}

@@ -12,9 +12,11 @@ speed and torque, on a ground with friction, stepped at ``physics_rate_hz``
 to wheel speeds on the robot's track and wheel radius; a command older than
 ``cmd_timeout`` stops the wheels. Publishes ``odom`` (nav_msgs/Odometry in
 ``frame_id`` -> ``child_frame_id``: the chassis pose, or with
-``odometry_source: wheels`` the wheels' dead reckoning, ``odom_delay``
-late) at ``odom_rate_hz`` (a divisor of the physics rate), and
-``ground_truth`` (the chassis now) with it while anyone subscribes.
+``odometry_source: wheels`` the wheels' dead reckoning; ``odom_delay`` late,
+stamped when it is sent: a stale pose whose stamp does not show it, as from a
+driver that stamps on sending) at ``odom_rate_hz`` (a divisor of the physics
+rate), and ``ground_truth`` (the chassis now) with it while
+anyone subscribes. A command takes effect ``cmd_delay`` after it arrives.
 
 Time modes, as ``unicycle_simulator``'s
 (:mod:`unicycle_tracking.core.sim.sim_clock`'s clocks), with one clock step
@@ -86,7 +88,11 @@ class PhysicsBaseConfig(SubscriberWaitConfig):
         0.5, 'hold a command this long (s), then stop the wheels; 0 = for ever',
         validation.bounded(0.0, 10.0))
     odom_delay: float = setting(
-        0.0, 'the odometry reports the pose this long ago (s)', validation.bounded(0.0, 2.0))
+        0.0, 'the odometry reports the pose this long ago (s), stamped when sent',
+        validation.bounded(0.0, 2.0))
+    cmd_delay: float = setting(
+        0.0, 'a command takes effect this long after it arrives (s): the latency of the base',
+        validation.bounded(0.0, 2.0))
     odometry_source: str = setting(
         'chassis', "chassis: the chassis' pose; wheels: dead reckoning of the wheel speeds on the "
         'nominal track (a skid-steer base then turns less than its odometry says)',
@@ -146,8 +152,10 @@ class PhysicsBaseNode(ManagedNode):
         try:
             self.bench = PhysicsBase(
                 p.robot, 1.0 / p.physics_rate_hz, p.odom_rate_hz, Pose(*p.initial_pose),
-                p.cmd_timeout, p.odom_delay, p.odometry_source, p.ground_friction,
-                p.cone_friction, p.body_friction_axes, **overrides)
+                p.cmd_timeout, odom_delay=p.odom_delay, cmd_delay=p.cmd_delay,
+                odometry_source=p.odometry_source, ground_friction=p.ground_friction,
+                cone_friction=p.cone_friction, body_friction_axes=p.body_friction_axes,
+                **overrides)
         except ValueError as error:
             raise ParameterError(f"parameter 'odom_rate_hz': {error}") from None
         except ImportError as error:

@@ -84,13 +84,13 @@ from std_msgs.msg import Header
 
 from unicycle_tracking.core.config import validation
 from unicycle_tracking.core.config.settings import from_values, setting, settings_of
+from unicycle_tracking.core.control.base_compensation import BaseCompensation
 from unicycle_tracking.core.control.controllers import Controller, CONTROLLERS
 from unicycle_tracking.core.control.error_origin import (
     auto_error_origin, AutoOrigin, DEFAULT_RADIUS, distance_to_lap, ERROR_ORIGIN_MODES,
     FollowingOrigin, LAP_FIT, MAX_LAP_POSES)
 from unicycle_tracking.core.control.feedforward import FEEDFORWARD_MODES
 from unicycle_tracking.core.control.limits import CommandLimits, from_optional, from_parameter
-from unicycle_tracking.core.control.mismatch import ScaleEstimator
 from unicycle_tracking.core.geometry.plausibility import (
     MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION)
 from unicycle_tracking.core.loop.gate import (
@@ -178,16 +178,20 @@ class TrackingConfig:
         'instead of clipping each', validation.boolean, live=True)
     compensate_mismatch: bool = setting(
         False, "estimate the base's turning and speed scale (realised / commanded, e.g. a "
-        'skid-steer base that turns less) from odometry and command through it; off: the law as '
-        'written', validation.boolean)
+        'skid-steer base that turns less) from odometry and command through it, remove what it '
+        'leaves by integral action, and act on the pose predicted base_delay ahead; off: the law '
+        'as written', validation.boolean)
     base_delay: float = setting(
-        0.0, 'with compensate_mismatch: how late the base acts on a command (s): its latency plus '
-        'its lag time constant', validation.bounded(0.0, 2.0))
+        0.0, 'with compensate_mismatch: how late the base acts on a command (s), counted from the '
+        'odometry stamp: its latency plus its lag time constant', validation.bounded(0.0, 2.0))
+    mismatch_integral_gain: float = setting(
+        2.0, 'with compensate_mismatch: gain (1/s) of the integral action on the rotation and '
+        'distance the base did not realise; 0 = none', validation.bounded(0.0, 20.0))
     mismatch_window: float = setting(
         1.0, 'with compensate_mismatch: odometry window (s) over which realised and commanded '
         'motion are compared', validation.bounded(0.1, 10.0))
     mismatch_time_constant: float = setting(
-        3.0, 'with compensate_mismatch: time constant (s) of the estimate',
+        10.0, 'with compensate_mismatch: time constant (s) of the estimate',
         validation.bounded(0.1, 100.0))
     odom_timeout: float = setting(
         0.5, 'odometry older than this (s, wall) stops the robot',
@@ -263,8 +267,8 @@ def build_loop(config: TrackingConfig) -> TrackingLoop:
     continuity = Continuity(position, heading, config.reference_timeout)
     rule = {'follow': FollowingOrigin, 'auto': AutoOrigin}.get(config.error_origin_mode)
     origin = rule(config.error_origin_radius) if rule is not None else None
-    mismatch = (ScaleEstimator(config.mismatch_window, config.mismatch_time_constant,
-                               config.base_delay)
+    mismatch = (BaseCompensation(config.mismatch_window, config.mismatch_time_constant,
+                                 config.base_delay, config.mismatch_integral_gain)
                 if config.compensate_mismatch else None)
     return TrackingLoop(config.laws[config.controller], config.feedforward, limits,
                         config.reference_timeout, continuity, origin, mismatch)

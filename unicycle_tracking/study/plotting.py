@@ -111,7 +111,8 @@ def robustness_figure(rows: list[dict], path: Path) -> Path:
         ax.grid(True, axis='y', alpha=0.3)
     axes[0].set_ylabel('steady-state RMS position error (m), on the truth')
     axes[1].legend(fontsize=8)
-    fig.suptitle('Robustness on simulated bases (real-robot ellipse, 50 Hz)')
+    fig.suptitle('Robustness on simulated bases (real-robot ellipse; the model at 50 Hz, '
+                 'the physics bases at 48 Hz)')
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110, bbox_inches='tight')
     plt.close(fig)

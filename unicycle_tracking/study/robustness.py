@@ -23,10 +23,10 @@ import math
 
 import numpy as np
 
+from unicycle_tracking.core.control.base_compensation import BaseCompensation
 from unicycle_tracking.core.control.controllers import make_controller
 from unicycle_tracking.core.control.error_origin import FollowingOrigin
 from unicycle_tracking.core.control.limits import CommandLimits
-from unicycle_tracking.core.control.mismatch import ScaleEstimator
 from unicycle_tracking.core.geometry.group_error import heading_error, position_error
 from unicycle_tracking.core.geometry.se2 import Pose
 from unicycle_tracking.core.loop.tracking import TrackingLoop
@@ -90,9 +90,10 @@ def run(controller: str, base: Base, reference: CurveReference | None = None,
     """
     Run one controller on one base; judge it on the truth.
 
-    With ``compensate`` the loop estimates the base's turning and speed scale
-    and commands through it (:mod:`core.mismatch`), told the base's delay
-    (latency + lag time constant) as a user would set ``base_delay``.
+    With ``compensate`` the loop compensates the base as ``compensate_mismatch``
+    does (:mod:`core.control.base_compensation`: scale, integral action,
+    delay prediction), told the base's delay (latency + lag time constant) as
+    a user would set ``base_delay``.
     """
     reference = reference or real_robot_ellipse()
     dt = 1.0 / REAL_ROBOT_RATE_HZ
@@ -104,7 +105,7 @@ def run(controller: str, base: Base, reference: CurveReference | None = None,
     delay = base.impairments.latency + base.impairments.lag
     loop = TrackingLoop(make_controller(controller), 'discrete', REAL_ROBOT_LIMITS,
                         origin=FollowingOrigin(),
-                        mismatch=ScaleEstimator(delay=delay) if compensate else None)
+                        mismatch=BaseCompensation(delay=delay) if compensate else None)
     return judge(run_node_loop(loop, model, reference, duration, dt), steady)
 
 

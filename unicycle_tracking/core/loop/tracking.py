@@ -28,6 +28,12 @@ lets the next command jump.
 ``TrackingOutput.reference_offset`` is t minus the nearest sample's stamp,
 the clock skew when the reference is ahead.
 
+With ``mismatch`` (:class:`~base_compensation.BaseCompensation`) the law
+acts on the pose predicted over the commands in flight against the
+reference when the command acts (t plus the base's delay), and its output
+goes out through the base's estimated scale plus the integral action; the
+diagnostics compare the odometry with the reference at t.
+
 With an ``origin`` rule (:class:`~error_origin.FollowingOrigin`) the
 controller's error origin (a law that has one: the spatial law) is the
 rule's, placed and moved at the reference; without one it is the
@@ -40,11 +46,11 @@ import enum
 import math
 from typing import NamedTuple
 
+from unicycle_tracking.core.control.base_compensation import BaseCompensation
 from unicycle_tracking.core.control.controllers.base import Controller
 from unicycle_tracking.core.control.error_origin import FollowingOrigin
 from unicycle_tracking.core.control.feedforward import discrete_input_from_poses, FEEDFORWARD_MODES
 from unicycle_tracking.core.control.limits import CommandLimits, is_finite, limit_command, ZERO
-from unicycle_tracking.core.control.mismatch import ScaleEstimator
 from unicycle_tracking.core.geometry.group_error import (
     heading_error, lyapunov_pose, position_error, spatial_error_pose)
 from unicycle_tracking.core.geometry.plausibility import MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED
@@ -88,7 +94,7 @@ class TrackingLoop:
                  limits: CommandLimits = CommandLimits(), reference_timeout: float = 0.5,
                  continuity: Continuity = Continuity(),
                  origin: FollowingOrigin | None = None,
-                 mismatch: ScaleEstimator | None = None) -> None:
+                 mismatch: BaseCompensation | None = None) -> None:
         if feedforward not in FEEDFORWARD_MODES:
             raise ValueError(f'feedforward: got {feedforward!r}, allowed: '
                              f'{", ".join(FEEDFORWARD_MODES)}')
@@ -98,7 +104,7 @@ class TrackingLoop:
         self.reference_timeout = reference_timeout
         self.references = ReferenceBuffer(continuity=continuity)
         self.origin = origin
-        self.mismatch = mismatch  # the base's turning / speed scale, commanded through
+        self.mismatch = mismatch  # the base's scale, steady error and delay, commanded through
         self._last_odometry_time: float | None = None
         self._last_step = math.nan
         self._previous = ZERO  # the last command sent: the rate limits start from it
@@ -213,11 +219,15 @@ class TrackingLoop:
         if self.origin is not None and self.controller.has_error_frame:
             self.controller = self.controller.with_frame_origin(
                 self.origin.update(reference.pose))
-        u_d = reference.control_input
+        acting, at = reference, state  # the reference and the pose when the command acts
+        if self.mismatch is not None and self.mismatch.delay > 0.0:
+            acting = references.at(self.mismatch.law_time(t))
+            at = self.mismatch.predict(t, state)
+        u_d = acting.control_input
         if self.feedforward == 'discrete' and dt > 0.0:
-            u_d = discrete_input_from_poses(reference.pose, references.at(t + dt).pose, dt)
+            u_d = discrete_input_from_poses(acting.pose, references.at(acting.t + dt).pose, dt)
             u_d = UnicycleInput(float(u_d.omega), float(u_d.v))
-        wanted = self.controller.command(state, reference.pose, u_d)
+        wanted = self.controller.command(at, acting.pose, u_d)
         if self.mismatch is not None:
             wanted = self.mismatch.compensate(wanted)
         if not is_finite(wanted):

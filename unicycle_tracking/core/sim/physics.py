@@ -38,9 +38,12 @@ A differential-drive base hardly slides and hardly notices either.
 Odometry (:meth:`PhysicsBase.odometry`) is the chassis pose (or, with
 ``odometry_source='wheels'``, the wheels' dead reckoning, as a
 diff_drive_controller computes it: on a skid-steer base it turns as
-commanded, not as the chassis does), reported ``odom_delay`` late;
+commanded, not as the chassis does), reported ``odom_delay`` late (a ROS
+driver stamps it with the time it describes: :attr:`PhysicsBase.odometry_delay`
+before now);
 :meth:`PhysicsBase.ground_truth` is the chassis now. Both come with the body
-twist (Omega, v). The base stops when no command came within
+twist (Omega, v). A command takes effect ``cmd_delay`` after it was set
+(the base's latency), and the base stops when no command took effect within
 ``cmd_timeout``, as a base's driver does.
 
 pybullet is imported when the first base is made, never by importing this
@@ -188,7 +191,8 @@ class PhysicsBase:
 
     def __init__(self, robot: str = 'husky', dt: float = 1.0 / 240.0, odom_rate: float = 48.0,
                  initial_pose: Pose = Pose(0.0, 0.0, 0.0), cmd_timeout: float = 0.5,
-                 odom_delay: float = 0.0, odometry_source: str = 'chassis',
+                 odom_delay: float = 0.0, cmd_delay: float = 0.0,
+                 odometry_source: str = 'chassis',
                  ground_friction: float = 1.0, cone_friction: bool = True,
                  body_friction_axes: bool = False, **overrides: float) -> None:
         """
@@ -206,8 +210,10 @@ class PhysicsBase:
         if odometry_source not in ODOMETRY_SOURCES:
             raise ValueError(f'odometry_source: got {odometry_source!r}, allowed: '
                              f'{", ".join(ODOMETRY_SOURCES)}')
-        if not (dt > 0.0 and odom_rate > 0.0 and cmd_timeout >= 0.0 and odom_delay >= 0.0):
-            raise ValueError('dt and odom_rate must be > 0, cmd_timeout and odom_delay >= 0')
+        if not (dt > 0.0 and odom_rate > 0.0 and cmd_timeout >= 0.0 and odom_delay >= 0.0
+                and cmd_delay >= 0.0):
+            raise ValueError('dt and odom_rate must be > 0, cmd_timeout, odom_delay and '
+                             'cmd_delay >= 0')
         steps = round(1.0 / (dt * odom_rate))
         if steps < 1 or abs(steps * dt * odom_rate - 1.0) > 1e-9:
             raise ValueError(f'odom_rate: got {odom_rate!r}, allowed: the physics rate '
@@ -225,6 +231,8 @@ class PhysicsBase:
         self._command_step = -math.inf  # the step the held command arrived at
         self._wheel_targets = (math.nan, math.nan)
         self._delay_steps = round(odom_delay / dt)
+        self._cmd_delay_steps = round(cmd_delay / dt)
+        self._pending: deque[tuple[int, float, float]] = deque()  # (due step, v, Omega)
         self._history: deque[tuple[Pose, UnicycleInput]] = deque(maxlen=self._delay_steps + 1)
         p, data = _pybullet()
         self._p = p
@@ -298,9 +306,20 @@ class PhysicsBase:
         """Return the time (s) between two odometry instants."""
         return self.steps_per_odometry * self.dt
 
+    @property
+    def odometry_delay(self) -> float:
+        """Return how old (s) the pose :meth:`odometry` reports is: its stamp is t minus this."""
+        return self._delay_steps * self.dt
+
     # --- commands ---------------------------------------------------------
     def set_command(self, v: float, omega: float) -> None:
-        """Hold the command (v m/s, Omega rad/s) from now on, as wheel speeds."""
+        """Hold the command (v m/s, Omega rad/s), as wheel speeds, from ``cmd_delay`` on."""
+        if self._cmd_delay_steps == 0:
+            self._take(float(v), float(omega))
+        else:
+            self._pending.append((self.steps + self._cmd_delay_steps, float(v), float(omega)))
+
+    def _take(self, v: float, omega: float) -> None:
         self._command = UnicycleInput(float(omega), float(v))
         self._command_step = self.steps
         self._apply_wheels(float(v), float(omega))
@@ -333,6 +352,8 @@ class PhysicsBase:
     def step(self, count: int = 1) -> None:
         """Advance ``count`` physics steps (a timed-out command stops the wheels first)."""
         for _ in range(count):
+            while self._pending and self._pending[0][0] <= self.steps:
+                self._take(*self._pending.popleft()[1:])
             if (self.cmd_timeout > 0.0 and self._command != UnicycleInput(0.0, 0.0)
                     and (self.steps - self._command_step) * self.dt >= self.cmd_timeout):
                 self._command = UnicycleInput(0.0, 0.0)

@@ -11,7 +11,8 @@ What the real-robot configuration does on the physics bases, offline.
   default discrete feed-forward and following error origin; optionally
   ``compensate_mismatch``) on a base, tracking the file's ellipse started at
   the robot, one odometry -> one command, with the exact reference samples
-  at t and t + dt (a publisher's lookahead); judged on the chassis (the
+  from t to a publisher's lookahead after it, the odometry stamped with the
+  time it describes (``odom_delay`` before now); judged on the chassis (the
   truth) after the first lap (:func:`judge`), with the estimate of the
   turning and speed scale at every step.
 
@@ -28,16 +29,17 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from unicycle_tracking.core.control.base_compensation import BaseCompensation
 from unicycle_tracking.core.control.controllers import make_controller
 from unicycle_tracking.core.control.error_origin import DEFAULT_RADIUS, FollowingOrigin
 from unicycle_tracking.core.control.limits import CommandLimits, from_optional, from_parameter
-from unicycle_tracking.core.control.mismatch import ScaleEstimator
 from unicycle_tracking.core.geometry.group_error import heading_error, position_error
 from unicycle_tracking.core.geometry.se2 import FloatArray, Pose, UnicycleInput
 from unicycle_tracking.core.loop.reference_buffer import Continuity, ReferenceSample
 from unicycle_tracking.core.loop.tracking import Status, TrackingLoop
 from unicycle_tracking.core.sim.physics import PhysicsBase, ROBOTS
 from unicycle_tracking.core.trajectory.references import anchored_at, Ellipse
+from unicycle_tracking.study.metrics import tracking_metrics
 
 #: ``config/real_robot.yaml``'s tracking_controller parameters that shape the loop
 #: (the rest are topics and timeouts of the node); the test compares them with the file.
@@ -46,12 +48,14 @@ REAL_ROBOT_TRACKING: dict[str, Any] = {
     'max_linear_speed': 0.6, 'max_angular_speed': 1.5,
     'max_linear_acceleration': 1.0, 'max_linear_deceleration': 2.0,
     'max_angular_acceleration': 4.0, 'allow_reversing': False,
-    'compensate_mismatch': False, 'base_delay': 0.0, 'reference_timeout': 0.25,
+    'compensate_mismatch': False, 'base_delay': 0.05, 'reference_timeout': 0.25,
 }
 #: ...and its reference_publisher's ellipse (started at the robot).
 REAL_ROBOT_ELLIPSE = Ellipse(semi_axes=(1.0, 1.5), angular_frequency=0.3)
+LOOKAHEAD = 0.1  # s: reference_publisher's default lookahead
 JUMP_TOLERANCE = (0.5, 0.5)  # m, rad: tracking_controller's default reference_jump_tolerance
-MISMATCH_WINDOW, MISMATCH_TIME_CONSTANT = 1.0, 3.0  # the node's defaults
+#: tracking_controller's defaults of the compensation settings the file leaves out
+MISMATCH_WINDOW, MISMATCH_TIME_CONSTANT, MISMATCH_INTEGRAL_GAIN = 1.0, 10.0, 2.0
 PROBE_COMMAND = (0.4, 0.3)  # v (m/s), Omega (rad/s)
 PROBE_DURATION = 10.0  # s
 LAWS = ('spatial', 'kanayama')
@@ -68,7 +72,8 @@ def real_robot_loop(controller: str, compensate: bool = False,
         max_linear_deceleration=from_optional(settings['max_linear_deceleration']),
         allow_reversing=settings['allow_reversing'])
     timeout = settings['reference_timeout']
-    mismatch = (ScaleEstimator(MISMATCH_WINDOW, MISMATCH_TIME_CONSTANT, settings['base_delay'])
+    mismatch = (BaseCompensation(MISMATCH_WINDOW, MISMATCH_TIME_CONSTANT, settings['base_delay'],
+                                 MISMATCH_INTEGRAL_GAIN)
                 if compensate else None)
     return TrackingLoop(make_controller(controller), 'discrete', limits, timeout,
                         Continuity(*JUMP_TOLERANCE, timeout), FollowingOrigin(DEFAULT_RADIUS),
@@ -134,14 +139,15 @@ def track(robot: str, controller: str, compensate: bool = False, laps: float = 3
         period = REAL_ROBOT_ELLIPSE.period
         rows: list[tuple[float, ...]] = []
         statuses = []
+        ahead = math.ceil(round(LOOKAHEAD / dt, 9))  # samples ahead of t, as a publisher sends
         for k in range(round(laps * period / dt) + 1):
             t = k * dt
-            for when in (t, t + dt):
+            for when in [(k + i) * dt for i in (range(-ahead, ahead + 1) if k == 0 else [ahead])]:
                 pose, u = reference.pose(when), reference.control_input(when)
                 loop.add_reference(ReferenceSample(when, Pose(*map(float, pose)),
                                                    UnicycleInput(*map(float, u))))
             measured, truth = bench.odometry()[0], bench.ground_truth()[0]
-            output = loop.step(t, measured)
+            output = loop.step(t - bench.odometry_delay, measured)  # stamped when it was true
             command = output.command
             bench.set_command(command.v, command.omega)
             scale = loop.mismatch.scale if loop.mismatch is not None else UnicycleInput(1.0, 1.0)
@@ -161,6 +167,7 @@ class Judged:
 
     rms_position: float  # m
     max_position: float  # m
+    rms_heading: float  # rad
     max_heading: float  # rad
     all_ok: bool  # every command a law's (no zero for a reference problem)
 
@@ -171,7 +178,8 @@ def judge(run: Run, after: float | None = None) -> Judged:
     keep = run.t >= after
     pos = position_error(run.truth, run.reference, np)[keep]
     head = np.abs(heading_error(run.truth, run.reference))[keep]
-    return Judged(float(np.sqrt(np.mean(pos ** 2))), float(pos.max()), float(head.max()),
+    return Judged(float(np.sqrt(np.mean(pos ** 2))), float(pos.max()),
+                  float(np.sqrt(np.mean(head ** 2))), float(head.max()),
                   all(status is Status.OK for status in run.statuses))
 
 
@@ -231,6 +239,31 @@ def study(robots: Sequence[str] = tuple(ROBOTS), laws: Sequence[str] = LAWS,
                                                           estimate.spread_v)})
                 runs.append(row)
     return probes, runs
+
+
+def robustness_rows(controllers: Sequence[str], compensate: bool,
+                    robots: Sequence[str] = tuple(ROBOTS), laps: float = 3.0) -> list[dict]:
+    """
+    Return the robustness study's rows (:func:`robustness.study`'s columns) for the physics bases.
+
+    Each robot is a base named ``physics <robot>``; a run is ``laps`` laps
+    of the real-robot loop (:func:`track`), judged after its first lap (the
+    goal's judgement); settling and peaks over the whole run.
+    """
+    rows = []
+    for robot in robots:
+        for controller in controllers:
+            run = track(robot, controller, compensate, laps)
+            judged = judge(run)
+            metrics = tracking_metrics(run.t, run.truth, run.reference, run.command)
+            rows.append({'base': f'physics {robot}', 'controller': controller,
+                         'settling (s)': metrics.settling_time,
+                         'RMS pos (m)': judged.rms_position, 'max pos (m)': judged.max_position,
+                         'RMS heading (rad)': judged.rms_heading,
+                         'max heading (rad)': judged.max_heading,
+                         'peak v (m/s)': metrics.peak_linear_speed,
+                         'peak Omega (rad/s)': metrics.peak_angular_speed})
+    return rows
 
 
 def markdown(rows: list[dict]) -> str:

@@ -1,0 +1,48 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""The commands sent to a base, acting a delay after they were sent."""
+
+import pytest
+
+from unicycle_tracking.core.control.command_history import CommandHistory
+from unicycle_tracking.core.geometry import se2
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
+
+
+def history(delay=0.0):
+    commands = CommandHistory(delay)
+    commands.add(0.0, UnicycleInput(0.5, 1.0))
+    commands.add(1.0, UnicycleInput(-0.2, 0.4))
+    commands.add(1.5, UnicycleInput(0.0, 0.0))
+    return commands
+
+
+def test_totals_are_the_held_commands_over_the_acting_time():
+    # acting 0.25 s late: [0.25, 1.25) the first, [1.25, 1.75) the second, then zero
+    rotation, distance = history(0.25).totals(0.5, 1.5)
+    assert rotation == pytest.approx(0.75 * 0.5 + 0.25 * -0.2, abs=1e-15)
+    assert distance == pytest.approx(0.75 * 1.0 + 0.25 * 0.4, abs=1e-15)
+    assert history(0.25).totals(0.0, 0.25) == (0.0, 0.0)  # nothing acts before its delay
+    scaled = history(0.25).totals(0.5, 1.5, UnicycleInput(0.5, 2.0))
+    assert scaled == pytest.approx((0.5 * rotation, 2.0 * distance), abs=1e-15)
+
+
+def test_motion_is_the_zero_order_hold_unicycle_steps():
+    start = Pose(1.0, -2.0, 0.3)
+    expected = se2.plus(se2.plus(start, (0.75 * 0.5, 0.75 * 1.0, 0.0)),
+                        (0.25 * -0.2, 0.25 * 0.4, 0.0))
+    assert history(0.25).motion(start, 0.5, 1.5) == pytest.approx(expected, abs=1e-15)
+    assert history(0.25).motion(start, 2.0, 2.0) == start
+
+
+def test_forgetting_keeps_the_command_still_acting():
+    commands = history(0.25)
+    commands.forget_before(1.3)  # the second acts from 1.25: the first goes
+    assert commands.totals(0.0, 2.0) == pytest.approx((0.5 * -0.2, 0.5 * 0.4), abs=1e-15)
+    commands.clear()
+    assert not commands and commands.totals(0.0, 2.0) == (0.0, 0.0)
+
+
+def test_a_negative_delay_is_refused():
+    with pytest.raises(ValueError, match='delay'):
+        CommandHistory(-0.1)
