@@ -120,7 +120,9 @@ def test_bad_arguments_are_refused():
     assert '<robot name="diff_drive">' in diff_drive_urdf()
 
 
-def test_the_node_answers_in_lockstep_over_dds():
+@pytest.mark.parametrize('odom_delay', [0.0, 0.1])
+def test_the_node_answers_in_lockstep_over_dds(odom_delay):
+    """Odometry odom_delay old is stamped with the time it describes: from 0, every 1/48 s."""
     from geometry_msgs.msg import TwistStamped
     from nav_msgs.msg import Odometry
     from ros_harness import Probe
@@ -131,7 +133,8 @@ def test_the_node_answers_in_lockstep_over_dds():
             [sys.executable, '-m', 'unicycle_tracking.nodes.physics_base', '--ros-args',
              '-p', 'robot:=diff_drive', '-p', 'publish_clock:=true', '-p', 'lockstep:=true',
              '-p', 'stamped_cmd_vel:=true', '-p', 'duration:=0.5', '-p',
-             'wait_for_subscribers:=1'], stderr=subprocess.PIPE, text=True)
+             'wait_for_subscribers:=1', '-p', f'odom_delay:={odom_delay}'],
+            stderr=subprocess.PIPE, text=True)
         try:
             answered = 0
             while process.poll() is None and answered < 30:
@@ -155,6 +158,7 @@ def test_the_node_answers_in_lockstep_over_dds():
             stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in odometry]
             last = odometry[-1].pose.pose.position.x
     steps = np.diff(sorted(set(stamps)))
+    assert sorted(set(stamps))[0] == 0.0
     assert steps == pytest.approx(1.0 / 48.0, abs=1e-6)
     assert sorted(set(stamps))[-1] == pytest.approx(0.5, abs=1.0 / 48.0)
     assert 0.05 < last < 0.2  # 0.3 m/s from rest for about half a second

@@ -51,6 +51,17 @@ def test_simulated_time_advances_one_step_and_finishes_at_the_duration():
     assert not SimulatedClock(10 * MS).finished  # duration 0: runs on
 
 
+def test_a_clock_started_late_runs_its_duration_from_its_start():
+    clock = LockstepClock(10 * MS, duration_ns=20 * MS, start_ns=100 * MS)
+    assert clock.now_ns == 100 * MS and clock.answers(100 * MS)
+    assert clock.advance() == pytest.approx(0.1, abs=1e-15)
+    assert not clock.finished
+    clock.advance()
+    assert clock.finished and clock.now_ns == 120 * MS
+    with pytest.raises(ValueError, match='start'):
+        SimulatedClock(10 * MS, start_ns=-1)
+
+
 def test_lockstep_takes_only_the_answer_to_its_instant():
     clock = LockstepClock(10 * MS)
     clock.advance()

@@ -62,6 +62,7 @@ from rclpy.task import Future
 
 from unicycle_tracking.core.config import validation
 from unicycle_tracking.core.config.settings import from_values, setting, settings_of
+from unicycle_tracking.core.geometry import se2
 from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 from unicycle_tracking.core.loop.gate import CommandGate, Notice, Publish
 from unicycle_tracking.core.loop.goal_checks import GoalChecker, ProgressChecker
@@ -74,8 +75,7 @@ from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.nodes.tracking_controller import (
     build_loop, CONFIGURED, gate_config, tracking_config)
 from unicycle_tracking.ros.clock import clock_ns
-from unicycle_tracking.ros.conversions import (
-    BadMessage, check_odometry, odometry_from, read_path, report_dropped)
+from unicycle_tracking.ros.conversions import BadMessage, odometry_for_gate, read_path
 from unicycle_tracking.ros.messages import ODOMETRY_QOS
 from unicycle_tracking.ros.parameters import ParameterError, read_declared
 from unicycle_tracking.ros.runner import AUTOSTART, ManagedLifecycleNode, run
@@ -133,13 +133,6 @@ TRACKING = tuple(replace(item, default=ROBOT_DEFAULTS[item.name])
                  if item.name in ROBOT_DEFAULTS else item for item in CONFIGURED)
 CONFIGURE = TRACKING + settings_of(FollowerConfig)
 SETTINGS = AUTOSTART + CONFIGURE
-
-
-def transform(pose: Pose, by: Pose) -> Pose:
-    """Return ``pose`` (in frame A) in frame B, ``by`` being frame A's pose in B."""
-    c, s = math.cos(by.theta), math.sin(by.theta)
-    return Pose(by.x + c * pose.x - s * pose.y, by.y + s * pose.x + c * pose.y,
-                pose.theta + by.theta)
 
 
 class Goal:
@@ -325,7 +318,10 @@ class PathFollower(ManagedLifecycleNode):
             return (f'the transform from {frame} to {odom} is {age:.3g} s old '
                     f'(transform_tolerance {self.config.transform_tolerance:g} s)')
         t, q = stamped.transform.translation, stamped.transform.rotation
-        return Pose(t.x, t.y, 2.0 * math.atan2(q.z, q.w))
+        try:
+            return Pose(t.x, t.y, se2.yaw_from_quaternion(q.x, q.y, q.z, q.w))
+        except ValueError as error:
+            return f'the transform from {frame} to {odom}: {error}'
 
     # --- the loop ---------------------------------------------------------
     def tick(self) -> None:
@@ -348,12 +344,12 @@ class PathFollower(ManagedLifecycleNode):
         samples = self.timeline.window(now_ns, wall)
         for sample in samples:  # re-sent ones replace theirs: the latest transform wins
             self.perform(self.gate.on_reference(ReferenceSample(
-                sample.stamp_ns * 1e-9, transform(sample.pose, into_odom),
+                sample.stamp_ns * 1e-9, se2.compose_poses(into_odom, sample.pose),
                 sample.control_input), wall))
         latest = self.gate.latest
         if latest is None:
             return
-        robot, end = latest.pose, transform(goal.end, into_odom)
+        robot, end = latest.pose, se2.compose_poses(into_odom, goal.end)
         reference = self.timeline.reference
         tau, _ = self.timeline.scaling.peek(self.timeline.grid.time_of(now_ns))
         done = tau >= reference.period
@@ -377,14 +373,10 @@ class PathFollower(ManagedLifecycleNode):
         """Hand an odometry message to the gate."""
         if self.gate is None:
             return
-        try:
-            fields = odometry_from(data)
-            t, pose, _ = check_odometry(fields, self.tracking.odom_frame_id,
-                                        self.tracking.base_frame_id)
-        except BadMessage as error:
-            report_dropped(self, 'odometry', error)
-            return
-        self.perform(self.gate.on_odometry(t, fields.stamp_ns, pose, time.monotonic()))
+        odometry = odometry_for_gate(self, data, self.tracking.odom_frame_id,
+                                     self.tracking.base_frame_id)
+        if odometry is not None:
+            self.perform(self.gate.on_odometry(*odometry, time.monotonic()))
 
     def watchdog(self) -> None:
         """Stop the robot on stale odometry: the gate's watchdog tick."""

@@ -13,10 +13,10 @@ to wheel speeds on the robot's track and wheel radius; a command older than
 ``cmd_timeout`` stops the wheels. Publishes ``odom`` (nav_msgs/Odometry in
 ``frame_id`` -> ``child_frame_id``: the chassis pose, or with
 ``odometry_source: wheels`` the wheels' dead reckoning; ``odom_delay`` late,
-stamped when it is sent: a stale pose whose stamp does not show it, as from a
-driver that stamps on sending) at ``odom_rate_hz`` (a divisor of the physics
-rate), and ``ground_truth`` (the chassis now) with it while
-anyone subscribes. A command takes effect ``cmd_delay`` after it arrives.
+stamped with the time it describes, as a ROS driver stamps it) at
+``odom_rate_hz`` (a divisor of the physics rate), and ``ground_truth`` (the
+chassis now) with it while anyone subscribes. A command takes effect
+``cmd_delay`` after it arrives.
 
 Time modes, as ``unicycle_simulator``'s
 (:mod:`unicycle_tracking.core.sim.sim_clock`'s clocks), with one clock step
@@ -28,9 +28,10 @@ per odometry instant:
   advances it by one odometry period per tick, at ``real_time_factor``
   times real time;
 * lockstep (``publish_clock`` and ``lockstep``): instant k publishes
-  ``/clock`` = t_k and the odometry stamped t_k, then waits for the command
-  that answers it (with TwistStamped: the one stamped t_k; with Twist: the
-  first one after), and only then steps the physics to t_{k+1}. Runs are
+  ``/clock`` = t_k and the odometry stamped t_k - ``odom_delay`` (the clock
+  starts at ``odom_delay``), then waits for the command that answers it (with
+  TwistStamped: the one stamped like that odometry; with Twist: the first one
+  after), and only then steps the physics to t_{k+1}. Runs are
   deterministic and as fast as the controller answers.
 
 ``wait_for_subscribers`` and ``duration`` behave as the simulator's. pybullet
@@ -45,7 +46,6 @@ import time
 
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
-from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rosgraph_msgs.msg import Clock as ClockMsg
 
@@ -54,25 +54,24 @@ from unicycle_tracking.core.config.settings import setting, settings_of
 from unicycle_tracking.core.geometry.plausibility import MAX_POSITION
 from unicycle_tracking.core.geometry.se2 import Pose
 from unicycle_tracking.core.sim.physics import ODOMETRY_SOURCES, PhysicsBase, ROBOTS
-from unicycle_tracking.core.sim.sim_clock import LockstepClock, RealTimeClock, SimulatedClock
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.cdr import (
     encode_clock, encode_odometry_fields, OdometryFields, TwistFields)
 from unicycle_tracking.ros.clock import clock_ns
 from unicycle_tracking.ros.conversions import BadMessage, command_from, report_dropped
-from unicycle_tracking.ros.graph import matched_subscriptions, SubscriberWait, SubscriberWaitConfig
+from unicycle_tracking.ros.graph import matched_subscriptions, SubscriberWait
 from unicycle_tracking.ros.intra_process import in_process
 from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
 from unicycle_tracking.ros.parameters import declare, ParameterError
 from unicycle_tracking.ros.runner import ManagedNode, run, StartupError
+from unicycle_tracking.ros.simulated_time import SimulatedBaseConfig, start_clock
 
-RESEND_AFTER = 1.0  # s of wall time without an answer in lockstep
 ACK_TIMEOUT = 2.0  # s to wait at exit for subscribers to acknowledge the last messages
 MAX_CATCH_UP = 1.0  # s of physics one real-time tick may step at most (a stalled process)
 
 
 @dataclass(frozen=True)
-class PhysicsBaseConfig(SubscriberWaitConfig):
+class PhysicsBaseConfig(SimulatedBaseConfig):
     """The robot, its motors and ground, its odometry and its time."""
 
     robot: str = setting('husky', 'the robot model', validation.one_of(tuple(ROBOTS)))
@@ -88,8 +87,8 @@ class PhysicsBaseConfig(SubscriberWaitConfig):
         0.5, 'hold a command this long (s), then stop the wheels; 0 = for ever',
         validation.bounded(0.0, 10.0))
     odom_delay: float = setting(
-        0.0, 'the odometry reports the pose this long ago (s), stamped when sent',
-        validation.bounded(0.0, 2.0))
+        0.0, 'the odometry reports the pose this long ago (s), stamped with that time (a '
+        'simulated clock starts this late)', validation.bounded(0.0, 2.0))
     cmd_delay: float = setting(
         0.0, 'a command takes effect this long after it arrives (s): the latency of the base',
         validation.bounded(0.0, 2.0))
@@ -114,20 +113,6 @@ class PhysicsBaseConfig(SubscriberWaitConfig):
     body_friction_axes: bool = setting(
         False, "friction directions of the robot's own, not the world's x and y (Bullet's), so "
         'that a skid-steer base turns alike at every heading', validation.boolean)
-    best_effort_odometry: bool = setting(
-        False, 'publish odom best effort (sensor-data QoS), as many drivers do',
-        validation.boolean)
-    publish_clock: bool = setting(False, 'own /clock (simulated time)', validation.boolean)
-    lockstep: bool = setting(
-        False, 'advance /clock only once the controller answered', validation.boolean)
-    real_time_factor: float = setting(
-        1.0, 'simulated seconds per wall second (not lockstep)',
-        validation.bounded(0.0, 1000.0, low_open=True))
-    stamped_cmd_vel: bool = setting(False, 'cmd_vel is TwistStamped', validation.boolean)
-    frame_id: str = setting('odom', 'odometry frame', validation.text)
-    child_frame_id: str = setting('base_link', 'robot body frame', validation.text)
-    duration: float = setting(
-        0.0, 'exit after this much simulated time (s), 0 = run on', validation.bounded(0.0, 1e7))
 
 
 SETTINGS = settings_of(PhysicsBaseConfig)
@@ -160,7 +145,7 @@ class PhysicsBaseNode(ManagedNode):
             raise ParameterError(f"parameter 'odom_rate_hz': {error}") from None
         except ImportError as error:
             raise StartupError(f'pybullet is not installed ({error})') from None
-        step_ns, duration_ns = round(self.bench.odometry_period * 1e9), round(p.duration * 1e9)
+        step_ns = round(self.bench.odometry_period * 1e9)
         depth = per_step_depth(p.publish_clock)
         odom_publisher = self.create_publisher(
             Odometry, 'odom', ODOMETRY_QOS if p.best_effort_odometry else depth)
@@ -170,18 +155,13 @@ class PhysicsBaseNode(ManagedNode):
         self.subscribers = SubscriberWait(odom_publisher, p.wait_for_subscribers)
         command_type = TwistStamped if p.stamped_cmd_vel else Twist
         self.create_subscription(command_type, 'cmd_vel', self.on_command, 10, raw=True)
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.behind = 0.0  # s of wall time not yet stepped (real time)
-        if p.lockstep:
-            self.clock = LockstepClock(step_ns, duration_ns, RESEND_AFTER)
-            self.create_timer(0.1, self.resend_if_unanswered, clock=steady)
-        elif p.publish_clock:
-            self.clock = SimulatedClock(step_ns, duration_ns)
-            self.create_timer(self.bench.odometry_period / p.real_time_factor, self.advance,
-                              clock=steady)
-        else:
-            self.clock = RealTimeClock(time.monotonic(), self.bench.odometry_period)
-            self.create_timer(self.bench.odometry_period, self.tick_real_time)
+        # the odometry is stamped with the time it describes, as a ROS driver stamps it; a
+        # simulated clock starts that much late, so that the first stamp is 0
+        self.odometry_delay_ns = round(self.bench.odometry_delay * 1e9)
+        self.clock = start_clock(self, p, step_ns, self.bench.odometry_period, self.advance,
+                                 self.resend_if_unanswered, self.tick_real_time,
+                                 self.odometry_delay_ns)
         if p.publish_clock:
             self.clock_publisher = self.create_publisher(ClockMsg, '/clock', depth)
             if self.subscribers.check():
@@ -201,7 +181,8 @@ class PhysicsBaseNode(ManagedNode):
         self.clock.sent(time.monotonic())
         frame, child = self.config.frame_id, self.config.child_frame_id
         pose, twist = self.bench.odometry()
-        self.odom_publisher.publish(OdometryFields.from_planar(stamp, frame, child, pose, twist))
+        self.odom_publisher.publish(OdometryFields.from_planar(
+            stamp - self.odometry_delay_ns, frame, child, pose, twist))
         if matched_subscriptions(self.truth_publisher.publisher):  # volatile: unheard, not missed
             pose, twist = self.bench.ground_truth()
             self.truth_publisher.publish(
@@ -236,7 +217,8 @@ class PhysicsBaseNode(ManagedNode):
             report_dropped(self, 'cmd_vel', error)
             return
         if self.clock.lockstep:
-            if not self.subscribers.ready or not self.clock.answers(stamp):
+            answered = None if stamp is None else stamp + self.odometry_delay_ns
+            if not self.subscribers.ready or not self.clock.answers(answered):
                 return  # nothing sent yet, or it answers another instant
             if self.clock.finished:  # the answer to the last instant: done
                 self.finished = True

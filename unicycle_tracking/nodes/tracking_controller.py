@@ -103,7 +103,7 @@ from unicycle_tracking.ros.cdr import (
     encode_pose_stamped, encode_twist_fields, encode_vector3_stamped, OdometryFields, TwistFields)
 from unicycle_tracking.ros.clock import clock_ns
 from unicycle_tracking.ros.conversions import (
-    BadMessage, check_odometry, check_reference, odometry_from, read_timed_lap, report_dropped)
+    BadMessage, check_reference, odometry_for_gate, odometry_from, read_timed_lap, report_dropped)
 from unicycle_tracking.ros.diagnostics import diagnostic_array, DIAGNOSTICS_TOPIC
 from unicycle_tracking.ros.graph import matched_publishers, matched_subscriptions, SubscriberWait
 from unicycle_tracking.ros.intra_process import in_process, LocalTopics
@@ -496,14 +496,10 @@ class TrackingController(ManagedLifecycleNode):
 
     def on_odometry(self, data: bytes | OdometryFields) -> None:
         """Hand an odometry message (raw, decoded by ros.cdr; or its fields) to the gate."""
-        try:
-            fields = odometry_from(data)
-            t, pose, _ = check_odometry(fields, self.config.odom_frame_id,
-                                        self.config.base_frame_id)
-        except BadMessage as error:
-            report_dropped(self, 'odometry', error)
-            return
-        self.perform(self.gate.on_odometry(t, fields.stamp_ns, pose, time.monotonic()))
+        odometry = odometry_for_gate(self, data, self.config.odom_frame_id,
+                                     self.config.base_frame_id)
+        if odometry is not None:
+            self.perform(self.gate.on_odometry(*odometry, time.monotonic()))
 
     def on_rate_timer(self) -> None:
         """Fixed-rate mode: command from the latest odometry."""

@@ -59,7 +59,6 @@ import time
 
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
-from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rosgraph_msgs.msg import Clock as ClockMsg
 
@@ -69,25 +68,24 @@ from unicycle_tracking.core.control.limits import CommandLimits, from_parameter
 from unicycle_tracking.core.geometry.plausibility import (
     MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION)
 from unicycle_tracking.core.geometry.se2 import Pose
-from unicycle_tracking.core.sim.sim_clock import LockstepClock, RealTimeClock, SimulatedClock
 from unicycle_tracking.core.sim.unicycle_model import Impairments, UnicycleModel
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.cdr import (
     encode_clock, encode_odometry_fields, OdometryFields, TwistFields)
 from unicycle_tracking.ros.clock import clock_ns
 from unicycle_tracking.ros.conversions import BadMessage, command_from, report_dropped
-from unicycle_tracking.ros.graph import matched_subscriptions, SubscriberWait, SubscriberWaitConfig
+from unicycle_tracking.ros.graph import matched_subscriptions, SubscriberWait
 from unicycle_tracking.ros.intra_process import in_process, LocalTopics, TaskDelivery
 from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
 from unicycle_tracking.ros.parameters import declare, ParameterError
 from unicycle_tracking.ros.runner import ManagedNode, run
+from unicycle_tracking.ros.simulated_time import SimulatedBaseConfig, start_clock
 
-RESEND_AFTER = 1.0  # s of wall time without an answer in lockstep
 ACK_TIMEOUT = 2.0  # s to wait at exit for subscribers to acknowledge the last messages
 
 
 @dataclass(frozen=True)
-class SimulatorConfig(SubscriberWaitConfig):
+class SimulatorConfig(SimulatedBaseConfig):
     """The simulated robot, its base, its odometry and its time."""
 
     initial_pose: list[float] = setting(
@@ -115,9 +113,6 @@ class SimulatorConfig(SubscriberWaitConfig):
     odom_rate_hz: float = setting(
         0.0, 'odometry rate (Hz), 0 = every step (rate_hz); in lockstep each answer then advances '
         'rate_hz / odom_rate_hz steps', validation.bounded(0.0, 2000.0))
-    best_effort_odometry: bool = setting(
-        False, 'publish odom best effort (sensor-data QoS), as many drivers do',
-        validation.boolean)
     latency: float = setting(0.0, 'command latency (s)', validation.bounded(0.0, 2.0))
     actuator_lag: float = setting(
         0.0, 'first-order actuator time constant (s), 0 = none', validation.bounded(0.0, 10.0))
@@ -140,17 +135,6 @@ class SimulatorConfig(SubscriberWaitConfig):
     odometry_drift: bool = setting(
         False, 'report odometry dead-reckoned from the noisy wheel twist (it drifts from the '
         'truth) instead of truth + pose noise', validation.boolean)
-    publish_clock: bool = setting(False, 'own /clock (simulated time)', validation.boolean)
-    lockstep: bool = setting(
-        False, 'advance /clock only once the controller answered', validation.boolean)
-    real_time_factor: float = setting(
-        1.0, 'simulated seconds per wall second (not lockstep)',
-        validation.bounded(0.0, 1000.0, low_open=True))
-    stamped_cmd_vel: bool = setting(False, 'cmd_vel is TwistStamped', validation.boolean)
-    frame_id: str = setting('odom', 'odometry frame', validation.text)
-    child_frame_id: str = setting('base_link', 'robot body frame', validation.text)
-    duration: float = setting(
-        0.0, 'exit after this much simulated time (s), 0 = run on', validation.bounded(0.0, 1e7))
 
 
 SETTINGS = settings_of(SimulatorConfig)
@@ -186,7 +170,7 @@ class UnicycleSimulator(ManagedNode):
             p.track_scale, p.speed_scale, tuple(p.twist_noise_std), p.odometry_drift)
         self.model = UnicycleModel(Pose(*p.initial_pose), p.cmd_timeout, limits,
                                    tuple(p.odom_noise_std), p.noise_seed, impairments)
-        step_ns, duration_ns = round(1e9 / p.rate_hz), round(p.duration * 1e9)
+        step_ns = round(1e9 / p.rate_hz)
         self.steps_per_odometry = (1 if p.odom_rate_hz == 0.0
                                    else max(1, round(p.rate_hz / p.odom_rate_hz)))
         self.steps_since_odometry = 0
@@ -204,17 +188,8 @@ class UnicycleSimulator(ManagedNode):
                                                         self.on_command, 10, raw=True)
         if local is not None:
             local.subscribe(command_subscription, self.on_command)
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        if p.lockstep:
-            self.clock = LockstepClock(step_ns, duration_ns, RESEND_AFTER)
-            self.create_timer(0.1, self.resend_if_unanswered, clock=steady)
-        elif p.publish_clock:
-            self.clock = SimulatedClock(step_ns, duration_ns)
-            self.create_timer(1.0 / (p.rate_hz * p.real_time_factor), self.advance,
-                              clock=steady)
-        else:
-            self.clock = RealTimeClock(time.monotonic(), 1.0 / p.rate_hz)
-            self.create_timer(1.0 / p.rate_hz, self.tick_real_time)
+        self.clock = start_clock(self, p, step_ns, 1.0 / p.rate_hz, self.advance,
+                                 self.resend_if_unanswered, self.tick_real_time)
         if p.publish_clock:
             self.clock_publisher = self.create_publisher(ClockMsg, '/clock', depth)
             if self.subscribers.check():

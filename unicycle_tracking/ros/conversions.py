@@ -138,6 +138,23 @@ def check_odometry(fields: OdometryFields, frame_id: str, child_frame_id: str | 
     return sec + nanosec * 1e-9, pose, UnicycleInput(fields.omega, fields.v)
 
 
+def odometry_for_gate(node: Node, data: bytes | OdometryFields, frame_id: str,
+                      child_frame_id: str) -> tuple[float, int, Pose] | None:
+    """
+    Return an odometry message's (stamp s, stamp ns, pose), as a gate takes it.
+
+    None for a message to drop, reported (:func:`report_dropped`): not
+    decodable, in other frames, or implausible (:func:`check_odometry`).
+    """
+    try:
+        fields = odometry_from(data)
+        t, pose, _ = check_odometry(fields, frame_id, child_frame_id)
+    except BadMessage as error:
+        report_dropped(node, 'odometry', error)
+        return None
+    return t, fields.stamp_ns, pose
+
+
 def read_odometry(msg: Odometry, frame_id: str, child_frame_id: str | None
                   ) -> tuple[float, Pose, UnicycleInput]:
     """Return an Odometry message's (stamp in s, pose, body input); :func:`check_odometry`."""

@@ -209,6 +209,17 @@ def plus(pose: Pose, xi: tuple[Any, Any, Any], m: Any = math) -> Pose:
     return Pose(pose.x + dx, pose.y + dy, pose.theta + omega)
 
 
+def compose_poses(a: Pose, b: Pose) -> Pose:
+    """
+    Return the pose of the product X_a X_b: ``b``, given in a's frame, in the frame of ``a``.
+
+    With ``a`` the pose of frame A in frame B (a transform's translation and
+    yaw) this is ``b`` moved from A into B. The heading is wrapped.
+    """
+    c, s = math.cos(a.theta), math.sin(a.theta)
+    return Pose(a.x + c * b.x - s * b.y, a.y + s * b.x + c * b.y, wrap_angle(a.theta + b.theta))
+
+
 def minus(end: Pose, start: Pose, m: Any = math) -> tuple[Any, Any, Any]:
     """
     Right minus on poses: the twist xi = log(X_start^-1 X_end), so plus(start, xi) = end.

@@ -175,17 +175,6 @@ def _pybullet() -> tuple[Any, Any]:
     return pybullet, pybullet_data
 
 
-def _yaw(q: tuple[float, float, float, float]) -> float:
-    return se2.yaw_from_quaternion(*q)
-
-
-def _compose(a: tuple[float, float, float], b: tuple[float, float, float]
-             ) -> tuple[float, float, float]:
-    """Return the planar pose a * b."""
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return (a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], se2.wrap_angle(a[2] + b[2]))
-
-
 class PhysicsBase:
     """One robot on a plane in its own pybullet world, stepped at a fixed time step."""
 
@@ -220,7 +209,7 @@ class PhysicsBase:
                              f'{1.0 / dt:g} Hz divided by a whole number')
         self.name = robot
         self.body_friction_axes = body_friction_axes
-        self._frame = (0.0, 0.0, 0.0)  # the pybullet world's pose in ours (body_friction_axes)
+        self._frame = Pose(0.0, 0.0, 0.0)  # the pybullet world's pose in ours (body_friction_axes)
         self.robot = replace(ROBOTS[robot], **overrides)
         self.dt = dt
         self.steps_per_odometry = steps
@@ -376,7 +365,7 @@ class PhysicsBase:
         p = self._p
         (x, y, z), q = self._call(p.getBasePositionAndOrientation, self._body)
         linear, angular = self._call(p.getBaseVelocity, self._body)
-        theta = _yaw(q)
+        theta = se2.yaw_from_quaternion(*q)
         c, s = math.cos(theta), math.sin(theta)
         turn = p.getQuaternionFromEuler((0.0, 0.0, -theta))
         _, level = p.multiplyTransforms((0.0, 0.0, 0.0), turn, (0.0, 0.0, 0.0), q)
@@ -386,16 +375,16 @@ class PhysicsBase:
 
         self._call(p.resetBasePositionAndOrientation, self._body, (0.0, 0.0, z), level)
         self._call(p.resetBaseVelocity, self._body, back(linear), back(angular))
-        self._frame = _compose(self._frame, (x, y, theta))
+        self._frame = se2.compose_poses(self._frame, Pose(x, y, theta))
 
     # --- state ------------------------------------------------------------
     def _chassis(self) -> tuple[Pose, UnicycleInput]:
         p = self._p
         (x, y, _), q = self._call(p.getBasePositionAndOrientation, self._body)
         (vx, vy, _), (_, _, wz) = self._call(p.getBaseVelocity, self._body)
-        theta = _yaw(q)
+        theta = se2.yaw_from_quaternion(*q)
         v = math.cos(theta) * vx + math.sin(theta) * vy
-        return Pose(*_compose(self._frame, (x, y, theta))), UnicycleInput(wz, v)
+        return se2.compose_poses(self._frame, Pose(x, y, theta)), UnicycleInput(wz, v)
 
     def wheel_twist(self) -> UnicycleInput:
         """Return the nominal twist of the measured wheel speeds (what encoders tell)."""

@@ -17,7 +17,9 @@ The simulator's three time modes, without ROS: when to step, by how much, when d
   every ``resend_after`` seconds of wall time (a controller that starts late
   still gets it).
 
-A simulated clock is ``finished`` once it reaches ``duration_ns`` (0: never).
+A simulated clock starts at ``start_ns`` (0 unless the odometry it stamps is
+older than the clock: a base whose odometry lags ``start_ns`` behind) and is
+``finished`` once it has run ``duration_ns`` (0: never).
 """
 
 from __future__ import annotations
@@ -82,12 +84,13 @@ class SimulatedClock:
     simulated = True  # the simulator owns /clock and publishes it
     lockstep = False
 
-    def __init__(self, step_ns: int, duration_ns: int = 0) -> None:
-        if step_ns <= 0 or duration_ns < 0:
-            raise ValueError('step must be > 0 and duration >= 0')
+    def __init__(self, step_ns: int, duration_ns: int = 0, start_ns: int = 0) -> None:
+        if step_ns <= 0 or duration_ns < 0 or start_ns < 0:
+            raise ValueError('step must be > 0, duration and start >= 0')
         self.step_ns = step_ns
         self.duration_ns = duration_ns
-        self.now_ns = 0
+        self.start_ns = start_ns
+        self.now_ns = start_ns
 
     @property
     def step(self) -> float:
@@ -103,7 +106,7 @@ class SimulatedClock:
     @property
     def finished(self) -> bool:
         """Return True once the duration has been simulated."""
-        return self.duration_ns > 0 and self.now_ns >= self.duration_ns
+        return self.duration_ns > 0 and self.now_ns - self.start_ns >= self.duration_ns
 
     @property
     def ends_run(self) -> bool:
@@ -119,8 +122,9 @@ class LockstepClock(SimulatedClock):
 
     lockstep = True
 
-    def __init__(self, step_ns: int, duration_ns: int = 0, resend_after: float = 1.0) -> None:
-        super().__init__(step_ns, duration_ns)
+    def __init__(self, step_ns: int, duration_ns: int = 0, resend_after: float = 1.0,
+                 start_ns: int = 0) -> None:
+        super().__init__(step_ns, duration_ns, start_ns)
         self.resend_after = resend_after
         self.last_sent = -math.inf
 
