@@ -13,6 +13,7 @@ from unicycle_tracking.core.sim.unicycle_model import Impairments, UnicycleModel
 
 DT = 0.02
 K = 0.7  # the base turns at 0.7 of its command
+MOVING = UnicycleInput(0.3, 0.4)  # a reference input: the reference moves
 
 
 def drive_integral(integral, model, wanted, seconds, start=0.0):
@@ -40,12 +41,17 @@ def test_the_integral_makes_a_base_that_turns_less_turn_as_asked():
     assert model.applied == pytest.approx((0.4, 0.5), abs=1e-9)  # realised = asked
 
 
-def test_the_integral_is_held_while_the_limits_clip_and_bounded():
+def test_the_integral_does_not_grow_the_way_the_limits_clip_and_is_bounded():
     integral = RateIntegral(gain=2.0)
     integral.observe(0.0, Pose(0.0, 0.0, 0.0))
-    integral.intend(0.0, UnicycleInput(1.0, 1.0), limited=True)
+    integral.intend(0.0, UnicycleInput(1.0, 1.0), clipped=UnicycleInput(0.5, 0.0))
     integral.observe(0.02, Pose(0.0, 0.0, 0.0))  # the base did nothing of it
-    assert integral.correction == (0.0, 0.0)  # held: more could not have been sent
+    # turning was cut down by the limits: more could not have been sent; driving was not
+    assert integral.correction == pytest.approx((0.0, 2.0 * 0.02 * 1.0), abs=1e-15)
+    integral.intend(0.02, UnicycleInput(0.0, 0.0), clipped=UnicycleInput(0.5, 0.5))
+    integral.observe(0.04, Pose(0.0, 0.0, 0.1))  # it turned 0.1 rad that nobody asked for
+    # still cut down: z may shrink (it unwinds), not grow
+    assert integral.correction == pytest.approx((-2.0 * 0.1, 2.0 * 0.02), abs=1e-15)
     for k in range(1, 2000):  # a base that never moves, the commands unclipped
         integral.intend(k * DT, UnicycleInput(1.0, 1.0))
         integral.observe((k + 1) * DT, Pose(0.0, 0.0, 0.0))
@@ -59,10 +65,27 @@ def test_a_stuck_base_gets_no_integral_push():
     for k in range(200):  # commanded at (0.3, 0.4) for 4 s, odometry standing still
         t = k * DT
         compensation.observe(t, Pose(1.0, 1.0, 0.0))
-        compensation.sent(t, compensation.compensate(UnicycleInput(0.3, 0.4)))
+        compensation.sent(t, compensation.compensate(UnicycleInput(0.3, 0.4), MOVING))
     assert compensation.fault is not None
     assert compensation.correction == (0.0, 0.0)
-    assert compensation.compensate(UnicycleInput(0.3, 0.4)) == (0.3, 0.4)
+    assert compensation.compensate(UnicycleInput(0.3, 0.4), MOVING) == (0.3, 0.4)
+
+
+def test_a_standing_reference_gets_no_integral():
+    """A base at rest realises a zero command: what z learnt while moving must not turn it."""
+    model = UnicycleModel(Pose(0.0, 0.0, 0.0), cmd_timeout=1.0,
+                          impairments=Impairments(track_scale=1.0 / K))
+    compensation = BaseCompensation(window=1.0, time_constant=3.0, integral_gain=2.0)
+    for k in range(500):
+        t = k * DT
+        compensation.observe(t, model.measured_pose())
+        command = compensation.compensate(UnicycleInput(0.4, 0.3), MOVING)
+        compensation.sent(t, command)
+        model.set_command(command, t)
+        model.step(t, DT)
+    assert compensation.correction != (0.0, 0.0)
+    assert compensation.compensate(UnicycleInput(0.0, 0.0), UnicycleInput(0.0, 0.0)) == (0, 0)
+    assert compensation.correction == (0.0, 0.0)
 
 
 @pytest.mark.parametrize('latency', [0.04, 0.1])
@@ -80,11 +103,101 @@ def test_the_prediction_is_where_the_base_is_when_the_command_acts(latency):
             assert pose == pytest.approx(predicted.pop(t), abs=1e-12)
             checked += 1
         compensation.observe(t, pose)
-        ahead = compensation.predict(t, pose)
+        ahead = compensation.predict(t, pose, latency)
         if k % 5 == 0 and k < 240:
-            predicted[round(compensation.law_time(t) / DT) * DT] = ahead
+            predicted[round((t + latency) / DT) * DT] = ahead
         command = UnicycleInput(0.8 * math.sin(0.3 * t), 0.4 + 0.1 * math.cos(t))
-        compensation.sent(t, compensation.compensate(command))
+        compensation.sent(t, compensation.compensate(command, command))
         model.set_command(command, t)
         model.step(t, DT)
     assert checked == 48 and not predicted
+
+
+def loop_with(delay, integral_gain=1.0, controller='kanayama'):
+    from unicycle_tracking.core.control.controllers import make_controller
+    from unicycle_tracking.core.control.limits import CommandLimits
+    from unicycle_tracking.core.loop.tracking import TrackingLoop
+    limits = CommandLimits(max_angular_speed=1.5, max_linear_speed=0.6,
+                           max_angular_acceleration=4.0, max_linear_acceleration=1.0,
+                           allow_reversing=False)
+    return TrackingLoop(make_controller(controller), 'discrete', limits, 0.25,
+                        mismatch=BaseCompensation(delay=delay, integral_gain=integral_gain))
+
+
+def test_a_parked_robot_gets_exact_zeros():
+    """A reference that drives, then stands: once parked, every command is exactly zero."""
+    from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
+    loop = loop_with(0.05)
+    model = UnicycleModel(Pose(0.0, 0.0, 0.0), cmd_timeout=1.0,
+                          impairments=Impairments(latency=0.04, lag=0.1, track_scale=1.2))
+    end = 4.0  # s: the reference drives an arc until then and stands after
+
+    def reference(t):
+        moving = min(t, end)
+        pose = Pose(0.0, 0.0, 0.0)
+        for _ in range(round(moving / DT)):
+            pose = se2_plus(pose, DT)
+        u = UnicycleInput(0.3, 0.4) if t < end else UnicycleInput(0.0, 0.0)
+        return ReferenceSample(t, pose, u)
+    poses = [reference(k * DT) for k in range(0, round(12.0 / DT) + 6)]
+    commands = []
+    for k in range(round(12.0 / DT)):
+        t = k * DT
+        for sample in poses[k:k + 6]:
+            loop.add_reference(sample)
+        command = loop.step(t, model.measured_pose()).command
+        commands.append((t, command))
+        model.set_command(command, t)
+        model.step(t, DT)
+    parked = [c for t, c in commands if t > end + 3.0]
+    assert all(c == (0.0, 0.0) for c in parked), parked[-1]
+
+
+def se2_plus(pose, dt):
+    from unicycle_tracking.core.geometry import se2
+    return se2.plus(pose, (dt * 0.3, dt * 0.4, 0.0))
+
+
+def test_on_noisy_odometry_it_still_helps():
+    """1 cm / 0.01 rad of pose noise a message, a base that turns 1/1.2 of its command."""
+    from unicycle_tracking.study import robustness
+    base = robustness.Base(Impairments(latency=0.04, lag=0.1, track_scale=1.2),
+                           (0.01, 0.01, 0.01), robustness.TYPICAL_BASE.limits)
+    for controller in ('spatial', 'kanayama'):
+        plain = robustness.run(controller, base)
+        compensated = robustness.run(controller, base, compensate=True)
+        assert compensated.rms_position < 0.75 * plain.rms_position, controller
+
+
+def test_the_prediction_goes_no_further_than_the_reference():
+    """base_delay 2 s against a publisher 0.1 s ahead: the reference is never extrapolated."""
+    from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
+    loop = loop_with(2.0)
+    model = UnicycleModel(Pose(0.1, -0.1, 0.2), cmd_timeout=1.0,
+                          impairments=Impairments(latency=0.1))
+    asked_beyond = []
+    take = loop.references.at
+
+    def spy(t):
+        asked_beyond.append(t - loop.references.latest.t)
+        return take(t)
+    loop.references.at = spy
+    for k in range(round(5.0 / DT)):
+        t = k * DT
+        for when in [(k + i) * DT for i in range(6)]:
+            loop.add_reference(ReferenceSample(when, se2_plus(Pose(0.0, 0.0, 0.0), when),
+                                               UnicycleInput(0.3, 0.4)))
+        output = loop.step(t, model.measured_pose())
+        model.set_command(output.command, t)
+        model.step(t, DT)
+    assert max(asked_beyond) <= 1e-12  # stamps are sums of 0.02 s steps: rounding only
+
+
+def test_a_non_finite_stamp_is_a_zero_not_an_exception():
+    from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
+    loop = loop_with(0.05)
+    for k in range(10):
+        loop.add_reference(ReferenceSample(k * DT, Pose(0.4 * k * DT, 0.0, 0.0),
+                                           UnicycleInput(0.0, 0.4)))
+        loop.step(k * DT, Pose(0.4 * k * DT, 0.0, 0.0))
+    assert loop.step(math.nan, Pose(0.0, 0.0, 0.0)).command == (0.0, 0.0)

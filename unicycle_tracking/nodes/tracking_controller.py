@@ -185,8 +185,10 @@ class TrackingConfig:
         0.0, 'with compensate_mismatch: how late the base acts on a command (s), counted from the '
         'odometry stamp: its latency plus its lag time constant', validation.bounded(0.0, 2.0))
     mismatch_integral_gain: float = setting(
-        2.0, 'with compensate_mismatch: gain (1/s) of the integral action on the rotation and '
-        'distance the base did not realise; 0 = none', validation.bounded(0.0, 20.0))
+        1.0, 'with compensate_mismatch: gain (1/s) of the integral action on the rotation and '
+        'distance the base did not realise; 0 = none; keep it times base_delay well below 1, and '
+        'lower it on odometry whose pose jumps by a centimetre from one message to the next',
+        validation.bounded(0.0, 10.0))
     mismatch_window: float = setting(
         1.0, 'with compensate_mismatch: odometry window (s) over which realised and commanded '
         'motion are compared', validation.bounded(0.1, 10.0))

@@ -12,16 +12,19 @@ Three parts, each for what a base does and the unicycle model does not:
 3. its delay ``delay`` (latency plus lag time constant): the odometry at t
    describes the base before the commands in flight -- those sent over
    [t - delay, t) -- act, and the command sent now acts from t + delay. So
-   the law is evaluated at t + delay (:meth:`BaseCompensation.law_time`),
-   on the pose predicted over the commands in flight with the estimated scale
-   (:meth:`BaseCompensation.predict`: the zero-order-hold steps X exp(dt (B k
-   u)^wedge) of paper eq. (lie_group_dynamics)), against the reference at
-   t + delay: a Smith predictor on SE(2).
+   the law is evaluated on the pose predicted over the commands in flight
+   with the estimated scale (:meth:`BaseCompensation.predict`: the
+   zero-order-hold steps X exp(dt (B k u)^wedge) of paper eq.
+   (lie_group_dynamics)) against the reference at t + delay: a Smith
+   predictor on SE(2). The loop shortens the horizon to the newest
+   reference sample it has (a publisher's lookahead), so that the reference
+   is never extrapolated for it.
 
 The command sent is u / k + z for the law's u (:meth:`compensate`); what it
 was meant to realise, (c - z) k for the command c actually sent after the
-limits, is what the integral compares with the odometry, and while the limits
-clip the command z is held: more z could not be sent (no wind-up). A stop
+limits, is what the integral compares with the odometry, and while the speed
+limits clip the command z does not grow their way: more could not be sent (no
+wind-up). While the reference stands, z is zero. A stop
 (:meth:`interrupted`) breaks the estimator's windows and sets z to zero, and
 so does a base the estimator finds not following its commands (stuck against
 a wall, wheels in the air): the integral does not push a stuck robot harder.
@@ -29,6 +32,9 @@ a wall, wheels in the air): the integral does not push a stuck robot harder.
 
 from __future__ import annotations
 
+import math
+
+from unicycle_tracking.core.control.limits import CommandLimits, saturate
 from unicycle_tracking.core.control.mismatch import ScaleEstimator
 from unicycle_tracking.core.control.rate_integral import RateIntegral
 from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
@@ -38,7 +44,7 @@ class BaseCompensation:
     """Scale estimate, integral action and delay prediction of one base."""
 
     def __init__(self, window: float = 1.0, time_constant: float = 10.0, delay: float = 0.0,
-                 integral_gain: float = 2.0) -> None:
+                 integral_gain: float = 1.0) -> None:
         """``integral_gain`` 0: no integral action (the scale and the prediction only)."""
         if not integral_gain >= 0.0:
             raise ValueError(f'integral_gain: got {integral_gain!r}, allowed: >= 0')
@@ -75,7 +81,10 @@ class BaseCompensation:
             self.integral.interrupted()
 
     def observe(self, t: float, pose: Pose) -> None:
-        """Take the odometry pose at t."""
+        """Take the odometry pose at t (a non-finite one teaches nothing: the history restarts)."""
+        if not (math.isfinite(t) and all(map(math.isfinite, pose))):
+            self.reset()
+            return
         self.estimator.observe(t, pose)
         if self.integral is not None:
             if self.estimator.fault is None:
@@ -83,25 +92,42 @@ class BaseCompensation:
             else:  # stuck, or carried: pushing harder is not the answer
                 self.integral.interrupted()
 
-    def law_time(self, t: float) -> float:
-        """Return when a command computed on odometry stamped t acts: t + delay."""
-        return t + self.delay
+    def predict(self, t: float, pose: Pose, horizon: float) -> Pose:
+        """Return the pose at t + horizon: ``pose`` (at t) moved by the commands in flight."""
+        if not (math.isfinite(t) and math.isfinite(horizon)):
+            return pose
+        return self.estimator.history.motion(pose, t, t + horizon, self.scale)
 
-    def predict(self, t: float, pose: Pose) -> Pose:
-        """Return the pose at t + delay: ``pose`` (at t) moved by the commands in flight."""
-        return self.estimator.history.motion(pose, t, t + self.delay, self.scale)
+    def compensate(self, command: UnicycleInput, reference_input: UnicycleInput
+                   ) -> UnicycleInput:
+        """
+        Return what to send for the base to realise ``command``: u / k + z.
 
-    def compensate(self, command: UnicycleInput) -> UnicycleInput:
-        """Return what to send for the base to realise ``command``: u / k + z."""
+        While the reference stands (``reference_input`` zero: parked, held, at
+        a path's end) z is set to zero: a base at rest realises a zero
+        command whatever its scale, and what the integral learnt while moving
+        would only turn or creep it.
+        """
+        if self.integral is not None and reference_input == (0.0, 0.0):
+            self.integral.interrupted()
         scaled, z = self.estimator.compensate(command), self.correction
         self._asked = UnicycleInput(scaled.omega + z.omega, scaled.v + z.v)
         return self._asked
 
-    def sent(self, t: float, command: UnicycleInput) -> None:
-        """Note the command sent at t (after the limits)."""
+    def sent(self, t: float, command: UnicycleInput,
+             limits: CommandLimits = CommandLimits()) -> None:
+        """
+        Note the command sent at t (after ``limits``).
+
+        What the speed limits took off the command asked for is the integral's
+        clamp; the rate limits' share is not (it is transient, and on noisy
+        odometry it comes and goes every step: a clamp on it would ratchet z).
+        """
         self.estimator.sent(t, command)
         if self.integral is not None:
             k, z = self.scale, self.correction
+            asked = self._asked if self._asked is not None else command
+            allowed = saturate(asked, limits)
             self.integral.intend(t, UnicycleInput((command.omega - z.omega) * k.omega,
                                                   (command.v - z.v) * k.v),
-                                 limited=command != self._asked)
+                                 UnicycleInput(asked.omega - allowed.omega, asked.v - allowed.v))

@@ -18,11 +18,12 @@ bias the speed scale) against those commanded, each command taking effect
 ``delay`` later (the base's latency plus its lag time constant:
 :class:`~command_history.CommandHistory`). Over a window the pose noise
 enters only at its ends, so the ratios are far less noisy than a
-differentiated pose; each ratio is folded into the estimate with time
-constant ``time_constant`` (a skid-steer's turning loss changes with its
-speed, turn rate and ground: a long time constant averages over them, and
-:mod:`rate_integral` removes what is left) and only when the commanded
-rotation (distance) was large enough to be measured. The loop then sends
+differentiated pose. The ratios are averaged -- their mean until they span
+``time_constant``, then an exponential average with that time constant (a
+skid-steer's turning loss changes with its speed, turn rate and ground: a
+long time constant averages over them, and :mod:`rate_integral` removes
+what is left) -- and only when the commanded rotation (distance) was large
+enough to be measured. The loop then sends
 (Omega / k_Omega, v / k_v): what the base realises is what the law asked
 for. Neutral (k = 1, nothing sent differently) until the robot has moved;
 bounded to [``MIN_SCALE``, ``MAX_SCALE``] so that a wrong estimate cannot ask
@@ -65,14 +66,13 @@ class ScaleEstimator:
         # (t, pose, path length so far): the odometry of the window
         self._poses: deque[tuple[float, Pose, float]] = deque()
         self.history = CommandHistory(delay)  # the commands sent
-        self._last_update: float | None = None
+        self._learnt = 0.0  # s of odometry whose windows were folded in
         self.fault: str | None = None  # the base does not follow its commands (not learned)
 
     def reset(self) -> None:
         """Forget the history (time went backwards); keep the estimate."""
         self._poses.clear()
         self.history.clear()
-        self._last_update = None
 
     def interrupted(self) -> None:
         """Forget the windows so far: a stop was sent, they do not describe tracking."""
@@ -86,10 +86,11 @@ class ScaleEstimator:
         """Take the odometry pose at t and update the estimate from the last window."""
         if self._poses and t - self._poses[-1][0] > MAX_GAP * self.window:
             self.reset()  # a gap: what the base did meanwhile is unknown
-        path = 0.0
+        path, step = 0.0, 0.0
         if self._poses:
-            _, last, path = self._poses[-1]
+            before, last, path = self._poses[-1]
             path += se2.minus(pose, last)[1]
+            step = t - before
         self._poses.append((t, pose, path))
         while len(self._poses) > 1 and self._poses[1][0] <= t - self.window:
             self._poses.popleft()
@@ -100,8 +101,6 @@ class ScaleEstimator:
         rotation, distance = self.history.totals(t0, t)
         real_rotation = se2.wrap_angle(pose.theta - start.theta)  # |Omega| window < pi
         real_distance = path - path0
-        gain = 1.0 if self._last_update is None else min(
-            1.0, (t - self._last_update) / self.time_constant)
         measured_omega = (real_rotation / rotation if abs(rotation) > MIN_ROTATION
                           else math.nan)
         measured_v = real_distance / distance if abs(distance) > MIN_DISTANCE else math.nan
@@ -116,10 +115,13 @@ class ScaleEstimator:
             return
         if math.isfinite(measured_omega) or math.isfinite(measured_v):
             self.fault = None
+        # the mean of the windows so far, until they span time_constant; then an
+        # exponential average with that time constant (a stop keeps what was learnt)
+        self._learnt += step
+        gain = min(1.0, step / min(self.time_constant, self._learnt)) if step > 0.0 else 0.0
         omega, v = self.scale
         self.scale = UnicycleInput(_toward(omega, measured_omega, gain),
                                    _toward(v, measured_v, gain))
-        self._last_update = t
 
     def compensate(self, command: UnicycleInput) -> UnicycleInput:
         """Return the command the base must get to realise ``command``."""

@@ -20,12 +20,17 @@ and the forward part of the geodesic between the two poses
 enters each step once and cancels over the next.
 
 With a base that realises k (u / k_hat + z), the loop z' = gain (u - k (u /
-k_hat + z)) has the time constant 1 / (gain k); ``gain`` 2 / s on a base
-with k 0.5 settles in a second, slow enough beside a base delay of a few
-tens of milliseconds (gain k delay << 1). |z| is bounded by
+k_hat + z)) has the time constant 1 / (gain k); ``gain`` 1 / s on a base
+with k 0.5 settles in two seconds, slow enough beside a base delay of a few
+tens of milliseconds (gain k delay << 1). On odometry whose pose is noisy
+from one message to the next, z carries gain times that noise (the
+increments telescope: the noise does not accumulate); a larger gain trades
+that for a faster correction. |z| is bounded by
 ``MAX_CORRECTION`` so that a base that cannot follow cannot wind it up
-without bound; while the limits clip the command z is held (more of it could
-not be sent: no wind-up on saturation); every stop sets z back to zero.
+without bound; while the speed limits clip the command, z does not move
+further the way they clip (clamping: more of it could not be sent, so no
+wind-up on saturation) but still unwinds; every stop, and every moment the
+reference stands (:mod:`base_compensation`), sets z back to zero.
 """
 
 from __future__ import annotations
@@ -43,14 +48,14 @@ MAX_GAP = 0.25  # s between two odometry stamps: a longer gap restarts the integ
 class RateIntegral:
     """z, added to the command: the integral of intended minus realised rotation and distance."""
 
-    def __init__(self, gain: float = 2.0, delay: float = 0.0) -> None:
+    def __init__(self, gain: float = 1.0, delay: float = 0.0) -> None:
         if not (gain > 0.0 and delay >= 0.0):
             raise ValueError('gain must be > 0 and delay >= 0')
         self.gain = gain
         self.intended = CommandHistory(delay)  # the twists the sent commands were meant to realise
         self.correction = UnicycleInput(0.0, 0.0)  # z
         self._last: tuple[float, Pose] | None = None
-        self._held = False  # the last command was clipped: z does not integrate
+        self._clipped = UnicycleInput(0.0, 0.0)  # what the limits took off the last command
 
     def interrupted(self) -> None:
         """Forget the history and set z back to zero (a stop was sent)."""
@@ -58,33 +63,42 @@ class RateIntegral:
         self.correction = UnicycleInput(0.0, 0.0)
         self._last = None
 
-    def intend(self, t: float, twist: UnicycleInput, limited: bool = False) -> None:
+    def intend(self, t: float, twist: UnicycleInput,
+               clipped: UnicycleInput = UnicycleInput(0.0, 0.0)) -> None:
         """
         Note the twist the command sent at t was meant to realise.
 
-        ``limited``: the speed or rate limits clipped the command, so z is held
-        until a command goes out unclipped (conditional integration).
+        ``clipped`` is, per axis, what the speed limits took off the command
+        (asked minus allowed): while it is positive z may not grow on that
+        axis, while negative not shrink (clamping anti-wind-up: z moves only
+        the way the limits let its effect be sent).
         """
         self.intended.add(t, twist)
-        self._held = limited
+        self._clipped = clipped
 
     def observe(self, t: float, pose: Pose) -> None:
         """Take the odometry pose at t: integrate intended minus realised since the last one."""
         last, self._last = self._last, (t, pose)
         if last is None or not 0.0 < t - last[0] <= MAX_GAP or not self.intended:
             return
-        if self._held:
-            self.intended.forget_before(t)
-            return
         rotation, distance = self.intended.totals(last[0], t)
         real_rotation, real_distance, _ = se2.minus(pose, last[1])
-        omega = self.correction.omega + self.gain * (rotation - real_rotation)
-        v = self.correction.v + self.gain * (distance - real_distance)
-        self.correction = UnicycleInput(_bounded(omega, MAX_CORRECTION.omega),
-                                        _bounded(v, MAX_CORRECTION.v))
+        z, clipped = self.correction, self._clipped
+        self.correction = UnicycleInput(
+            _step(z.omega, self.gain * (rotation - real_rotation), clipped.omega,
+                  MAX_CORRECTION.omega),
+            _step(z.v, self.gain * (distance - real_distance), clipped.v, MAX_CORRECTION.v))
         self.intended.forget_before(t)
 
 
-def _bounded(value: float, bound: float) -> float:
-    """Return ``value`` clipped to [-bound, bound] (0 for NaN: nothing is learnt from it)."""
+def _step(value: float, change: float, clipped: float, bound: float) -> float:
+    """
+    Return ``value + change`` within [-bound, bound], unless the limits clip its way.
+
+    ``clipped`` > 0: the limits cut the command down, so ``value`` does not grow;
+    < 0: they raised it, so it does not shrink. NaN: nothing is learnt (zero).
+    """
+    if clipped * change > 0.0:
+        change = 0.0
+    value += change
     return max(-bound, min(bound, value)) if math.isfinite(value) else 0.0

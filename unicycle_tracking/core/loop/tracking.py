@@ -30,7 +30,8 @@ the clock skew when the reference is ahead.
 
 With ``mismatch`` (:class:`~base_compensation.BaseCompensation`) the law
 acts on the pose predicted over the commands in flight against the
-reference when the command acts (t plus the base's delay), and its output
+reference when the command acts (t plus the base's delay, at most the newest
+sample's stamp), and its output
 goes out through the base's estimated scale plus the integral action; the
 diagnostics compare the odometry with the reference at t.
 
@@ -192,7 +193,7 @@ class TrackingLoop:
         self._previous = output.command
         if self.mismatch is not None:
             if output.status is Status.OK:
-                self.mismatch.sent(t, output.command)
+                self.mismatch.sent(t, output.command, self.limits)
             else:
                 self.mismatch.interrupted()
         return output
@@ -221,15 +222,19 @@ class TrackingLoop:
                 self.origin.update(reference.pose))
         acting, at = reference, state  # the reference and the pose when the command acts
         if self.mismatch is not None and self.mismatch.delay > 0.0:
-            acting = references.at(self.mismatch.law_time(t))
-            at = self.mismatch.predict(t, state)
+            # no further than the reference reaches (with the discrete feed-forward's step
+            # after it): it is not extrapolated for the prediction
+            reach = references.latest.t - t - (dt if self.feedforward == 'discrete' else 0.0)
+            horizon = min(self.mismatch.delay, max(0.0, reach))
+            acting = references.at(t + horizon)
+            at = self.mismatch.predict(t, state, horizon)
         u_d = acting.control_input
         if self.feedforward == 'discrete' and dt > 0.0:
             u_d = discrete_input_from_poses(acting.pose, references.at(acting.t + dt).pose, dt)
             u_d = UnicycleInput(float(u_d.omega), float(u_d.v))
         wanted = self.controller.command(at, acting.pose, u_d)
         if self.mismatch is not None:
-            wanted = self.mismatch.compensate(wanted)
+            wanted = self.mismatch.compensate(wanted, u_d)
         if not is_finite(wanted):
             return TrackingOutput(Status.NON_FINITE, ZERO, reference, reference_offset=offset)
         if abs(wanted.v) > MAX_LINEAR_SPEED or abs(wanted.omega) > MAX_ANGULAR_SPEED:

@@ -32,6 +32,8 @@ from unicycle_tracking.core.geometry.se2 import FloatArray, Pose, UnicycleInput
 from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
 from unicycle_tracking.core.trajectory.references import CurveReference
 
+LOOKAHEAD = 0.1  # s: how far ahead reference_publisher sends samples (its default lookahead)
+
 
 @dataclass(frozen=True)
 class Trajectory:
@@ -88,21 +90,22 @@ def simulate(controller: Controller, reference: CurveReference, initial_pose: Po
 
 
 def run_node_loop(loop: Any, model: Any, reference: Any, duration: float,
-                  dt: float) -> Trajectory:
+                  dt: float, lookahead: float = LOOKAHEAD) -> Trajectory:
     """
     Run a TrackingLoop on a UnicycleModel for ``duration``; judge on the truth.
 
-    Each step the loop gets the reference samples at t and t + dt (a
-    publisher one step ahead, as ``lookahead`` gives it) and the model's
-    measured pose; the model holds the command for dt. The trajectory's
-    state is the model's true pose, its command the loop's output at each
-    of the K + 1 instants.
+    By step k the loop has the reference samples on the dt grid up to
+    t_k + ``lookahead`` (at least one step ahead), as a publisher with that
+    lookahead sends them, and the model's measured pose; the model holds the
+    command for dt. The trajectory's state is the model's true pose, its
+    command the loop's output at each of the K + 1 instants.
     """
     steps = int(round(duration / dt))
     t = np.arange(steps + 1) * dt
+    ahead = max(1, math.ceil(round(lookahead / dt, 9)))
     truth, commands = [], []
     for k in range(steps + 1):
-        for when in (float(t[k]), float(t[k] + dt)):
+        for when in [(k + i) * dt for i in (range(ahead + 1) if k == 0 else [ahead])]:
             pose, u = reference.pose(when), reference.control_input(when)
             loop.add_reference(ReferenceSample(when, Pose(*map(float, pose)),
                                                UnicycleInput(float(u.omega), float(u.v))))

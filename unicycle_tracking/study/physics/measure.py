@@ -38,6 +38,7 @@ from unicycle_tracking.core.geometry.se2 import FloatArray, Pose, UnicycleInput
 from unicycle_tracking.core.loop.reference_buffer import Continuity, ReferenceSample
 from unicycle_tracking.core.loop.tracking import Status, TrackingLoop
 from unicycle_tracking.core.sim.physics import PhysicsBase, ROBOTS
+from unicycle_tracking.core.sim.simulation import LOOKAHEAD
 from unicycle_tracking.core.trajectory.references import anchored_at, Ellipse
 from unicycle_tracking.study.metrics import tracking_metrics
 
@@ -52,10 +53,9 @@ REAL_ROBOT_TRACKING: dict[str, Any] = {
 }
 #: ...and its reference_publisher's ellipse (started at the robot).
 REAL_ROBOT_ELLIPSE = Ellipse(semi_axes=(1.0, 1.5), angular_frequency=0.3)
-LOOKAHEAD = 0.1  # s: reference_publisher's default lookahead
 JUMP_TOLERANCE = (0.5, 0.5)  # m, rad: tracking_controller's default reference_jump_tolerance
 #: tracking_controller's defaults of the compensation settings the file leaves out
-MISMATCH_WINDOW, MISMATCH_TIME_CONSTANT, MISMATCH_INTEGRAL_GAIN = 1.0, 10.0, 2.0
+MISMATCH_WINDOW, MISMATCH_TIME_CONSTANT, MISMATCH_INTEGRAL_GAIN = 1.0, 10.0, 1.0
 PROBE_COMMAND = (0.4, 0.3)  # v (m/s), Omega (rad/s)
 PROBE_DURATION = 10.0  # s
 LAWS = ('spatial', 'kanayama')
