@@ -201,3 +201,21 @@ def test_a_non_finite_stamp_is_a_zero_not_an_exception():
                                            UnicycleInput(0.0, 0.4)))
         loop.step(k * DT, Pose(0.4 * k * DT, 0.0, 0.0))
     assert loop.step(math.nan, Pose(0.0, 0.0, 0.0)).command == (0.0, 0.0)
+
+
+@pytest.mark.parametrize('bad', [Pose(0.0, 0.0, math.inf), Pose(math.nan, 0.0, 0.0)])
+def test_a_non_finite_pose_is_a_zero_not_an_exception(bad):
+    from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
+    from unicycle_tracking.core.loop.tracking import Status
+    for compensated in (True, False):
+        loop = loop_with(0.05)
+        if not compensated:
+            loop.mismatch = None
+        for k in range(10):
+            loop.add_reference(ReferenceSample(k * DT, Pose(0.4 * k * DT, 0.0, 0.0),
+                                               UnicycleInput(0.0, 0.4)))
+            loop.step(k * DT, Pose(0.4 * k * DT, 0.0, 0.0))
+        output = loop.step(10 * DT, bad)
+        assert (output.status, output.command) == (Status.NON_FINITE_ODOMETRY, (0.0, 0.0))
+        # the next good odometry ramps from the zero within the limits
+        assert abs(loop.step(11 * DT, Pose(0.44, 0.0, 0.0)).command.v) <= 1.0 * DT + 1e-12

@@ -46,3 +46,29 @@ def test_forgetting_keeps_the_command_still_acting():
 def test_a_negative_delay_is_refused():
     with pytest.raises(ValueError, match='delay'):
         CommandHistory(-0.1)
+
+
+def test_totals_from_running_sums_equal_the_sum_over_pieces():
+    """The running sums give what summing the pieces gives, to rounding, for any interval."""
+    import random
+    rng = random.Random(7)
+    commands = CommandHistory(0.03)
+    t = 0.0
+    for _ in range(3000):  # 3 s at 1 kHz
+        commands.add(t, UnicycleInput(rng.uniform(-1.0, 1.0), rng.uniform(0.0, 0.6)))
+        t += 0.001
+    commands.forget_before(0.7)  # with some forgotten (and compacted)
+    for _ in range(200):
+        t0 = rng.uniform(0.7, 3.1)
+        t1 = t0 + rng.uniform(0.0, 1.0)
+        pieces = list(commands.pieces(t0, t1))
+        rotation = sum(duration * command.omega for duration, command in pieces)
+        distance = sum(duration * command.v for duration, command in pieces)
+        # the sums run over up to 3000 terms of |u dt| <= 1e-3: rounding well below 1e-12
+        assert commands.totals(t0, t1) == pytest.approx((rotation, distance), abs=1e-12)
+
+
+def test_a_command_sent_earlier_than_the_last_restarts_the_history():
+    commands = history()
+    commands.add(0.5, UnicycleInput(1.0, 1.0))  # time went back
+    assert commands.totals(0.0, 2.0) == pytest.approx((1.5, 1.5), abs=1e-15)

@@ -72,3 +72,38 @@ def test_compensation_on_the_typical_base_meets_issue_10s_goal():
         assert outcome.rms_position < 0.03 and outcome.max_position < 0.06, controller
         assert outcome.max_heading < 0.05, controller
         assert outcome.peak_linear_speed <= 0.6 and outcome.peak_angular_speed <= 1.5
+
+
+def test_on_the_typical_base_the_estimate_finds_the_base_and_stays_there():
+    """Its turning scale 0.7 and speed scale 1, through 5 mm odometry noise, latency and lag."""
+    import numpy as np
+    from unicycle_tracking.core.control.base_compensation import BaseCompensation
+    from unicycle_tracking.core.control.controllers import make_controller
+    from unicycle_tracking.core.control.error_origin import FollowingOrigin
+    from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
+    from unicycle_tracking.core.loop.tracking import TrackingLoop
+    from unicycle_tracking.study import robustness
+    base, reference, dt = robustness.TYPICAL_BASE, robustness.real_robot_ellipse(), 0.02
+    start = reference.pose(0.0)
+    model = UnicycleModel(Pose(float(start.x) + 0.3, float(start.y) - 0.2,
+                               float(start.theta) + 0.3), cmd_timeout=0.5, limits=base.limits,
+                          noise_std=base.pose_noise, seed=0, impairments=base.impairments)
+    loop = TrackingLoop(make_controller('spatial'), 'discrete', robustness.REAL_ROBOT_LIMITS,
+                        origin=FollowingOrigin(), mismatch=BaseCompensation(delay=0.05))
+    period, scales = reference.period, []
+    for k in range(round(3.0 * period / dt)):
+        t = k * dt
+        for when in (t, t + dt, t + 0.1):
+            pose, u = reference.pose(when), reference.control_input(when)
+            loop.add_reference(ReferenceSample(when, Pose(*map(float, pose)),
+                                               UnicycleInput(*map(float, u))))
+        command = loop.step(t, model.measured_pose()).command
+        model.set_command(command, t)
+        model.step(t, dt)
+        scales.append((t, *loop.mismatch.scale))
+    table = np.array(scales)
+    last, after = table[:, 0] >= table[-1, 0] - period, table[:, 0] >= period
+    for column, true in ((1, 0.7), (2, 1.0)):
+        converged = table[last, column].mean()
+        assert converged == pytest.approx(true, rel=0.01)  # noise 5 mm over 1 s windows
+        assert np.abs(table[after, column] / converged - 1.0).max() < 0.05

@@ -214,3 +214,66 @@ def test_the_husky_cannot_turn_as_the_ellipse_asks_heading_along_a_world_axis():
         return (headings[-1] - headings[11]) / (12 * bench.odometry_period)
     assert realised(0.0, 1.5) < 0.45
     assert realised(math.pi / 4, 0.3) > 0.5 * 0.3
+
+
+@pytest.mark.dds
+@pytest.mark.parametrize('law', measure.LAWS)
+def test_real_robot_yaml_with_its_one_line_meets_the_goal_over_dds(law, tmp_path):
+    """
+    The issue's own setup, in lockstep: physics_base (diff_drive) and the package's nodes.
+
+    config/real_robot.yaml with ``compensate_mismatch: true``; for the lockstep
+    bench also ``use_sim_time: true`` and no start service (wait_for_start
+    false). Judged on ground_truth after the first lap of the reference.
+    """
+    from nav_msgs.msg import Odometry
+    from ros_harness import CONFIG, NodeProcess, Probe
+    text = (CONFIG / 'real_robot.yaml').read_text()
+    for old, new in (('compensate_mismatch: false', 'compensate_mismatch: true'),
+                     ('use_sim_time: false', 'use_sim_time: true'),
+                     ('wait_for_start: true', 'wait_for_start: false'),
+                     ('controller: spatial', f'controller: {law}')):
+        assert old in text
+        text = text.replace(old, new)
+    params = tmp_path / 'real_robot.yaml'
+    params.write_text(text)
+    period = measure.REAL_ROBOT_ELLIPSE.period
+    with Probe() as probe:
+        truth = probe.record(Odometry, 'ground_truth')
+        reference = probe.record(Odometry, 'reference')
+        with NodeProcess('physics_base', '-p', 'robot:=diff_drive', '-p', 'publish_clock:=true',
+                         '-p', 'lockstep:=true', '-p', 'stamped_cmd_vel:=true',
+                         '-p', f'duration:={2.0 * period + 1.0}') as base, \
+                NodeProcess('reference_publisher', '--params-file', str(params)) as publisher:
+            probe.wait_for(lambda: len(truth) > 0, 60, 'the first ground truth')
+            with NodeProcess('tracking_controller', '--params-file', str(params)) as tracker:
+                assert base.wait(timeout=600) == 0, base.log()
+                assert tracker.stop() == 0, tracker.log()
+            assert publisher.stop() == 0, publisher.log()
+        with probe.lock:
+            truth_stamps, robot = poses_of(truth)
+            reference_stamps, wanted = poses_of(reference)
+    moving = np.hypot(wanted.x - wanted.x[0], wanted.y - wanted.y[0]) > 1e-6
+    start = reference_stamps[np.argmax(moving)]
+    keep = (truth_stamps >= start + period) & (truth_stamps <= reference_stamps[-1])
+    assert keep.sum() > 0.9 * period * 48  # most of a lap judged
+    t = truth_stamps[keep]
+    x, y = (np.interp(t, reference_stamps, values) for values in (wanted.x, wanted.y))
+    theta = np.interp(t, reference_stamps, np.unwrap(wanted.theta))
+    position = np.hypot(robot.x[keep] - x, robot.y[keep] - y)
+    heading = np.abs((robot.theta[keep] - theta + math.pi) % (2.0 * math.pi) - math.pi)
+    assert np.sqrt(np.mean(position ** 2)) < 0.03 and position.max() < 0.06, law
+    assert heading.max() < 0.05, law
+
+
+def poses_of(messages):
+    """Return (stamps, poses) of Odometry messages, one per stamp, in stamp order."""
+    from unicycle_tracking.core.geometry import se2
+    by_stamp = {m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec: m for m in messages}
+    stamps = np.array(sorted(by_stamp))
+    pose = [by_stamp[s].pose.pose for s in stamps]
+    return stamps, Pose(np.array([p.position.x for p in pose]),
+                        np.array([p.position.y for p in pose]),
+                        np.array([se2.yaw_from_quaternion(p.orientation.x, p.orientation.y,
+                                                          p.orientation.z, p.orientation.w)
+                                  for p in pose]))

@@ -12,12 +12,15 @@ commanded to turn and drive over an interval of acting time
 and where those commands take a pose (:meth:`CommandHistory.motion`: the
 zero-order-hold unicycle steps X exp(dt (B k u)^wedge), paper eq.
 (lie_group_dynamics), with u scaled by the base's estimated scale k).
+
+The totals are differences of running sums kept at each command's start, so
+a window of any length costs a binary search, not a pass over its commands:
+at 1 kHz odometry a one-second window holds a thousand.
 """
 
 from __future__ import annotations
 
-from collections import deque
-import math
+from bisect import bisect_right
 from typing import Iterator
 
 from unicycle_tracking.core.geometry import se2
@@ -33,40 +36,76 @@ class CommandHistory:
         if not delay >= 0.0:
             raise ValueError(f'delay: got {delay!r}, allowed: >= 0')
         self.delay = delay
-        self._items: deque[tuple[float, UnicycleInput]] = deque()
+        self._starts: list[float] = []  # when each command starts acting: t + delay
+        self._commands: list[UnicycleInput] = []
+        self._sums: list[tuple[float, float]] = []  # rotation, distance commanded before each
+        self._first = 0  # the commands before it were forgotten
 
     def __bool__(self) -> bool:
-        return bool(self._items)
+        return len(self._starts) > self._first
 
     def add(self, t: float, command: UnicycleInput) -> None:
-        """Note the command sent at t."""
-        self._items.append((t, command))
+        """Note the command sent at t (an earlier t than the last one's restarts the history)."""
+        start = t + self.delay
+        if self and start < self._starts[-1]:
+            self.clear()
+        rotation = distance = 0.0
+        if self:
+            held, before = self._starts[-1], self._commands[-1]
+            rotation, distance = self._sums[-1]
+            rotation += (start - held) * before.omega
+            distance += (start - held) * before.v
+        self._starts.append(start)
+        self._commands.append(command)
+        self._sums.append((rotation, distance))
 
     def clear(self) -> None:
         """Forget every command."""
-        self._items.clear()
+        self._starts.clear()
+        self._commands.clear()
+        self._sums.clear()
+        self._first = 0
 
     def forget_before(self, t: float) -> None:
         """Drop the commands that stopped acting before t (keep the one acting at t)."""
-        while len(self._items) > 1 and self._items[1][0] + self.delay <= t:
-            self._items.popleft()
+        first = max(self._first, bisect_right(self._starts, t, self._first) - 1)
+        if first > 64 and 2 * first > len(self._starts):  # compact now and then
+            del self._starts[:first], self._commands[:first], self._sums[:first]
+            first = 0
+        self._first = first
+
+    def _acting(self, t: float) -> int:
+        """Return the index of the command acting at t (the first kept one before it)."""
+        return max(self._first, bisect_right(self._starts, t, self._first) - 1)
+
+    def _sum_at(self, t: float) -> tuple[float, float]:
+        """Return the rotation and distance commanded from the first kept command's start to t."""
+        j = self._acting(t)
+        held = max(t - self._starts[j], 0.0)
+        rotation, distance = self._sums[j]
+        command = self._commands[j]
+        return rotation + held * command.omega, distance + held * command.v
 
     def pieces(self, t0: float, t1: float) -> Iterator[tuple[float, UnicycleInput]]:
         """Yield (duration, command) of the commands acting over [t0, t1], in order."""
-        items = list(self._items)
-        for (when, command), (after, _) in zip(items, [*items[1:], (math.inf, None)]):
-            begin, end = max(when + self.delay, t0), min(after + self.delay, t1)
+        if not self:
+            return
+        last = len(self._starts) - 1
+        for j in range(self._acting(t0), last + 1):
+            begin = max(self._starts[j], t0)
+            end = min(self._starts[j + 1] if j < last else t1, t1)
+            if begin >= t1:
+                return
             if end > begin:
-                yield end - begin, command
+                yield end - begin, self._commands[j]
 
     def totals(self, t0: float, t1: float,
                scale: UnicycleInput = UNIT_SCALE) -> tuple[float, float]:
         """Return the rotation (rad) and distance (m) commanded over [t0, t1], times ``scale``."""
-        rotation = distance = 0.0
-        for duration, command in self.pieces(t0, t1):
-            rotation += duration * scale.omega * command.omega
-            distance += duration * scale.v * command.v
-        return rotation, distance
+        if not self or t1 <= t0:
+            return 0.0, 0.0
+        (r0, d0), (r1, d1) = self._sum_at(t0), self._sum_at(t1)
+        return scale.omega * (r1 - r0), scale.v * (d1 - d0)
 
     def motion(self, pose: Pose, t0: float, t1: float,
                scale: UnicycleInput = UNIT_SCALE) -> Pose:

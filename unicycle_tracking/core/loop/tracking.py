@@ -16,6 +16,7 @@ cannot act safely:
   ``reference_timeout``), or t falls in a gap of the stream;
 * the reference jumped (:class:`~reference_buffer.Continuity`) and no sample
   has continued it yet;
+* a non-finite odometry stamp or pose (the nodes drop such messages first);
 * a non-finite law output, or one beyond what any wheeled robot can do
   (:mod:`plausibility`'s bounds on a twist, limits configured or not: the
   loop has diverged, e.g. on odometry that runs backwards).
@@ -70,6 +71,7 @@ class Status(enum.Enum):
     REFERENCE_GAP = 'no reference sample within reference_timeout of the odometry'
     REFERENCE_JUMP = 'the reference jumped and has not continued since'
     REFERENCE_PUBLISHERS = 'more than one publisher on reference'
+    NON_FINITE_ODOMETRY = 'the odometry stamp or pose is not finite'
     NON_FINITE = 'the law gave a non-finite command'
     IMPLAUSIBLE_COMMAND = 'the law asked for more than any wheeled robot can do'
 
@@ -186,6 +188,11 @@ class TrackingLoop:
         rate-limited (the base's own limiter applies); the next command
         ramps from it within the acceleration limits.
         """
+        if not (math.isfinite(t) and all(map(math.isfinite, state))):
+            # nothing to compute from (the nodes drop such odometry before it gets here)
+            output = TrackingOutput(Status.NON_FINITE_ODOMETRY, ZERO)
+            self.sent(ZERO)
+            return output
         if self.mismatch is not None and (self._last_odometry_time is None
                                           or t > self._last_odometry_time):
             self.mismatch.observe(t, state)
