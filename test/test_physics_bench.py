@@ -217,14 +217,18 @@ def test_the_husky_cannot_turn_as_the_ellipse_asks_heading_along_a_world_axis():
 
 
 @pytest.mark.dds
-@pytest.mark.parametrize('law', measure.LAWS)
-def test_real_robot_yaml_with_its_one_line_meets_the_goal_over_dds(law, tmp_path):
+@pytest.mark.parametrize('law, delays', [
+    ('spatial', {}), ('kanayama', {}), ('spatial', {'odom_delay': 0.05, 'cmd_delay': 0.05})],
+    ids=['spatial', 'kanayama', 'spatial-delayed'])
+def test_real_robot_yaml_with_its_one_line_meets_the_goal_over_dds(law, delays, tmp_path):
     """
     The issue's own setup, in lockstep: physics_base (diff_drive) and the package's nodes.
 
     config/real_robot.yaml with ``compensate_mismatch: true``; for the lockstep
     bench also ``use_sim_time: true`` and no start service (wait_for_start
-    false). Judged on ground_truth after the first lap of the reference.
+    false). Judged on ground_truth after the first lap of the reference. With
+    ``delays`` the odometry is 50 ms old (stamped so) and commands act 50 ms
+    late: the file's base_delay is 0.05 s, half of it.
     """
     from nav_msgs.msg import Odometry
     from ros_harness import CONFIG, NodeProcess, Probe
@@ -243,9 +247,14 @@ def test_real_robot_yaml_with_its_one_line_meets_the_goal_over_dds(law, tmp_path
         reference = probe.record(Odometry, 'reference')
         with NodeProcess('physics_base', '-p', 'robot:=diff_drive', '-p', 'publish_clock:=true',
                          '-p', 'lockstep:=true', '-p', 'stamped_cmd_vel:=true',
-                         '-p', f'duration:={2.0 * period + 1.0}') as base, \
+                         '-p', f'duration:={2.0 * period + 1.0}',
+                         *(arg for name, value in delays.items()
+                           for arg in ('-p', f'{name}:={value}'))) as base, \
                 NodeProcess('reference_publisher', '--params-file', str(params)) as publisher:
-            probe.wait_for(lambda: len(truth) > 0, 60, 'the first ground truth')
+            # the clock stands until the controller answers: start it once the reference is out,
+            # or the reference would start (at the robot) whenever its publisher got going
+            probe.wait_for(lambda: len(truth) > 0 and len(reference) > 0, 60,
+                           'the first ground truth and reference')
             with NodeProcess('tracking_controller', '--params-file', str(params)) as tracker:
                 assert base.wait(timeout=600) == 0, base.log()
                 assert tracker.stop() == 0, tracker.log()
@@ -256,7 +265,7 @@ def test_real_robot_yaml_with_its_one_line_meets_the_goal_over_dds(law, tmp_path
     moving = np.hypot(wanted.x - wanted.x[0], wanted.y - wanted.y[0]) > 1e-6
     start = reference_stamps[np.argmax(moving)]
     keep = (truth_stamps >= start + period) & (truth_stamps <= reference_stamps[-1])
-    assert keep.sum() > 0.9 * period * 48  # most of a lap judged
+    assert keep.sum() > 0.9 * period * 48, (start, truth_stamps[-1])  # most of a lap judged
     t = truth_stamps[keep]
     x, y = (np.interp(t, reference_stamps, values) for values in (wanted.x, wanted.y))
     theta = np.interp(t, reference_stamps, np.unwrap(wanted.theta))
