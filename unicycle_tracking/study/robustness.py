@@ -141,12 +141,14 @@ def study(controllers: tuple[str, ...], bases: dict[str, Base] = BASES,
     rows = []
     for name, base in bases.items():
         for controller in controllers:
-            outcome = run(controller, base, compensate=compensate)
-            rows.append({'base': name, 'controller': controller,
-                         'settling (s)': outcome.settling_time,
-                         'RMS pos (m)': outcome.rms_position, 'max pos (m)': outcome.max_position,
-                         'RMS heading (rad)': outcome.rms_heading,
-                         'max heading (rad)': outcome.max_heading,
-                         'peak v (m/s)': outcome.peak_linear_speed,
-                         'peak Omega (rad/s)': outcome.peak_angular_speed})
+            rows.append(table_row(name, controller, run(controller, base, compensate=compensate)))
     return rows
+
+
+def table_row(base: str, controller: str, outcome: Outcome) -> dict:
+    """Return the study's table row of one run."""
+    return {'base': base, 'controller': controller, 'settling (s)': outcome.settling_time,
+            'RMS pos (m)': outcome.rms_position, 'max pos (m)': outcome.max_position,
+            'RMS heading (rad)': outcome.rms_heading, 'max heading (rad)': outcome.max_heading,
+            'peak v (m/s)': outcome.peak_linear_speed,
+            'peak Omega (rad/s)': outcome.peak_angular_speed}

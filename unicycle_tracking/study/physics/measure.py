@@ -40,6 +40,7 @@ from unicycle_tracking.core.loop.tracking import Status, TrackingLoop
 from unicycle_tracking.core.sim.physics import PhysicsBase, ROBOTS
 from unicycle_tracking.core.sim.simulation import LOOKAHEAD
 from unicycle_tracking.core.trajectory.references import anchored_at, Ellipse
+from unicycle_tracking.study import robustness
 from unicycle_tracking.study.metrics import tracking_metrics
 
 #: ``config/real_robot.yaml``'s tracking_controller parameters that shape the loop
@@ -244,7 +245,7 @@ def study(robots: Sequence[str] = tuple(ROBOTS), laws: Sequence[str] = LAWS,
 def robustness_rows(controllers: Sequence[str], compensate: bool,
                     robots: Sequence[str] = tuple(ROBOTS), laps: float = 3.0) -> list[dict]:
     """
-    Return the robustness study's rows (:func:`robustness.study`'s columns) for the physics bases.
+    Return the robustness study's rows (:func:`robustness.table_row`) for the physics bases.
 
     Each robot is a base named ``physics <robot>``; a run is ``laps`` laps
     of the real-robot loop (:func:`track`), judged after its first lap (the
@@ -256,13 +257,10 @@ def robustness_rows(controllers: Sequence[str], compensate: bool,
             run = track(robot, controller, compensate, laps)
             judged = judge(run)
             metrics = tracking_metrics(run.t, run.truth, run.reference, run.command)
-            rows.append({'base': f'physics {robot}', 'controller': controller,
-                         'settling (s)': metrics.settling_time,
-                         'RMS pos (m)': judged.rms_position, 'max pos (m)': judged.max_position,
-                         'RMS heading (rad)': judged.rms_heading,
-                         'max heading (rad)': judged.max_heading,
-                         'peak v (m/s)': metrics.peak_linear_speed,
-                         'peak Omega (rad/s)': metrics.peak_angular_speed})
+            rows.append(robustness.table_row(f'physics {robot}', controller, robustness.Outcome(
+                metrics.settling_time, judged.rms_position, judged.max_position,
+                judged.rms_heading, judged.max_heading, metrics.peak_linear_speed,
+                metrics.peak_angular_speed)))
     return rows
 
 
