@@ -32,8 +32,6 @@ a wall, wheels in the air): the integral does not push a stuck robot harder.
 
 from __future__ import annotations
 
-import math
-
 from unicycle_tracking.core.control.limits import CommandLimits, saturate
 from unicycle_tracking.core.control.mismatch import ScaleEstimator
 from unicycle_tracking.core.control.rate_integral import RateIntegral
@@ -68,23 +66,16 @@ class BaseCompensation:
         """Return what the estimator saw of a base not following its commands, or None."""
         return self.estimator.fault
 
-    def reset(self) -> None:
-        """Forget the history (time went backwards); keep the scale."""
-        self.estimator.reset()
-        if self.integral is not None:
-            self.integral.interrupted()
-
     def interrupted(self) -> None:
-        """Forget the windows and restart z at zero: a stop was sent."""
+        """Forget the windows and restart z at zero (a stop was sent, or time went back)."""
         self.estimator.interrupted()
         if self.integral is not None:
             self.integral.interrupted()
 
+    reset = interrupted  # time went backwards: the same; the scale is kept either way
+
     def observe(self, t: float, pose: Pose) -> None:
-        """Take the odometry pose at t (a non-finite one teaches nothing: the history restarts)."""
-        if not (math.isfinite(t) and all(map(math.isfinite, pose))):
-            self.reset()
-            return
+        """Take the odometry pose at t (finite: the loop answers any other with a stop)."""
         self.estimator.observe(t, pose)
         if self.integral is not None:
             if self.estimator.fault is None:
@@ -94,8 +85,6 @@ class BaseCompensation:
 
     def predict(self, t: float, pose: Pose, horizon: float) -> Pose:
         """Return the pose at t + horizon: ``pose`` (at t) moved by the commands in flight."""
-        if not (math.isfinite(t) and math.isfinite(horizon)):
-            return pose
         return self.estimator.history.motion(pose, t, t + horizon, self.scale)
 
     def compensate(self, command: UnicycleInput, reference_input: UnicycleInput

@@ -68,7 +68,7 @@ class CommandHistory:
 
     def forget_before(self, t: float) -> None:
         """Drop the commands that stopped acting before t (keep the one acting at t)."""
-        first = max(self._first, bisect_right(self._starts, t, self._first) - 1)
+        first = self._acting(t)
         if first > 64 and 2 * first > len(self._starts):  # compact now and then
             del self._starts[:first], self._commands[:first], self._sums[:first]
             first = 0
