@@ -4,7 +4,7 @@
 path_follower as Nav2's bt_navigator meets it, over DDS with the real nav2_msgs and tf2.
 
 The probe plays bt_navigator: it publishes a moving ``map -> odom`` on /tf
-(as AMCL does), sends a map-frame plan through ``follow_path``, replans half
+(as AMCL does, post-dated), sends a map-frame plan through ``follow_path``, replans half
 way from where the robot is, reads the feedback and the result; the
 ``unicycle_simulator`` in real time is the base. One test per error code,
 and a cancel. Waits are on conditions (a result, odometry seen), never on
@@ -25,6 +25,7 @@ pytestmark = pytest.mark.dds
 
 SIMULATOR = ('-p', 'rate_hz:=50.0', '-p', 'initial_pose:=[-0.5, 0.0, 0.0]')  # map (0, 0)
 FOLLOWER = ('-p', 'xy_goal_tolerance:=0.05', '-p', 'yaw_goal_tolerance:=0.1')
+AMCL_POST_DATE_NS = 1_000_000_000
 
 
 def curve(step=0.05):
@@ -77,7 +78,10 @@ class Navigator:
     def publish_tf(self):
         self.drift += 0.0005  # 1 cm/s of AMCL correction
         msg = TransformStamped()
-        msg.header.stamp = self.probe.node.get_clock().now().to_msg()
+        # post-dated by AMCL's default transform_tolerance (1 s), as AMCL stamps it: a
+        # loaded machine has delivered this probe's transform 0.35 s late
+        stamp = self.probe.node.get_clock().now().nanoseconds + AMCL_POST_DATE_NS
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
         msg.header.frame_id, msg.child_frame_id = 'odom', 'map'
         msg.transform.translation.x = self.offset[0] + self.drift
         msg.transform.translation.y = self.offset[1]
