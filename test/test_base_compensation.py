@@ -172,7 +172,7 @@ def test_on_noisy_odometry_it_still_helps():
 def test_the_prediction_goes_no_further_than_the_reference():
     """base_delay 2 s against a publisher 0.1 s ahead: the reference is never extrapolated."""
     from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
-    loop = loop_with(2.0)
+    loop = loop_with(2.0, integral_gain=0.1)  # gain x delay within 1/e
     model = UnicycleModel(Pose(0.1, -0.1, 0.2), cmd_timeout=1.0,
                           impairments=Impairments(latency=0.1))
     asked_beyond = []
@@ -219,3 +219,54 @@ def test_a_non_finite_pose_is_a_zero_not_an_exception(bad):
         assert (output.status, output.command) == (Status.NON_FINITE_ODOMETRY, (0.0, 0.0))
         # the next good odometry ramps from the zero within the limits
         assert abs(loop.step(11 * DT, Pose(0.44, 0.0, 0.0)).command.v) <= 1.0 * DT + 1e-12
+
+
+def test_the_integral_works_on_odometry_at_3_hz():
+    """Steps of 0.33 s are the odometry's rate, not gaps: z reaches its fixed point."""
+    dt, gain = 1.0 / 3.0, 1.0
+    model = UnicycleModel(Pose(0.0, 0.0, 0.0), cmd_timeout=1.0,
+                          impairments=Impairments(track_scale=1.0 / K))
+    integral = RateIntegral(gain=gain)
+    wanted = UnicycleInput(0.4, 0.5)
+    for k in range(90):
+        t = k * dt
+        integral.observe(t, model.measured_pose())
+        z = integral.correction
+        integral.intend(t, wanted)
+        model.set_command(UnicycleInput(wanted.omega + z.omega, wanted.v + z.v), t)
+        model.step(t, dt)
+    # as at 50 Hz: the error shrinks as (1 - gain k dt)^n = 0.77^n, below 1e-9 after 90 steps
+    assert integral.correction.omega == pytest.approx(0.4 * (1.0 - K) / K, abs=1e-9)
+
+
+def test_after_a_gap_in_the_odometry_the_commands_in_flight_are_still_predicted():
+    """The base held its last command through 0.5 s without odometry: the prediction knows it."""
+    latency = 0.1
+    model = UnicycleModel(Pose(0.5, -0.5, 1.0), cmd_timeout=1.0,
+                          impairments=Impairments(latency=latency))
+    compensation = BaseCompensation(delay=latency, integral_gain=0.0)
+    command = UnicycleInput(0.5, 0.4)
+    for k in range(100):
+        t = k * DT
+        compensation.observe(t, model.measured_pose())
+        compensation.sent(t, compensation.compensate(command, command))
+        model.set_command(command, t)
+        model.step(t, DT)
+    for k in range(100, 125):  # 0.5 s: the base moves, no odometry reaches the controller
+        model.step(k * DT, DT)
+    t = 125 * DT
+    pose = model.measured_pose()
+    compensation.observe(t, pose)
+    ahead = compensation.predict(t, pose, latency)
+    for k in range(125, 130):
+        model.step(k * DT, DT)
+    assert ahead == pytest.approx(model.measured_pose(), abs=1e-12)
+
+
+def test_an_integral_gain_that_would_ring_against_the_delay_is_refused():
+    """The loop z' = -gain z(t - delay) oscillates once gain x delay > 1/e: refused, says why."""
+    from unicycle_tracking.core.control.rate_integral import MAX_GAIN_DELAY
+    assert BaseCompensation(delay=0.3, integral_gain=MAX_GAIN_DELAY / 0.3).integral is not None
+    with pytest.raises(ValueError, match='oscillates against the delay'):
+        BaseCompensation(delay=0.3, integral_gain=1.3 * MAX_GAIN_DELAY / 0.3)
+    assert BaseCompensation(delay=2.0, integral_gain=0.0).integral is None  # none: any delay

@@ -72,3 +72,34 @@ def test_a_command_sent_earlier_than_the_last_restarts_the_history():
     commands = history()
     commands.add(0.5, UnicycleInput(1.0, 1.0))  # time went back
     assert commands.totals(0.0, 2.0) == pytest.approx((1.5, 1.5), abs=1e-15)
+
+
+def test_a_motion_over_many_commands_steps_through_their_means_over_equal_intervals():
+    """
+    2 s of 1 kHz commands: MAX_STEPS steps of h = 2 s / MAX_STEPS, each its mean command.
+
+    Within an interval the exact heading departs from the even turn by at most
+    h^2 max|Omega'| / 8, so the position by at most v h^3 max|Omega'| / 8 per
+    interval: T v h^2 max|Omega'| / 8 over the motion; a constant command is exact.
+    """
+    import math
+    from unicycle_tracking.core.control.command_history import MAX_STEPS
+
+    def exact(commands, pose, t0, t1):
+        for duration, command in commands.pieces(t0, t1):
+            pose = se2.plus(pose, (duration * command.omega, duration * command.v, 0.0))
+        return pose
+
+    start, T, rate = Pose(0.5, -0.5, 1.0), 2.0, 1000
+    steady, varying = CommandHistory(0.1), CommandHistory(0.1)
+    for k in range(round(T * rate) + 1):
+        t = k / rate
+        steady.add(t, UnicycleInput(0.7, 0.5))
+        varying.add(t, UnicycleInput(1.5 * math.sin(3.0 * t), 0.5))
+    assert steady.motion(start, 0.1, 0.1 + T) == pytest.approx(exact(steady, start, 0.1, 0.1 + T),
+                                                               abs=1e-12)
+    h = T / MAX_STEPS
+    bound = T * 0.5 * h ** 2 * 4.5 / 8  # max|Omega'| = 1.5 x 3 rad/s^2
+    moved, truth = varying.motion(start, 0.1, 0.1 + T), exact(varying, start, 0.1, 0.1 + T)
+    assert math.hypot(moved.x - truth.x, moved.y - truth.y) <= bound
+    assert abs(moved.theta - truth.theta) <= 1e-12  # the total rotation is the same

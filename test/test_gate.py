@@ -208,12 +208,47 @@ def test_answers_wait_for_the_subscribers_only_the_latest_and_stops_are_dropped(
 
 
 def test_fixed_rate_commands_from_the_latest_odometry_while_fresh():
-    gate = make_gate(fixed_rate=True, odom_timeout=0.5)
+    gate = make_gate(command_period=0.02, odom_timeout=0.5)
     gate.on_reference(reference_at(10.0), 0.0)
     assert gate.on_odometry(10.0, 10 * NS, STATE, 0.0) == []  # the rate tick commands
     for wall in (0.02, 0.04, 0.06):
         assert commands(gate.on_rate_tick(wall))[0].command == pytest.approx(LAW, abs=1e-15)
     assert gate.on_rate_tick(0.6) == []  # stale: the watchdog's business
+
+
+@pytest.mark.parametrize('tick_period', [0.01, 0.005])
+def test_fixed_rate_ticks_ramp_over_their_own_period_not_the_odometry_step(tick_period):
+    """Ticks at 100-200 Hz on 20 Hz odometry: each command within one tick's acceleration."""
+    accel = 0.5
+    limits = CommandLimits(max_linear_acceleration=accel, max_angular_acceleration=accel)
+    loop = TrackingLoop(make_controller('spatial'), limits=limits)
+    gate = CommandGate(loop, GateConfig(command_period=tick_period, odom_timeout=0.5))
+    previous, ticks = ZERO, round(0.05 / tick_period)
+    for k in range(40):  # 2 s: the law asks for more than the limits all along
+        t = 10.0 + 0.05 * k
+        gate.on_reference(reference_at(t), t)
+        gate.on_odometry(t, round(t * NS), STATE, t)
+        for j in range(ticks):
+            (publish,) = commands(gate.on_rate_tick(t + tick_period * j))
+            change = publish.command.v - previous.v, publish.command.omega - previous.omega
+            # the bound is accel x period, rounded once in previous + bound
+            assert max(map(abs, change)) <= accel * tick_period + 1e-15, (k, j)
+            previous = publish.command
+    assert previous.v == pytest.approx(min(LAW.v, accel * 2.0), rel=1e-9)
+
+
+def test_fixed_rate_ticks_that_bunch_up_ramp_over_the_time_between_them():
+    """A late tick and the one right after it: together one period's ramp, not two."""
+    accel = 0.5
+    loop = TrackingLoop(make_controller('spatial'),
+                        limits=CommandLimits(max_linear_acceleration=accel))
+    gate = CommandGate(loop, GateConfig(command_period=0.01, odom_timeout=0.5))
+    gate.on_reference(reference_at(10.0), 0.0)
+    gate.on_odometry(10.0, 10 * NS, STATE, 0.0)
+    first = commands(gate.on_rate_tick(0.01))[0].command  # the first tick: one period
+    second = commands(gate.on_rate_tick(0.0101))[0].command  # 0.1 ms later
+    assert first.v == pytest.approx(accel * 0.01, rel=1e-12)
+    assert second.v - first.v == pytest.approx(accel * 0.0001, rel=1e-6)
 
 
 def test_time_going_backwards_resets_once_and_the_warning_is_throttled():

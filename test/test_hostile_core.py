@@ -9,6 +9,9 @@ them; the bounds asserted are the limits themselves (plus rounding) or
 what the case's own numbers give.
 """
 
+import math
+
+import numpy as np
 import pytest
 
 from unicycle_tracking.core.control.base_compensation import BaseCompensation
@@ -250,3 +253,55 @@ def test_cmd_vel_is_released_after_a_few_zeros_once_the_reference_is_gone():
     gate.on_reference(sample(2.0), 2.0)
     back = gate.on_odometry(2.0, 2 * NS, sample(2.0).pose, 2.0)
     assert any(isinstance(e, Publish) for e in back)
+
+
+def test_odometry_stamps_with_jitter_are_dropped_when_late_not_a_reset():
+    """1 kHz odometry stamped with 0.3 ms of jitter: a late one is dropped, nothing resets."""
+    rng = np.random.default_rng(7)
+    step = 0.001
+    loop = TrackingLoop(make_controller('spatial'), 'discrete', LIMITS,
+                        mismatch=BaseCompensation(1.0, 3.0))
+    gate = CommandGate(loop, GateConfig(odom_timeout=0.5))
+    state, events, late = REFERENCE.pose(0.0), [], 0
+    newest = -math.inf
+    for k in range(3000):
+        t = 1.0 + k * step + rng.normal(0.0, 0.0003)
+        late += t < newest
+        newest = max(newest, t)
+        gate.on_reference(sample(1.0 + (k + 20) * step), t)
+        events += gate.on_odometry(t, round(t * NS), state, t)
+    published = [e for e in events if isinstance(e, Publish)]
+    texts = {e.text for e in events if isinstance(e, Notice)}
+    assert late > 10  # the case happens: some stamps are older than the one before
+    assert len(published) == 3000 - late  # one command per odometry in order
+    assert all(p.output.status is Status.OK for p in published[1:])
+    assert not any('reset' in text for text in texts)
+    assert any('dropped' in text for text in texts)
+
+
+def test_the_loop_on_its_own_forgets_a_stamp_from_the_future_once_time_goes_back():
+    """Without the gate: odometry at 1e9 s, then the real clock; afterwards as a fresh loop."""
+    def make():
+        return TrackingLoop(make_controller('spatial'), 'discrete', LIMITS,
+                            mismatch=BaseCompensation(1.0, 3.0, delay=0.1))
+
+    jumped, fresh = make(), make()
+    jumped.add_reference(sample(0.0))
+    jumped.step(1e9, REFERENCE.pose(0.0))
+    state = se2.plus(REFERENCE.pose(0.0), (0.2, -0.3, 0.2))
+    for k in range(200):
+        t = k * DT
+        for loop in (jumped, fresh):
+            loop.add_reference(sample(t))
+            loop.add_reference(sample(t + DT))
+        out, expected = jumped.step(t, state), fresh.step(t, state)
+        assert out == expected, k
+        state = se2.plus(state, (DT * out.command.omega, DT * out.command.v, 0.0))
+
+
+@pytest.mark.parametrize('bad', [math.nan, math.inf])
+def test_a_reference_sample_that_is_not_finite_is_refused_with_a_reason(bad):
+    loop = TrackingLoop(make_controller('spatial'))
+    with pytest.raises(ValueError, match='not finite'):
+        loop.add_reference(ReferenceSample(0.0, REFERENCE.pose(0.0), UnicycleInput(bad, 0.2)))
+    assert loop.references.latest is None

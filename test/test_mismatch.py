@@ -77,21 +77,78 @@ def test_compensation_on_the_typical_base_meets_issue_10s_goal():
 def test_on_the_typical_base_the_estimate_finds_the_base_and_stays_there():
     """Its turning scale 0.7 and speed scale 1, through 5 mm odometry noise, latency and lag."""
     import numpy as np
+    from unicycle_tracking.study import robustness
+    period = robustness.real_robot_ellipse().period
+    table = scales_on_the_real_robot_ellipse(robustness.TYPICAL_BASE, 0.05, 3.0 * period)
+    last, after = table[:, 0] >= table[-1, 0] - period, table[:, 0] >= period
+    for column, true in ((1, 0.7), (2, 1.0)):
+        converged = table[last, column].mean()
+        assert converged == pytest.approx(true, rel=0.01)  # noise 5 mm over 1 s windows
+        assert np.abs(table[after, column] / converged - 1.0).max() < 0.05
+
+
+def test_a_start_from_rest_on_a_base_with_its_own_acceleration_limit_is_not_a_scale():
+    """
+    The base ramps at 0.5 m/s^2 while the command jumps: the ramp is a transient, not k_v.
+
+    Over the ramp the base realises 0.4 of the command (what a window over it
+    would teach); a window counts only when the rates over its halves are
+    within MAX_UNSTEADY of each other, so one that ends at the commanded
+    speed realised at least 1 - MAX_UNSTEADY / 2 of it (halves of equal
+    length, to a step, at 50 Hz).
+    """
+    from unicycle_tracking.core.control.limits import CommandLimits
+    from unicycle_tracking.core.control.mismatch import MAX_UNSTEADY
+    from unicycle_tracking.study.robustness import Base
+    base = Base(Impairments(latency=0.04, lag=0.1),
+                limits=CommandLimits(max_linear_acceleration=0.5, max_angular_acceleration=2.0))
+    speed_scales = scales_on_the_real_robot_ellipse(base, 0.14, 30.0)[:, 2]
+    assert speed_scales.min() >= 1.0 - MAX_UNSTEADY / 2
+    assert speed_scales[-1] == pytest.approx(1.0, abs=0.01)
+
+
+def test_a_base_spinning_faster_than_pi_per_window_is_measured_not_a_fault():
+    """5 rad/s commanded, 3.5 realised: 3.5 rad per 1 s window, more than pi."""
+    base = Impairments(track_scale=1.0 / 0.7)
+    estimator = ScaleEstimator(window=1.0, time_constant=1.0)
+    model = UnicycleModel(Pose(0.0, 0.0, 0.0), cmd_timeout=1.0, impairments=base)
+    drive(estimator, model, UnicycleInput(5.0, 0.0), 15.0, dt=0.01)
+    assert estimator.fault is None
+    # noise-free: as the skidding base above, 14 time constants after the first window
+    assert estimator.scale.omega == pytest.approx(0.7 / 1.0, abs=1e-5)
+
+
+def test_odometry_at_3_hz_still_teaches_the_scale():
+    """0.33 s between odometry messages is the odometry's rate, not a gap in it."""
+    base = Impairments(track_scale=1.0 / 0.7, speed_scale=0.9)
+    estimator = ScaleEstimator(window=1.0, time_constant=1.0)
+    model = UnicycleModel(Pose(0.0, 0.0, 0.0), cmd_timeout=1.0, impairments=base)
+    drive(estimator, model, UnicycleInput(0.5, 0.4), 15.0, dt=1.0 / 3.0)
+    assert estimator.scale == pytest.approx((0.7, 0.9), abs=1e-5)
+
+
+def scales_on_the_real_robot_ellipse(base, delay, seconds, dt=0.02):
+    """
+    Track the real-robot ellipse from off it, compensating ``base`` with ``delay``.
+
+    Return the estimate at each step, rows (t, k_Omega, k_v).
+    """
+    import numpy as np
     from unicycle_tracking.core.control.base_compensation import BaseCompensation
     from unicycle_tracking.core.control.controllers import make_controller
     from unicycle_tracking.core.control.error_origin import FollowingOrigin
     from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
     from unicycle_tracking.core.loop.tracking import TrackingLoop
     from unicycle_tracking.study import robustness
-    base, reference, dt = robustness.TYPICAL_BASE, robustness.real_robot_ellipse(), 0.02
+    reference = robustness.real_robot_ellipse()
     start = reference.pose(0.0)
     model = UnicycleModel(Pose(float(start.x) + 0.3, float(start.y) - 0.2,
                                float(start.theta) + 0.3), cmd_timeout=0.5, limits=base.limits,
                           noise_std=base.pose_noise, seed=0, impairments=base.impairments)
     loop = TrackingLoop(make_controller('spatial'), 'discrete', robustness.REAL_ROBOT_LIMITS,
-                        origin=FollowingOrigin(), mismatch=BaseCompensation(delay=0.05))
-    period, scales = reference.period, []
-    for k in range(round(3.0 * period / dt)):
+                        origin=FollowingOrigin(), mismatch=BaseCompensation(delay=delay))
+    scales = []
+    for k in range(round(seconds / dt)):
         t = k * dt
         for when in (t, t + dt, t + 0.1):
             pose, u = reference.pose(when), reference.control_input(when)
@@ -101,9 +158,4 @@ def test_on_the_typical_base_the_estimate_finds_the_base_and_stays_there():
         model.set_command(command, t)
         model.step(t, dt)
         scales.append((t, *loop.mismatch.scale))
-    table = np.array(scales)
-    last, after = table[:, 0] >= table[-1, 0] - period, table[:, 0] >= period
-    for column, true in ((1, 0.7), (2, 1.0)):
-        converged = table[last, column].mean()
-        assert converged == pytest.approx(true, rel=0.01)  # noise 5 mm over 1 s windows
-        assert np.abs(table[after, column] / converged - 1.0).max() < 0.05
+    return np.array(scales)

@@ -56,6 +56,9 @@ CASES = [
      '[0.1, 1000]'),
     ('reference_publisher', None, ['direction:=0'],
      "parameter 'direction': got 0, allowed: 1 (anticlockwise) or -1 (clockwise)"),
+    ('tracking_controller', None, ['compensate_mismatch:=true', 'base_delay:=1.0'],
+     "parameters 'mismatch_integral_gain' x 'base_delay': got 1 x 1 s = 1, allowed: at most "
+     '1/e = 0.368 (above it the integral action oscillates against the delay): lower the gain'),
     ('fleet_simulator', None, ['robots:=0'],
      "parameter 'robots': got 0, allowed: an integer in [1, 500]"),
     ('fleet', None, ['odometry_phases:=0'],  # a parameter of the fleet's simulator node

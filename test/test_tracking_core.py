@@ -85,11 +85,11 @@ def test_tracking_loop_safe_outcomes():
     assert loop.step(1.0, state).status is Status.NO_REFERENCE
     loop.add_reference(sample(reference, 1.0))
     assert loop.step(1.4, state).status is Status.OK
+    huge = Pose(1e308, 1e308, 0.0)
+    bad = loop.step(1.45, huge)
+    assert bad.status is Status.NON_FINITE and bad.command == ZERO
     stale = loop.step(1.6, state)
     assert stale.status is Status.STALE_REFERENCE and stale.command == ZERO
-    huge = Pose(1e308, 1e308, 0.0)
-    bad = loop.step(1.1, huge)
-    assert bad.status is Status.NON_FINITE and bad.command == ZERO
     assert loop.odometry_goes_back(1.0)
 
 
@@ -207,6 +207,22 @@ def test_loop_commands_respect_the_acceleration_limits_from_rest(keep_curvature)
         # 25 s (the unit-gain laws differ tenfold in speed, so no common number)
         second = int(1.0 / dt)
         assert max(error[-second:]) < max(error[-5 * second:-4 * second]), name
+
+
+def test_repeated_odometry_does_not_ramp_the_command_twice():
+    """Odometry with the last one's stamp again: no time passed, so the command stays."""
+    reference = circle(1.0)
+    limits = CommandLimits(max_linear_acceleration=0.5)
+    loop = TrackingLoop(make_controller('spatial'), limits=limits)
+    state = se2.plus(reference.pose(0.0), (0.0, -1.0, 0.0))  # far behind: the law wants more
+    for k in range(11):
+        loop.add_reference(sample(reference, 0.05 * k))
+    first = loop.step(0.0, state).command
+    ramped = loop.step(0.05, state).command
+    again = loop.step(0.05, state).command
+    assert ramped.v - first.v == pytest.approx(0.5 * 0.05, rel=1e-12)
+    assert again == ramped
+    assert loop.step(0.1, state).command.v - ramped.v == pytest.approx(0.5 * 0.05, rel=1e-12)
 
 
 def test_model_holds_command_then_stops_after_timeout():

@@ -186,8 +186,9 @@ class TrackingConfig:
         'odometry stamp: its latency plus its lag time constant', validation.bounded(0.0, 2.0))
     mismatch_integral_gain: float = setting(
         1.0, 'with compensate_mismatch: gain (1/s) of the integral action on the rotation and '
-        'distance the base did not realise; 0 = none; keep it times base_delay well below 1, and '
-        'lower it on odometry whose pose jumps by a centimetre from one message to the next',
+        'distance the base did not realise; 0 = none; times base_delay at most 1/e (refused above: '
+        'it would oscillate), and lower on odometry whose pose jumps by a centimetre from one '
+        'message to the next',
         validation.bounded(0.0, 10.0))
     mismatch_window: float = setting(
         1.0, 'with compensate_mismatch: odometry window (s) over which realised and commanded '
@@ -280,7 +281,9 @@ def gate_config(config: TrackingConfig, sim_time: bool) -> GateConfig:
     """Return the gate's timing parameters (``sim_time``: the node runs on /clock)."""
     wait = config.wait_for_reference
     return GateConfig(config.odom_timeout, sim_time if wait == 'auto' else wait,
-                      config.reference_wait, config.rate_hz > 0.0, sim_time, config.idle_zeros)
+                      config.reference_wait,
+                      1.0 / config.rate_hz if config.rate_hz > 0.0 else 0.0, sim_time,
+                      config.idle_zeros)
 
 
 class TrackingController(ManagedLifecycleNode):

@@ -15,7 +15,12 @@ zero-order-hold unicycle steps X exp(dt (B k u)^wedge), paper eq.
 
 The totals are differences of running sums kept at each command's start, so
 a window of any length costs a binary search, not a pass over its commands:
-at 1 kHz odometry a one-second window holds a thousand.
+at 1 kHz odometry a one-second window holds a thousand. The motion steps
+through each command while there are at most ``MAX_STEPS``; over more (a
+long delay at a high rate) it steps through ``MAX_STEPS`` equal intervals,
+each with the mean command over it (its totals): the heading within an
+interval then turns evenly instead of piecewise, an error of second order
+in the interval's length.
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from unicycle_tracking.core.geometry import se2
 from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 
 UNIT_SCALE = UnicycleInput(1.0, 1.0)
+MAX_STEPS = 64  # zero-order-hold steps of a motion; beyond, its mean over equal intervals
 
 
 class CommandHistory:
@@ -110,6 +116,11 @@ class CommandHistory:
     def motion(self, pose: Pose, t0: float, t1: float,
                scale: UnicycleInput = UNIT_SCALE) -> Pose:
         """Return ``pose`` at t0 moved by the commands acting over [t0, t1], times ``scale``."""
+        if self and bisect_right(self._starts, t1) - self._acting(t0) > MAX_STEPS:
+            edges = [t0 + (t1 - t0) * i / MAX_STEPS for i in range(MAX_STEPS + 1)]
+            for begin, end in zip(edges, edges[1:]):
+                pose = se2.plus(pose, (*self.totals(begin, end, scale), 0.0))
+            return pose
         for duration, command in self.pieces(t0, t1):
             pose = se2.plus(pose, (duration * scale.omega * command.omega,
                                    duration * scale.v * command.v, 0.0))

@@ -57,9 +57,22 @@ def smallest_eigenvalue(symmetric: FloatArray) -> float:
 
 
 def linearisation(reference_pose: Pose, gains: tuple[float, float] = (1.0, 1.0)) -> FloatArray:
-    """Return F(t) = Ad^vee B K B^T Ad^vee^T S, with d(eps)/dt = -F eps near E = I."""
-    ad_b = se2.adjoint_matrix(se2.from_xy_theta(*reference_pose)) @ se2.B
-    return ad_b @ np.diag(gains) @ np.swapaxes(ad_b, -1, -2) @ se2.S
+    """
+    Return F(t) = Ad^vee B K B^T Ad^vee^T S, with d(eps)/dt = -F eps near E = I.
+
+    In components: Ad^vee B has the columns a = (1, y_d, -x_d) and
+    b = (0, cos theta_d, sin theta_d) (:func:`se2.adjoint_matrix`), so
+    F_ij = (k_Omega a_i a_j + k_v b_i b_j) S_jj -- elementwise, for any
+    array shape of the pose (no stacked 3 x 3 products).
+    """
+    x, y, theta = np.broadcast_arrays(*(np.asarray(c, dtype=float) for c in reference_pose))
+    a, b = (1.0, y, -x), (0.0, np.cos(theta), np.sin(theta))
+    k_omega, k_v = gains
+    F = np.empty(x.shape + (3, 3))
+    for i in range(3):
+        for j in range(i, 3):
+            F[..., i, j] = F[..., j, i] = k_omega * a[i] * a[j] + k_v * b[i] * b[j]
+    return F * np.diag(se2.S)
 
 
 def floquet_decay_rates(reference: CurveReference, origins: Any,
@@ -74,7 +87,13 @@ def floquet_decay_rates(reference: CurveReference, origins: Any,
     at once) and lambda = -ln(spectral radius of Phi(T)) / T: eps decays
     like exp(-lambda t) and L like exp(-2 lambda t). F grows with |p_d - o|^2,
     so ``steps`` is raised until h * max ||F|| <= 1/2, where RK4 is stable.
-    ``cancelled`` is asked every 100 steps; True ends it with TimeoutError.
+
+    The equation is linear, so an RK4 step is a matrix, Phi_{k+1} = R_k Phi_k
+    with R_k = I + h/6 (K1 + 2 K2 + 2 K3 + K4), K1 = -F_k, K2 = -F_{k+1/2}
+    (I + h/2 K1), K3 = -F_{k+1/2} (I + h/2 K2), K4 = -F_{k+1} (I + h K3): the
+    steps of a chunk are formed at once and multiplied in a tree (the same
+    products, in another order). ``cancelled`` is asked between chunks; True
+    ends it with TimeoutError.
     """
     origins = np.atleast_2d(np.asarray(origins, dtype=float))
     period = reference.period
@@ -84,25 +103,44 @@ def floquet_decay_rates(reference: CurveReference, origins: Any,
     stiffness = max(gains) * (2.0 + (1.0 + reach) ** 2)  # a bound on ||F|| (Frobenius, loose)
     steps = max(steps, math.ceil(2.0 * period * stiffness))
     h = period / steps
-
-    def F(t: float) -> FloatArray:
-        pose = reference.pose(t)
-        return linearisation(Pose(float(pose.x) - origins[:, 0], float(pose.y) - origins[:, 1],
-                                  np.full(len(origins), float(pose.theta))), gains)
     phi = np.broadcast_to(np.eye(3), (len(origins), 3, 3)).copy()
-    f0 = F(0.0)
-    for k in range(steps):
-        if k % 100 == 0 and cancelled():
+    for first in range(0, steps, CHUNK_STEPS):
+        if cancelled():
             raise TimeoutError('cancelled')
-        f_half, f1 = F((k + 0.5) * h), F((k + 1) * h)
-        k1 = -f0 @ phi
-        k2 = -f_half @ (phi + 0.5 * h * k1)
-        k3 = -f_half @ (phi + 0.5 * h * k2)
-        k4 = -f1 @ (phi + h * k3)
-        phi = phi + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        f0 = f1
+        count = min(CHUNK_STEPS, steps - first)
+        phi = _ordered_product(_rk4_steps(reference, origins, gains, h, first, count)) @ phi
     radius = np.max(np.abs(np.linalg.eigvals(phi)), axis=-1)
     return -np.log(radius) / period
+
+
+CHUNK_STEPS = 128  # RK4 steps formed at once: (128 x 2 + 1) F's for every origin
+
+
+def _rk4_steps(reference: CurveReference, origins: FloatArray, gains: tuple[float, float],
+               h: float, first: int, count: int) -> FloatArray:
+    """Return R_k of steps first .. first + count - 1, shape (count, G, 3, 3)."""
+    t = (first + 0.5 * np.arange(2 * count + 1)) * h  # t_k, t_k + h/2, t_k+1, ...
+    pose = reference.pose(t)
+    shape = (len(t), len(origins))
+    F = linearisation(Pose(np.asarray(pose.x)[:, None] - origins[None, :, 0],
+                           np.asarray(pose.y)[:, None] - origins[None, :, 1],
+                           np.broadcast_to(np.asarray(pose.theta)[:, None], shape)), gains)
+    f0, f_half, f1 = F[0:-1:2], F[1::2], F[2::2]
+    eye = np.eye(3)
+    k1 = -f0
+    k2 = -f_half @ (eye + 0.5 * h * k1)
+    k3 = -f_half @ (eye + 0.5 * h * k2)
+    k4 = -f1 @ (eye + h * k3)
+    return eye + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def _ordered_product(matrices: FloatArray) -> FloatArray:
+    """Return M_{n-1} ... M_1 M_0 of matrices (n, ..., 3, 3), pairing neighbours in a tree."""
+    while len(matrices) > 1:
+        odd = matrices[-1:] if len(matrices) % 2 else matrices[:0]
+        paired = matrices[1:len(matrices) - len(odd):2] @ matrices[0:len(matrices) - len(odd):2]
+        matrices = np.concatenate([paired, odd])
+    return matrices[0]
 
 
 def best_error_origin(reference: CurveReference, gains: tuple[float, float] = (1.0, 1.0),

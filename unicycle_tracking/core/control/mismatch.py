@@ -18,12 +18,23 @@ bias the speed scale) against those commanded, each command taking effect
 ``delay`` later (the base's latency plus its lag time constant:
 :class:`~command_history.CommandHistory`). Over a window the pose noise
 enters only at its ends, so the ratios are far less noisy than a
-differentiated pose. The ratios are averaged -- their mean until they span
-``time_constant``, then an exponential average with that time constant (a
-skid-steer's turning loss changes with its speed, turn rate and ground: a
-long time constant averages over them, and :mod:`rate_integral` removes
-what is left) -- and only when the commanded rotation (distance) was large
-enough to be measured. The loop then sends
+differentiated pose. The rotation is the sum of the heading changes from
+one odometry pose to the next (a base spinning faster than pi per window
+is measured, not wrapped). The ratios are averaged -- their mean, with
+a prior of k = 1 worth one window (``PRIOR_WINDOWS``: the first window
+does not decide the estimate alone), until they span ``time_constant``,
+then an exponential average with that time constant (a skid-steer's
+turning loss changes with its speed, turn rate and ground: a long time
+constant averages over them, and :mod:`rate_integral` removes what is
+left) -- and only over full windows, when the commanded rotation
+(distance) was large enough to be measured, and *steady*: in each half of
+the window the rates of the command and of the motion differ by at most
+``MAX_UNSTEADY`` of the larger half's. A scale is what a base does in
+steady state; a window in which the command or the motion changes (a
+start from rest, a stop, a base whose own acceleration limit or lag the
+command outruns) shows the transient instead -- the start of a run would
+otherwise teach a speed scale of 0.4 on a base that has none. The loop then
+sends
 (Omega / k_Omega, v / k_v): what the base realises is what the law asked
 for. Neutral (k = 1, nothing sent differently) until the robot has moved;
 bounded to [``MIN_SCALE``, ``MAX_SCALE``] so that a wrong estimate cannot ask
@@ -31,8 +42,10 @@ for unbounded commands (the speed limits apply after it anyway).
 
 Only windows of uninterrupted tracking count: a stop (a zero the controller
 sent for a watchdog, a deactivation or a reference problem: :meth:`interrupted`)
-or a gap in the odometry longer than ``MAX_GAP`` of a window forgets the
-history, so a pause is never read as a base that does not move. A window
+forgets the history, and a gap in the odometry (:func:`~odometry_gap.is_gap`,
+above ``MAX_GAP`` of a window) the poses of the window (the commands in
+flight stay: the delay prediction needs them), so a pause is never read as
+a base that does not move. A window
 whose ratio falls outside [``MIN_SCALE``, ``MAX_SCALE``] -- a robot stuck
 against a wall, wheels in the air -- is not a scale to learn: it is not
 folded in, and :attr:`ScaleEstimator.fault` says what was seen until a
@@ -41,15 +54,19 @@ window in range clears it.
 
 from __future__ import annotations
 
+from bisect import bisect_left
 from collections import deque
 import math
 
 from unicycle_tracking.core.control.command_history import CommandHistory
+from unicycle_tracking.core.control.odometry_gap import is_gap
 from unicycle_tracking.core.geometry import se2
 from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 
 MIN_SCALE, MAX_SCALE = 0.4, 2.5  # a skid-steer base turns at about half its command
-MAX_GAP = 0.25  # of a window: a longer gap between two odometry stamps breaks the window
+MAX_GAP = 0.25  # of a window: above it a step between two odometry stamps may be a gap
+MAX_UNSTEADY = 0.2  # the most the halves of a window may differ, of the larger one
+PRIOR_WINDOWS = 1.0  # the weight of the prior k = 1, in windows of odometry
 MIN_ROTATION = 0.05  # rad commanded over a window before its k_Omega counts
 MIN_DISTANCE = 0.02  # m commanded over a window before its k_v counts
 
@@ -63,8 +80,9 @@ class ScaleEstimator:
             raise ValueError('window and time_constant must be > 0 and delay >= 0')
         self.window, self.time_constant, self.delay = window, time_constant, delay
         self.scale = UnicycleInput(1.0, 1.0)
-        # (t, pose, path length so far): the odometry of the window
-        self._poses: deque[tuple[float, Pose, float]] = deque()
+        # (t, pose, path length, heading change so far): the odometry of the window
+        self._poses: deque[tuple[float, Pose, float, float]] = deque()
+        self._step = math.nan  # s between the last two odometry stamps
         self.history = CommandHistory(delay)  # the commands sent
         self._learnt = 0.0  # s of odometry whose windows were folded in
         self.fault: str | None = None  # the base does not follow its commands (not learned)
@@ -72,6 +90,7 @@ class ScaleEstimator:
     def reset(self) -> None:
         """Forget the history (time went backwards); keep the estimate."""
         self._poses.clear()
+        self._step = math.nan
         self.history.clear()
 
     def interrupted(self) -> None:
@@ -84,26 +103,32 @@ class ScaleEstimator:
 
     def observe(self, t: float, pose: Pose) -> None:
         """Take the odometry pose at t and update the estimate from the last window."""
-        if self._poses and t - self._poses[-1][0] > MAX_GAP * self.window:
-            self.reset()  # a gap: what the base did meanwhile is unknown
-        path, step = 0.0, 0.0
+        path = turned = step = 0.0
         if self._poses:
-            before, last, path = self._poses[-1]
-            path += se2.minus(pose, last)[1]
-            step = t - before
-        self._poses.append((t, pose, path))
+            before, last, path, turned = self._poses[-1]
+            step, step_before, self._step = t - before, self._step, t - before
+            if is_gap(step, step_before, MAX_GAP * self.window):
+                self._poses.clear()  # what the base did meanwhile is unknown
+                path = turned = step = 0.0
+            else:
+                rotation, forward, _ = se2.minus(pose, last)
+                path, turned = path + forward, turned + rotation
+        self._poses.append((t, pose, path, turned))
         while len(self._poses) > 1 and self._poses[1][0] <= t - self.window:
             self._poses.popleft()
-        t0, start, path0 = self._poses[0]
+        t0, _, path0, turned0 = self._poses[0]
         self.history.forget_before(t0)
-        if t - t0 < 0.5 * self.window or not self.history:
+        if t - t0 < self.window or not self.history:
             return
-        rotation, distance = self.history.totals(t0, t)
-        real_rotation = se2.wrap_angle(pose.theta - start.theta)  # |Omega| window < pi
-        real_distance = path - path0
-        measured_omega = (real_rotation / rotation if abs(rotation) > MIN_ROTATION
-                          else math.nan)
-        measured_v = real_distance / distance if abs(distance) > MIN_DISTANCE else math.nan
+        middle = self._poses[bisect_left(self._poses, 0.5 * (t0 + t), key=lambda p: p[0])]
+        t_mid, _, path_mid, turned_mid = middle
+        rotations = self.history.totals(t0, t_mid)[0], self.history.totals(t_mid, t)[0]
+        distances = self.history.totals(t0, t_mid)[1], self.history.totals(t_mid, t)[1]
+        halves = t_mid - t0, t - t_mid
+        measured_omega = _ratio((turned_mid - turned0, turned - turned_mid), rotations,
+                                halves, MIN_ROTATION)
+        measured_v = _ratio((path_mid - path0, path - path_mid), distances, halves,
+                            MIN_DISTANCE)
         faults = [f'{name} {value:.2g}' for name, value in (
             ('turning', measured_omega), ('speed', measured_v))
             if math.isfinite(value) and not MIN_SCALE <= value <= MAX_SCALE]
@@ -115,10 +140,11 @@ class ScaleEstimator:
             return
         if math.isfinite(measured_omega) or math.isfinite(measured_v):
             self.fault = None
-        # the mean of the windows so far, until they span time_constant; then an
-        # exponential average with that time constant (a stop keeps what was learnt)
+        # the mean of the windows so far and the prior, until they span time_constant;
+        # then an exponential average with that time constant (a stop keeps what was learnt)
         self._learnt += step
-        gain = min(1.0, step / min(self.time_constant, self._learnt)) if step > 0.0 else 0.0
+        weight = min(self.time_constant, PRIOR_WINDOWS * self.window + self._learnt)
+        gain = step / weight if step > 0.0 else 0.0
         omega, v = self.scale
         self.scale = UnicycleInput(_toward(omega, measured_omega, gain),
                                    _toward(v, measured_v, gain))
@@ -126,6 +152,29 @@ class ScaleEstimator:
     def compensate(self, command: UnicycleInput) -> UnicycleInput:
         """Return the command the base must get to realise ``command``."""
         return UnicycleInput(command.omega / self.scale.omega, command.v / self.scale.v)
+
+
+def _ratio(real: tuple[float, float], commanded: tuple[float, float],
+           durations: tuple[float, float], least: float) -> float:
+    """
+    Return realised / commanded over a window from its halves, NaN when it does not count.
+
+    It counts when the commanded total exceeds ``least`` and both the command
+    and the motion were steady: their rates over the halves (of ``durations``,
+    split at an odometry stamp) within ``MAX_UNSTEADY`` of each other.
+    """
+    total = commanded[0] + commanded[1]
+    if not (abs(total) > least and _steady(commanded, durations) and _steady(real, durations)):
+        return math.nan
+    return (real[0] + real[1]) / total
+
+
+def _steady(halves: tuple[float, float], durations: tuple[float, float]) -> bool:
+    """Return True if the rates over two halves differ by at most MAX_UNSTEADY of the larger."""
+    if not (durations[0] > 0.0 and durations[1] > 0.0):
+        return False
+    first, second = halves[0] / durations[0], halves[1] / durations[1]
+    return abs(first - second) <= MAX_UNSTEADY * max(abs(first), abs(second))
 
 
 def _toward(value: float, measured: float, gain: float) -> float:

@@ -22,7 +22,10 @@ enters each step once and cancels over the next.
 With a base that realises k (u / k_hat + z), the loop z' = gain (u - k (u /
 k_hat + z)) has the time constant 1 / (gain k); ``gain`` 1 / s on a base
 with k 0.5 settles in two seconds, slow enough beside a base delay of a few
-tens of milliseconds (gain k delay << 1). On odometry whose pose is noisy
+tens of milliseconds. Against the delay d the loop is z' = -gain z(t - d)
+(the scale estimated: k / k_hat = 1), which rings once gain d exceeds 1/e
+and grows beyond pi/2: a gain with gain x delay above ``MAX_GAIN_DELAY``
+(1/e) is refused. On odometry whose pose is noisy
 from one message to the next, z carries gain times that noise (the
 increments telescope: the noise does not accumulate); a larger gain trades
 that for a faster correction. |z| is bounded by
@@ -30,7 +33,9 @@ that for a faster correction. |z| is bounded by
 without bound; while the speed limits clip the command, z does not move
 further the way they clip (clamping: more of it could not be sent, so no
 wind-up on saturation) but still unwinds; every stop, and every moment the
-reference stands (:mod:`base_compensation`), sets z back to zero.
+reference stands (:mod:`base_compensation`), sets z back to zero. A gap in
+the odometry (:func:`~odometry_gap.is_gap`, above ``MAX_GAP``) is not
+integrated.
 """
 
 from __future__ import annotations
@@ -38,11 +43,13 @@ from __future__ import annotations
 import math
 
 from unicycle_tracking.core.control.command_history import CommandHistory
+from unicycle_tracking.core.control.odometry_gap import is_gap
 from unicycle_tracking.core.geometry import se2
 from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 
+MAX_GAIN_DELAY = 1.0 / math.e  # gain x delay: above it z' = -gain z(t - delay) oscillates
 MAX_CORRECTION = UnicycleInput(1.0, 0.5)  # rad/s, m/s: the most z may add to a command
-MAX_GAP = 0.25  # s between two odometry stamps: a longer gap restarts the integration
+MAX_GAP = 0.25  # s between two odometry stamps: above it a step may be a gap (odometry_gap)
 
 
 class RateIntegral:
@@ -51,10 +58,17 @@ class RateIntegral:
     def __init__(self, gain: float = 1.0, delay: float = 0.0) -> None:
         if not (gain > 0.0 and delay >= 0.0):
             raise ValueError('gain must be > 0 and delay >= 0')
+        if gain * delay > MAX_GAIN_DELAY:
+            raise ValueError(
+                "parameters 'mismatch_integral_gain' x 'base_delay': got "
+                f'{gain:g} x {delay:g} s = '
+                f'{gain * delay:.3g}, allowed: at most 1/e = {MAX_GAIN_DELAY:.3f} (above it '
+                'the integral action oscillates against the delay): lower the gain')
         self.gain = gain
         self.intended = CommandHistory(delay)  # the twists the sent commands were meant to realise
         self.correction = UnicycleInput(0.0, 0.0)  # z
         self._last: tuple[float, Pose] | None = None
+        self._step = math.nan  # s between the last two odometry stamps
         self._clipped = UnicycleInput(0.0, 0.0)  # what the limits took off the last command
 
     def interrupted(self) -> None:
@@ -62,6 +76,7 @@ class RateIntegral:
         self.intended.clear()
         self.correction = UnicycleInput(0.0, 0.0)
         self._last = None
+        self._step = math.nan
 
     def intend(self, t: float, twist: UnicycleInput,
                clipped: UnicycleInput = UnicycleInput(0.0, 0.0)) -> None:
@@ -79,7 +94,10 @@ class RateIntegral:
     def observe(self, t: float, pose: Pose) -> None:
         """Take the odometry pose at t: integrate intended minus realised since the last one."""
         last, self._last = self._last, (t, pose)
-        if last is None or not 0.0 < t - last[0] <= MAX_GAP or not self.intended:
+        if last is None or not t > last[0]:
+            return
+        step, step_before, self._step = t - last[0], self._step, t - last[0]
+        if is_gap(step, step_before, MAX_GAP) or not self.intended:
             return
         rotation, distance = self.intended.totals(last[0], t)
         real_rotation, real_distance, _ = se2.minus(pose, last[1])

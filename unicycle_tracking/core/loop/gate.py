@@ -12,8 +12,11 @@ out. The node only wires topics and timers to it.
 The rules:
 
 * one command per odometry message, for the reference at its stamp
-  (:class:`~tracking.TrackingLoop`); with ``fixed_rate`` instead one per
-  rate tick from the latest odometry;
+  (:class:`~tracking.TrackingLoop`); with a ``command_period`` instead one
+  per rate tick from the latest odometry, its rate limits ramping over the
+  time since the last tick (at most the period): a command held for one
+  tick changes by at most one tick's acceleration, however seldom the
+  odometry comes;
 * with ``wait_for_reference``, odometry newer than the reference waits for
   it: until the reference catches up, or ``reference_wait`` of wall time
   counted from the later of the odometry's arrival and the first reference
@@ -23,7 +26,9 @@ The rules:
   nothing is published (a base never commanded stands still, and in
   lockstep a zero would be taken for an answer);
 * time going backwards (odometry, or a reference older than all samples):
-  every time-dependent state is reset;
+  every time-dependent state is reset; odometry older than the last by less
+  than two odometry steps is late (stamp jitter, a reordering) and is
+  dropped instead, as a message filter would;
 * more than one publisher on ``reference``: a zero command instead of the
   law, whatever the samples say (two sources cannot both be right); more
   than one on ``cmd_vel``: a warning (the other is not ours to stop);
@@ -61,7 +66,7 @@ class GateConfig:
     odom_timeout: float = 0.5
     wait_for_reference: bool = False
     reference_wait: float = 0.2
-    fixed_rate: bool = False
+    command_period: float = 0.0  # s between fixed-rate commands; 0: one per odometry
     sim_time: bool = False  # the node runs on /clock: staleness needs the clock to move too
     idle_zeros: int = 0  # zeros sent once the reference is gone, then silence; 0: never silent
 
@@ -151,6 +156,7 @@ class CommandGate:
         self.first_reference_at: float | None = None  # wall time, since the last reset
         self.moving = False  # the last command published was not zero
         self.idle = 0  # zeros sent in a row because the reference is gone
+        self.last_tick = -math.inf  # wall time of the last fixed-rate command
         self.throttle = Throttle()
 
     # --- inputs -----------------------------------------------------------
@@ -175,12 +181,14 @@ class CommandGate:
     def on_odometry(self, t: float, stamp_ns: int, pose: Pose, wall: float) -> list[Event]:
         """Command for this odometry, or hold it for the reference."""
         events = []
+        if self.loop.odometry_out_of_order(t):
+            return self._notice('late', 'odometry older than the last one: dropped', wall)
         if self.loop.odometry_goes_back(t):
             events += self._notice('reset', 'odometry time went backwards: state reset', wall)
             self.reset()
         self.last_odometry_wall = wall
         self.latest = Odometry(t, stamp_ns, pose)
-        if self.config.fixed_rate or not self.active:
+        if self.config.command_period > 0.0 or not self.active:
             return events
         if self.config.wait_for_reference and not self.reference_caught_up():
             if self.pending_since is None:
@@ -191,7 +199,9 @@ class CommandGate:
     def on_rate_tick(self, wall: float) -> list[Event]:
         """Fixed-rate mode: command from the latest odometry while it is fresh."""
         if self.active and self.latest is not None and not self.odometry_stale(wall):
-            return self._act(wall)
+            held = min(self.config.command_period, max(wall - self.last_tick, 0.0))
+            self.last_tick = wall
+            return self._act(wall, held)
         return []
 
     def on_watchdog(self, wall: float, now_ns: int) -> list[Event]:
@@ -273,15 +283,15 @@ class CommandGate:
         return 0 < self.config.idle_zeros < self.idle
 
     # --- output -----------------------------------------------------------
-    def _act(self, wall: float) -> list[Event]:
-        """Compute and publish the command for the latest odometry."""
+    def _act(self, wall: float, held: float | None = None) -> list[Event]:
+        """Compute and publish the command for the latest odometry (``held``: see the loop)."""
         self.pending_since = None
         odometry = self.latest
         if self.reference_publishers > 1:
             output = TrackingOutput(Status.REFERENCE_PUBLISHERS, ZERO)
             self.loop.sent(ZERO)
         else:
-            output = self.loop.step(odometry.t, odometry.pose)
+            output = self.loop.step(odometry.t, odometry.pose, held)
         events = []
         mismatch = self.loop.mismatch
         if mismatch is not None and mismatch.fault is not None:

@@ -123,8 +123,12 @@ class ReferenceBuffer:
 
         A sample within the stored span (a re-sent or late one) takes its place,
         replacing one with the same stamp; only a sample older than the oldest
-        one means that time went backwards.
+        one means that time went backwards. A sample with a non-finite stamp,
+        pose or input is refused (ValueError): the nodes drop such messages
+        before they get here, and nothing could be propagated from one.
         """
+        if not all(map(math.isfinite, (sample.t, *sample.pose, *sample.control_input))):
+            raise ValueError(f'reference sample: not finite: {sample}')
         samples, stamps = self._samples, self._stamps
         if samples and sample.t < stamps[0]:
             return False

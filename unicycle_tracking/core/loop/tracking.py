@@ -22,9 +22,12 @@ cannot act safely:
   loop has diverged, e.g. on odometry that runs backwards).
 
 The rate limits ramp from the command last *sent* (:meth:`TrackingLoop.sent`:
-the gate's own zeros -- a watchdog stop, a deactivation -- included) over at
-most the previous control step, so neither a stop nor a gap in the odometry
-lets the next command jump.
+the gate's own zeros -- a watchdog stop, a deactivation -- included) over the
+time the previous command was held: the step since the last odometry, at
+most the previous step (neither a stop nor a gap in the odometry lets the
+next command jump), none for odometry with the last one's stamp (a
+repeated message), or what the caller says (``held``: a fixed-rate tick
+commands from the same odometry several times).
 
 ``TrackingOutput.reference_offset`` is t minus the nearest sample's stamp,
 the clock skew when the reference is ahead.
@@ -59,6 +62,9 @@ from unicycle_tracking.core.geometry.plausibility import MAX_ANGULAR_SPEED, MAX_
 from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 from unicycle_tracking.core.loop.reference_buffer import (
     Continuity, ReferenceBuffer, ReferenceSample)
+
+
+OUT_OF_ORDER_STEPS = 2.0  # odometry back by less than this many steps is late, not a restart
 
 
 class Status(enum.Enum):
@@ -140,6 +146,10 @@ class TrackingLoop:
         self.references.clear()
         if self.origin is not None:
             self.origin.reset()
+        self._restart_odometry()
+
+    def _restart_odometry(self) -> None:
+        """Forget the odometry's timing, the last command and the base's windows."""
         self._last_odometry_time = None
         self._last_step = math.nan
         self._previous = ZERO
@@ -153,6 +163,17 @@ class TrackingLoop:
     def odometry_goes_back(self, t: float) -> bool:
         """Return True if odometry stamped t is older than the last one."""
         return self._last_odometry_time is not None and t < self._last_odometry_time
+
+    def odometry_out_of_order(self, t: float) -> bool:
+        """
+        Return True if odometry stamped t is older than the last one by less than two steps.
+
+        Such a message is late (stamps with jitter, a reordering), not a
+        clock that restarted: a replayed bag or a restarted simulation goes
+        back by far more. Before a step is known every step back is a restart.
+        """
+        return (self.odometry_goes_back(t)
+                and self._last_odometry_time - t < OUT_OF_ORDER_STEPS * self._last_step)
 
     def reference_needed_until(self, t: float) -> float:
         """
@@ -180,9 +201,13 @@ class TrackingLoop:
             return self._last_step
         return t - self._last_odometry_time
 
-    def step(self, t: float, state: Pose) -> TrackingOutput:
+    def step(self, t: float, state: Pose, held: float | None = None) -> TrackingOutput:
         """
         Compute the command for odometry (t, X).
+
+        ``held`` (s): how long the previous command was held before this one
+        goes out, when the caller knows it (a fixed-rate tick); the rate
+        limits ramp over it. None: the odometry step, as the module says.
 
         A zero command for a reference or law problem is a stop and is not
         rate-limited (the base's own limiter applies); the next command
@@ -193,10 +218,14 @@ class TrackingLoop:
             output = TrackingOutput(Status.NON_FINITE_ODOMETRY, ZERO)
             self.sent(ZERO)
             return output
+        if self.odometry_goes_back(t):
+            # the gate resets first (and drops a message merely out of order); on its
+            # own the loop keeps the references, whose buffer sees their own clock
+            self._restart_odometry()
         if self.mismatch is not None and (self._last_odometry_time is None
                                           or t > self._last_odometry_time):
             self.mismatch.observe(t, state)
-        output = self._compute(t, state)
+        output = self._compute(t, state, held)
         self._previous = output.command
         if self.mismatch is not None:
             if output.status is Status.OK:
@@ -205,11 +234,16 @@ class TrackingLoop:
                 self.mismatch.interrupted()
         return output
 
-    def _compute(self, t: float, state: Pose) -> TrackingOutput:
+    def _compute(self, t: float, state: Pose, held: float | None) -> TrackingOutput:
         dt = self._step_at(t)
-        # the rate limits act over at most the step before: after a gap the base
-        # got the last command (a stop) about one step ago, not a gap ago
-        rate_dt = dt if not self._last_step < dt else self._last_step
+        if held is not None:
+            rate_dt = held
+        elif t == self._last_odometry_time:
+            rate_dt = 0.0  # the same odometry again: no time has passed for the base
+        else:
+            # at most the step before: after a gap the base got the last command
+            # (a stop) about one step ago, not a gap ago
+            rate_dt = dt if not self._last_step < dt else self._last_step
         if self._last_odometry_time is None or t > self._last_odometry_time:
             self._last_step, self._last_odometry_time = dt, t
         references = self.references
