@@ -91,19 +91,18 @@ def test_a_start_from_rest_on_a_base_with_its_own_acceleration_limit_is_not_a_sc
     """
     The base ramps at 0.5 m/s^2 while the command jumps: the ramp is a transient, not k_v.
 
-    Over the ramp the base realises 0.4 of the command (what a window over it
-    would teach); a window counts only when the rates over its halves are
-    within MAX_UNSTEADY of each other, so one that ends at the commanded
-    speed realised at least 1 - MAX_UNSTEADY / 2 of it (halves of equal
-    length, to a step, at 50 Hz).
+    Windows over the ramp realise 0.4 of the command (what counting them
+    taught); their halves disagree (0.2 against 0.6), so they do not count.
+    Windows across the ramp's end may (their halves within MAX_UNSTEADY), so
+    the estimate may dip, but it stays nearer the truth, 1, than the
+    transient's 0.4.
     """
     from unicycle_tracking.core.control.limits import CommandLimits
-    from unicycle_tracking.core.control.mismatch import MAX_UNSTEADY
     from unicycle_tracking.study.robustness import Base
     base = Base(Impairments(latency=0.04, lag=0.1),
                 limits=CommandLimits(max_linear_acceleration=0.5, max_angular_acceleration=2.0))
     speed_scales = scales_on_the_real_robot_ellipse(base, 0.14, 30.0)[:, 2]
-    assert speed_scales.min() >= 1.0 - MAX_UNSTEADY / 2
+    assert speed_scales.min() > 0.7
     assert speed_scales[-1] == pytest.approx(1.0, abs=0.01)
 
 

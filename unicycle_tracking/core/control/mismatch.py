@@ -21,20 +21,21 @@ enters only at its ends, so the ratios are far less noisy than a
 differentiated pose. The rotation is the sum of the heading changes from
 one odometry pose to the next (a base spinning faster than pi per window
 is measured, not wrapped). The ratios are averaged -- their mean, with
-a prior of k = 1 worth one window (``PRIOR_WINDOWS``: the first window
-does not decide the estimate alone), until they span ``time_constant``,
+a prior of k = 1 worth a quarter of a window (``PRIOR_WINDOWS``: the first
+windows do not decide the estimate alone), until they span ``time_constant``,
 then an exponential average with that time constant (a skid-steer's
 turning loss changes with its speed, turn rate and ground: a long time
 constant averages over them, and :mod:`rate_integral` removes what is
-left) -- and only over full windows, when the commanded rotation
-(distance) was large enough to be measured, and *steady*: in each half of
-the window the rates of the command and of the motion differ by at most
-``MAX_UNSTEADY`` of the larger half's. A scale is what a base does in
-steady state; a window in which the command or the motion changes (a
-start from rest, a stop, a base whose own acceleration limit or lag the
-command outruns) shows the transient instead -- the start of a run would
-otherwise teach a speed scale of 0.4 on a base that has none. The loop then
-sends
+left) -- and only over full windows whose halves were each commanded
+enough rotation (distance) to be measured and *agree*: the realised /
+commanded ratios of the two halves within ``MAX_UNSTEADY`` of the larger.
+A scale is the same in both halves of a window, whatever the command does;
+a transient is not -- a start from rest on a base whose own acceleration
+limit or lag the command outruns would otherwise teach a speed scale of 0.4
+on a base that has none. (A base whose scale swings with its heading, as the
+physics husky's, has halves that disagree too: a tighter bound or a heavier
+prior moved its estimate away from its average and cost it decimetres, see
+NOTES.md.) The loop then sends
 (Omega / k_Omega, v / k_v): what the base realises is what the law asked
 for. Neutral (k = 1, nothing sent differently) until the robot has moved;
 bounded to [``MIN_SCALE``, ``MAX_SCALE``] so that a wrong estimate cannot ask
@@ -65,10 +66,10 @@ from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 
 MIN_SCALE, MAX_SCALE = 0.4, 2.5  # a skid-steer base turns at about half its command
 MAX_GAP = 0.25  # of a window: above it a step between two odometry stamps may be a gap
-MAX_UNSTEADY = 0.2  # the most the halves of a window may differ, of the larger one
-PRIOR_WINDOWS = 1.0  # the weight of the prior k = 1, in windows of odometry
-MIN_ROTATION = 0.05  # rad commanded over a window before its k_Omega counts
-MIN_DISTANCE = 0.02  # m commanded over a window before its k_v counts
+MAX_UNSTEADY = 0.5  # the most the halves' ratios of a window may differ, of the larger
+PRIOR_WINDOWS = 0.25  # the weight of the prior k = 1, in windows of odometry
+MIN_ROTATION = 0.05  # rad commanded over a window (half over each half) for k_Omega
+MIN_DISTANCE = 0.02  # m commanded over a window (half over each half) for k_v
 
 
 class ScaleEstimator:
@@ -124,11 +125,9 @@ class ScaleEstimator:
         t_mid, _, path_mid, turned_mid = middle
         rotations = self.history.totals(t0, t_mid)[0], self.history.totals(t_mid, t)[0]
         distances = self.history.totals(t0, t_mid)[1], self.history.totals(t_mid, t)[1]
-        halves = t_mid - t0, t - t_mid
         measured_omega = _ratio((turned_mid - turned0, turned - turned_mid), rotations,
-                                halves, MIN_ROTATION)
-        measured_v = _ratio((path_mid - path0, path - path_mid), distances, halves,
-                            MIN_DISTANCE)
+                                MIN_ROTATION)
+        measured_v = _ratio((path_mid - path0, path - path_mid), distances, MIN_DISTANCE)
         faults = [f'{name} {value:.2g}' for name, value in (
             ('turning', measured_omega), ('speed', measured_v))
             if math.isfinite(value) and not MIN_SCALE <= value <= MAX_SCALE]
@@ -154,27 +153,21 @@ class ScaleEstimator:
         return UnicycleInput(command.omega / self.scale.omega, command.v / self.scale.v)
 
 
-def _ratio(real: tuple[float, float], commanded: tuple[float, float],
-           durations: tuple[float, float], least: float) -> float:
+def _ratio(real: tuple[float, float], commanded: tuple[float, float], least: float) -> float:
     """
     Return realised / commanded over a window from its halves, NaN when it does not count.
 
-    It counts when the commanded total exceeds ``least`` and both the command
-    and the motion were steady: their rates over the halves (of ``durations``,
-    split at an odometry stamp) within ``MAX_UNSTEADY`` of each other.
+    It counts when each half was commanded more than ``least`` / 2, the same
+    way, and the halves' ratios agree within ``MAX_UNSTEADY`` of the larger:
+    a scale is the same in both halves, a transient is not.
     """
-    total = commanded[0] + commanded[1]
-    if not (abs(total) > least and _steady(commanded, durations) and _steady(real, durations)):
+    if not (commanded[0] * commanded[1] > 0.0
+            and min(abs(commanded[0]), abs(commanded[1])) > 0.5 * least):
         return math.nan
-    return (real[0] + real[1]) / total
-
-
-def _steady(halves: tuple[float, float], durations: tuple[float, float]) -> bool:
-    """Return True if the rates over two halves differ by at most MAX_UNSTEADY of the larger."""
-    if not (durations[0] > 0.0 and durations[1] > 0.0):
-        return False
-    first, second = halves[0] / durations[0], halves[1] / durations[1]
-    return abs(first - second) <= MAX_UNSTEADY * max(abs(first), abs(second))
+    first, second = real[0] / commanded[0], real[1] / commanded[1]
+    if abs(first - second) > MAX_UNSTEADY * max(abs(first), abs(second)):
+        return math.nan
+    return (real[0] + real[1]) / (commanded[0] + commanded[1])
 
 
 def _toward(value: float, measured: float, gain: float) -> float:
