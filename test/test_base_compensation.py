@@ -270,3 +270,16 @@ def test_an_integral_gain_that_would_ring_against_the_delay_is_refused():
     with pytest.raises(ValueError, match='oscillates against the delay'):
         BaseCompensation(delay=0.3, integral_gain=1.3 * MAX_GAIN_DELAY / 0.3)
     assert BaseCompensation(delay=2.0, integral_gain=0.0).integral is None  # none: any delay
+
+
+def test_on_slow_odometry_the_integral_gain_of_a_step_is_capped_by_delay_plus_step():
+    """At 3 Hz with a 0.2 s delay the loop's delay is 0.53 s: gain 1 becomes (1/e) / 0.53."""
+    from unicycle_tracking.core.control.rate_integral import MAX_GAIN_DELAY
+    step, delay = 1.0 / 3.0, 0.2
+    integral = RateIntegral(gain=1.0, delay=delay)
+    integral.intend(0.0, UnicycleInput(0.3, 0.0))  # held; the base does not turn at all
+    for k in range(3):  # the first step has no step before it: above the floor, a gap
+        integral.observe(k * step, Pose(0.0, 0.0, 0.0))
+    commanded = 0.3 * step  # over [1/3, 2/3], all of it acting (from 0.2 s on)
+    assert integral.correction.omega == pytest.approx(
+        MAX_GAIN_DELAY / (delay + step) * commanded, rel=1e-12)

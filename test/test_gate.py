@@ -251,6 +251,54 @@ def test_fixed_rate_ticks_that_bunch_up_ramp_over_the_time_between_them():
     assert second.v - first.v == pytest.approx(accel * 0.0001, rel=1e-6)
 
 
+def test_a_fixed_rate_tick_right_after_a_watchdog_zero_ramps_over_the_time_since():
+    """The watchdog stops the robot; odometry returns and a tick 2 ms later ramps 2 ms."""
+    accel = 0.5
+    loop = TrackingLoop(make_controller('spatial'),
+                        limits=CommandLimits(max_linear_acceleration=accel))
+    gate = CommandGate(loop, GateConfig(command_period=0.1, odom_timeout=0.5))
+    gate.on_reference(reference_at(10.0), 0.0)
+    gate.on_odometry(10.0, 10 * NS, STATE, 0.0)
+    assert commands(gate.on_rate_tick(0.1))[0].command.v > 0.0
+    (stop,) = commands(gate.on_watchdog(0.7, 0))  # no odometry for 0.6 s
+    assert stop.command == ZERO
+    gate.on_reference(reference_at(10.7), 0.701)
+    gate.on_odometry(10.7, round(10.7 * NS), STATE, 0.701)
+    (tick,) = commands(gate.on_rate_tick(0.702))
+    assert tick.command.v == pytest.approx(accel * 0.002, rel=1e-9)
+
+
+def test_a_reset_ramps_from_the_command_the_base_still_holds():
+    """Time going back restarts the loop's timing; its commands ramp on from the last one sent."""
+    accel = 0.5
+    loop = TrackingLoop(make_controller('spatial'),
+                        limits=CommandLimits(max_linear_acceleration=accel))
+    for k in range(221):
+        loop.add_reference(reference_at(0.05 * k))  # 0 to 11 s
+    for k in range(20):
+        last = loop.step(10.0 + 0.05 * k, STATE).command
+    assert 0.0 < last.v < LAW.v  # still ramping
+    after = loop.step(10.5, STATE)  # 0.45 s back: the reference's spacing stands in for a step
+    assert after.status is Status.OK
+    assert after.command.v == pytest.approx(last.v + accel * 0.05, rel=1e-12)
+
+
+def test_odometry_back_by_less_than_a_gap_after_the_gap_is_a_restart_not_late():
+    """50 Hz, a 5 s gap, then 8 s back: two steps of 20 ms, not of 5 s, tell late from restart."""
+    gate = make_gate()
+    for k in range(5):
+        t = 10.0 + 0.02 * k
+        gate.on_reference(reference_at(t), t)
+        gate.on_odometry(t, round(t * NS), STATE, t)
+    t = 15.08
+    gate.on_reference(reference_at(t), t)
+    gate.on_odometry(t, round(t * NS), STATE, t)
+    late = gate.on_odometry(15.07, round(15.07 * NS), STATE, t + 0.001)
+    assert [e.key for e in notices(late)] == ['late']  # 10 ms back: jitter
+    restart = gate.on_odometry(7.08, round(7.08 * NS), STATE, t + 0.02)
+    assert 'reset' in [e.key for e in notices(restart)]
+
+
 def test_time_going_backwards_resets_once_and_the_warning_is_throttled():
     gate = make_gate()
     gate.on_reference(reference_at(200.0), 0.0)

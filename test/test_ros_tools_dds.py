@@ -49,9 +49,13 @@ def test_a_lifecycle_manager_bond_forms_and_the_heartbeat_stops_when_the_followe
         def beats(instance):
             with probe.lock:
                 return [m for m in statuses if m.instance_id == instance]
-        theirs = {m.instance_id for m in list(statuses)} - {bond.instance_id}
-        assert len(theirs) == 1
-        (follower_id,) = theirs
+
+        def theirs():
+            with probe.lock:
+                return {m.instance_id for m in statuses} - {bond.instance_id}
+        # the bond's own subscription may have the follower's status before the recorder does
+        probe.wait_for(lambda: theirs(), 30, "the follower's status on bond")
+        (follower_id,) = theirs()
         probe.wait_for(lambda: len(beats(follower_id)) > 20, 30, 'heartbeats at 10 Hz')
         follower.process.kill()  # a crash: no goodbye on the bond
         follower.process.wait()

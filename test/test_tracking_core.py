@@ -151,6 +151,22 @@ def test_deceleration_has_its_own_bound():
     assert limit_command(ZERO, moving, 0.1, symmetric).v == pytest.approx(0.95)
 
 
+@pytest.mark.parametrize('keep_curvature', [False, True])
+def test_a_change_through_zero_decelerates_then_accelerates(keep_curvature):
+    """From -0.025 m/s at 1 m/s^2 down and 0.5 up: zero after 0.025 s, then 0.5 x 0.075 s."""
+    limits = CommandLimits(max_linear_acceleration=0.5, max_linear_deceleration=1.0,
+                           keep_curvature=keep_curvature)
+    step = limit_command(UnicycleInput(0.0, 0.075), UnicycleInput(0.0, -0.025), 0.1, limits)
+    assert step.v == pytest.approx(0.5 * 0.075, abs=1e-15)
+    # without a deceleration bound the zero is reached at once, then 0.5 x 0.1 s
+    no_brake = CommandLimits(max_linear_acceleration=0.5, max_linear_deceleration=math.inf)
+    step = limit_command(UnicycleInput(0.0, 1.0), UnicycleInput(0.0, -0.3), 0.1, no_brake)
+    assert step.v == pytest.approx(0.05, abs=1e-15)
+    # not reaching zero: the deceleration bound alone
+    step = limit_command(UnicycleInput(0.0, 1.0), UnicycleInput(0.0, -0.3), 0.1, limits)
+    assert step.v == pytest.approx(-0.2, abs=1e-15)
+
+
 def test_no_interval_yet_allows_no_change_while_a_rate_is_limited():
     limits = CommandLimits(max_angular_acceleration=1.0)
     previous = UnicycleInput(0.2, 0.3)

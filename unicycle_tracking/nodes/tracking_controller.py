@@ -186,9 +186,9 @@ class TrackingConfig:
         'odometry stamp: its latency plus its lag time constant', validation.bounded(0.0, 2.0))
     mismatch_integral_gain: float = setting(
         1.0, 'with compensate_mismatch: gain (1/s) of the integral action on the rotation and '
-        'distance the base did not realise; 0 = none; times base_delay at most 1/e (refused above: '
-        'it would oscillate), and lower on odometry whose pose jumps by a centimetre from one '
-        'message to the next',
+        'distance the base did not realise; 0 = none; times base_delay at most 1/e (refused '
+        'above: it would oscillate), and lower on odometry whose pose jumps by a centimetre from '
+        'one message to the next',
         validation.bounded(0.0, 10.0))
     mismatch_window: float = setting(
         1.0, 'with compensate_mismatch: odometry window (s) over which realised and commanded '

@@ -92,6 +92,23 @@ def _step_bound(acceleration: float, dt: float) -> float:
     return math.inf if math.isinf(acceleration) else acceleration * dt
 
 
+def _reachable_change(v: float, change: float, limits: CommandLimits, dt: float) -> float:
+    """
+    Return how far v can move in dt the way ``change`` goes (its size; inf for no limit).
+
+    Away from zero: the acceleration bound. Towards zero: the deceleration
+    bound, and past zero what is left of dt at the acceleration bound (the
+    speed grows again there).
+    """
+    accelerate, decelerate = limits.max_linear_acceleration, limits.linear_deceleration
+    if not v * change < 0.0:
+        return _step_bound(accelerate, dt)
+    to_zero = abs(v) / decelerate  # 0 without a deceleration bound
+    if to_zero >= dt:
+        return _step_bound(decelerate, dt)
+    return abs(v) + _step_bound(accelerate, dt - to_zero)
+
+
 def saturate(command: UnicycleInput, limits: CommandLimits) -> UnicycleInput:
     """Bring |Omega| and |v| within the speed limits (per component or one scale); no reverse."""
     if not limits.allow_reversing and command.v < 0.0:
@@ -110,16 +127,17 @@ def limit_command(command: UnicycleInput, previous: UnicycleInput, dt: float,
     Saturate speeds, then move from ``previous`` by at most acceleration x dt.
 
     A change of v towards zero (previous.v and the change of opposite signs)
-    is a deceleration and uses ``linear_deceleration``. ``dt`` <= 0 or NaN
-    (no interval known yet) allows no change while a rate is limited.
+    is a deceleration and uses ``linear_deceleration``; one through zero
+    decelerates to zero first and accelerates with the rest of dt
+    (:func:`_reachable_change`). ``dt`` <= 0 or NaN (no interval known yet)
+    allows no change while a rate is limited.
     """
     wanted = saturate(command, limits)
     if not limits.limits_rates:
         return wanted
     dt = dt if dt > 0.0 else 0.0  # also NaN
     d_omega, d_v = wanted.omega - previous.omega, wanted.v - previous.v
-    v_bound = _step_bound(limits.linear_deceleration if previous.v * d_v < 0.0
-                          else limits.max_linear_acceleration, dt)
+    v_bound = _reachable_change(previous.v, d_v, limits, dt)
     omega_bound = _step_bound(limits.max_angular_acceleration, dt)
     if limits.keep_curvature:
         share = min(_share(d_omega, omega_bound), _share(d_v, v_bound))

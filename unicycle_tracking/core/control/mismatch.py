@@ -85,7 +85,7 @@ class ScaleEstimator:
         self._poses: deque[tuple[float, Pose, float, float]] = deque()
         self._step = math.nan  # s between the last two odometry stamps
         self.history = CommandHistory(delay)  # the commands sent
-        self._learnt = 0.0  # s of odometry whose windows were folded in
+        self._learnt = [0.0, 0.0]  # s of odometry whose windows were folded in, per component
         self.fault: str | None = None  # the base does not follow its commands (not learned)
 
     def reset(self) -> None:
@@ -139,14 +139,19 @@ class ScaleEstimator:
             return
         if math.isfinite(measured_omega) or math.isfinite(measured_v):
             self.fault = None
-        # the mean of the windows so far and the prior, until they span time_constant;
-        # then an exponential average with that time constant (a stop keeps what was learnt)
-        self._learnt += step
-        weight = min(self.time_constant, PRIOR_WINDOWS * self.window + self._learnt)
-        gain = step / weight if step > 0.0 else 0.0
-        omega, v = self.scale
-        self.scale = UnicycleInput(_toward(omega, measured_omega, gain),
-                                   _toward(v, measured_v, gain))
+        # per component, the mean of its windows so far and the prior, until they span
+        # time_constant; then an exponential average with that time constant (a stop keeps
+        # what was learnt); a window that does not count for a component does not age it
+        self.scale = UnicycleInput(*(self._fold(i, value, measured, step) for i, (value, measured)
+                                     in enumerate(zip(self.scale, (measured_omega, measured_v)))))
+
+    def _fold(self, component: int, value: float, measured: float, step: float) -> float:
+        """Return the estimate of one component with the window's ratio folded in (NaN: none)."""
+        if not (math.isfinite(measured) and step > 0.0):
+            return value
+        self._learnt[component] += step
+        weight = min(self.time_constant, PRIOR_WINDOWS * self.window + self._learnt[component])
+        return value + step / weight * (measured - value)
 
     def compensate(self, command: UnicycleInput) -> UnicycleInput:
         """Return the command the base must get to realise ``command``."""
@@ -168,10 +173,3 @@ def _ratio(real: tuple[float, float], commanded: tuple[float, float], least: flo
     if abs(first - second) > MAX_UNSTEADY * max(abs(first), abs(second)):
         return math.nan
     return (real[0] + real[1]) / (commanded[0] + commanded[1])
-
-
-def _toward(value: float, measured: float, gain: float) -> float:
-    """Return ``value`` moved by ``gain`` towards ``measured`` (unchanged for NaN)."""
-    if not math.isfinite(measured):
-        return value
-    return value + gain * (measured - value)

@@ -25,7 +25,9 @@ with k 0.5 settles in two seconds, slow enough beside a base delay of a few
 tens of milliseconds. Against the delay d the loop is z' = -gain z(t - d)
 (the scale estimated: k / k_hat = 1), which rings once gain d exceeds 1/e
 and grows beyond pi/2: a gain with gain x delay above ``MAX_GAIN_DELAY``
-(1/e) is refused. On odometry whose pose is noisy
+(1/e) is refused. Sampled, z learns what happened over a step and acts a
+step, so the loop's delay is d plus the odometry step: on slow odometry the
+gain of a step is at most ``MAX_GAIN_DELAY`` / (d + step). On odometry whose pose is noisy
 from one message to the next, z carries gain times that noise (the
 increments telescope: the noise does not accumulate); a larger gain trades
 that for a faster correction. |z| is bounded by
@@ -102,10 +104,11 @@ class RateIntegral:
         rotation, distance = self.intended.totals(last[0], t)
         real_rotation, real_distance, _ = se2.minus(pose, last[1])
         z, clipped = self.correction, self._clipped
+        gain = min(self.gain, MAX_GAIN_DELAY / (self.intended.delay + step))
         self.correction = UnicycleInput(
-            _step(z.omega, self.gain * (rotation - real_rotation), clipped.omega,
+            _step(z.omega, gain * (rotation - real_rotation), clipped.omega,
                   MAX_CORRECTION.omega),
-            _step(z.v, self.gain * (distance - real_distance), clipped.v, MAX_CORRECTION.v))
+            _step(z.v, gain * (distance - real_distance), clipped.v, MAX_CORRECTION.v))
         self.intended.forget_before(t)
 
 

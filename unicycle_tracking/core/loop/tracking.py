@@ -115,7 +115,7 @@ class TrackingLoop:
         self.origin = origin
         self.mismatch = mismatch  # the base's scale, steady error and delay, commanded through
         self._last_odometry_time: float | None = None
-        self._last_step = math.nan
+        self._last_step = self._step_before = math.nan  # the last two odometry steps
         self._previous = ZERO  # the last command sent: the rate limits start from it
 
     def reconfigure(self, new: 'TrackingLoop') -> None:
@@ -149,10 +149,14 @@ class TrackingLoop:
         self._restart_odometry()
 
     def _restart_odometry(self) -> None:
-        """Forget the odometry's timing, the last command and the base's windows."""
+        """
+        Forget the odometry's timing and the base's windows.
+
+        The last command sent stays: the base still holds it, so the next
+        commands ramp from it (until a step is known, they hold it).
+        """
         self._last_odometry_time = None
-        self._last_step = math.nan
-        self._previous = ZERO
+        self._last_step = self._step_before = math.nan
         if self.mismatch is not None:
             self.mismatch.reset()
 
@@ -170,10 +174,13 @@ class TrackingLoop:
 
         Such a message is late (stamps with jitter, a reordering), not a
         clock that restarted: a replayed bag or a restarted simulation goes
-        back by far more. Before a step is known every step back is a restart.
+        back by far more. The step is the shorter of the last two known (the
+        last may be a gap). Before a step is known every step back is a restart.
         """
+        last, before = self._last_step, self._step_before
+        step = last if math.isnan(before) else before if math.isnan(last) else min(last, before)
         return (self.odometry_goes_back(t)
-                and self._last_odometry_time - t < OUT_OF_ORDER_STEPS * self._last_step)
+                and self._last_odometry_time - t < OUT_OF_ORDER_STEPS * step)
 
     def reference_needed_until(self, t: float) -> float:
         """
@@ -245,7 +252,7 @@ class TrackingLoop:
             # (a stop) about one step ago, not a gap ago
             rate_dt = dt if not self._last_step < dt else self._last_step
         if self._last_odometry_time is None or t > self._last_odometry_time:
-            self._last_step, self._last_odometry_time = dt, t
+            self._step_before, self._last_step, self._last_odometry_time = self._last_step, dt, t
         references = self.references
         if references.latest is None:
             return TrackingOutput(Status.NO_REFERENCE, ZERO)
