@@ -212,8 +212,9 @@ def test_fixed_rate_commands_from_the_latest_odometry_while_fresh():
     gate.on_reference(reference_at(10.0), 0.0)
     assert gate.on_odometry(10.0, 10 * NS, STATE, 0.0) == []  # the rate tick commands
     for wall in (0.02, 0.04, 0.06):
-        assert commands(gate.on_rate_tick(wall))[0].command == pytest.approx(LAW, abs=1e-15)
-    assert gate.on_rate_tick(0.6) == []  # stale: the watchdog's business
+        (tick,) = commands(gate.on_rate_tick(wall, round(wall * NS)))
+        assert tick.command == pytest.approx(LAW, abs=1e-15)
+    assert gate.on_rate_tick(0.6, round(0.6 * NS)) == []  # stale: the watchdog's business
 
 
 @pytest.mark.parametrize('tick_period', [0.01, 0.005])
@@ -229,7 +230,8 @@ def test_fixed_rate_ticks_ramp_over_their_own_period_not_the_odometry_step(tick_
         gate.on_reference(reference_at(t), t)
         gate.on_odometry(t, round(t * NS), STATE, t)
         for j in range(ticks):
-            (publish,) = commands(gate.on_rate_tick(t + tick_period * j))
+            wall = t + tick_period * j
+            (publish,) = commands(gate.on_rate_tick(wall, round(wall * NS)))
             change = publish.command.v - previous.v, publish.command.omega - previous.omega
             # the bound is accel x period, rounded once in previous + bound
             assert max(map(abs, change)) <= accel * tick_period + 1e-15, (k, j)
@@ -237,34 +239,44 @@ def test_fixed_rate_ticks_ramp_over_their_own_period_not_the_odometry_step(tick_
     assert previous.v == pytest.approx(min(LAW.v, accel * 2.0), rel=1e-9)
 
 
-def test_fixed_rate_ticks_that_bunch_up_ramp_over_the_time_between_them():
-    """A late tick and the one right after it: together one period's ramp, not two."""
-    accel = 0.5
+def fixed_rate_gate(period, accel):
+    """Return a fixed-rate gate with a linear acceleration limit, given odometry at 10 s."""
     loop = TrackingLoop(make_controller('spatial'),
                         limits=CommandLimits(max_linear_acceleration=accel))
-    gate = CommandGate(loop, GateConfig(command_period=0.01, odom_timeout=0.5))
+    gate = CommandGate(loop, GateConfig(command_period=period, odom_timeout=0.5))
     gate.on_reference(reference_at(10.0), 0.0)
     gate.on_odometry(10.0, 10 * NS, STATE, 0.0)
-    first = commands(gate.on_rate_tick(0.01))[0].command  # the first tick: one period
-    second = commands(gate.on_rate_tick(0.0101))[0].command  # 0.1 ms later
+    return gate
+
+
+def test_fixed_rate_ticks_that_bunch_up_ramp_over_the_time_between_them():
+    """A late tick and the one right after it: together one period's ramp, not two."""
+    accel, gate = 0.5, fixed_rate_gate(0.01, 0.5)
+    first = commands(gate.on_rate_tick(0.01, 10**7))[0].command  # the first tick: one period
+    second = commands(gate.on_rate_tick(0.0101, 10_100_000))[0].command  # 0.1 ms later
     assert first.v == pytest.approx(accel * 0.01, rel=1e-12)
     assert second.v - first.v == pytest.approx(accel * 0.0001, rel=1e-6)
 
 
+def test_fixed_rate_ticks_ramp_over_the_node_clock_a_simulation_runs_fast():
+    """On /clock at ten times real time: 10 ms ticks of the clock, 1 ms of wall apart."""
+    accel, gate = 0.5, fixed_rate_gate(0.01, 0.5)
+    previous = ZERO
+    for k in range(1, 6):
+        (tick,) = commands(gate.on_rate_tick(0.001 * k, k * 10**7))
+        assert tick.command.v - previous.v == pytest.approx(accel * 0.01, rel=1e-9)
+        previous = tick.command
+
+
 def test_a_fixed_rate_tick_right_after_a_watchdog_zero_ramps_over_the_time_since():
     """The watchdog stops the robot; odometry returns and a tick 2 ms later ramps 2 ms."""
-    accel = 0.5
-    loop = TrackingLoop(make_controller('spatial'),
-                        limits=CommandLimits(max_linear_acceleration=accel))
-    gate = CommandGate(loop, GateConfig(command_period=0.1, odom_timeout=0.5))
-    gate.on_reference(reference_at(10.0), 0.0)
-    gate.on_odometry(10.0, 10 * NS, STATE, 0.0)
-    assert commands(gate.on_rate_tick(0.1))[0].command.v > 0.0
-    (stop,) = commands(gate.on_watchdog(0.7, 0))  # no odometry for 0.6 s
+    accel, gate = 0.5, fixed_rate_gate(0.1, 0.5)
+    assert commands(gate.on_rate_tick(0.1, 10**8))[0].command.v > 0.0
+    (stop,) = commands(gate.on_watchdog(0.7, 7 * 10**8))  # no odometry for 0.6 s
     assert stop.command == ZERO
     gate.on_reference(reference_at(10.7), 0.701)
     gate.on_odometry(10.7, round(10.7 * NS), STATE, 0.701)
-    (tick,) = commands(gate.on_rate_tick(0.702))
+    (tick,) = commands(gate.on_rate_tick(0.702, 702_000_000))
     assert tick.command.v == pytest.approx(accel * 0.002, rel=1e-9)
 
 
@@ -319,7 +331,7 @@ def test_deactivate_sends_one_zero_then_nothing_and_activate_resumes():
     assert gate.deactivate(5) == [Publish(ZERO, 5, None)]
     assert gate.deactivate(6) == []  # already inactive
     assert gate.on_odometry(10.01, 10 * NS + 10**7, STATE, 0.1) == []
-    assert gate.on_watchdog(5.0, 0) == [] and gate.on_rate_tick(5.0) == []
+    assert gate.on_watchdog(5.0, 0) == [] and gate.on_rate_tick(5.0, 5 * NS) == []
     gate.activate()
     assert commands(gate.on_odometry(10.02, 10 * NS + 2 * 10**7, STATE, 5.0))
 

@@ -508,7 +508,7 @@ class TrackingController(ManagedLifecycleNode):
 
     def on_rate_timer(self) -> None:
         """Fixed-rate mode: command from the latest odometry."""
-        self.perform(self.gate.on_rate_tick(time.monotonic()))
+        self.perform(self.gate.on_rate_tick(time.monotonic(), clock_ns(self.get_clock())))
 
     def watchdog(self) -> None:
         """

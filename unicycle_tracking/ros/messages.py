@@ -28,15 +28,16 @@ _INFINITE_NS = INFINITE['sec'] * 1_000_000_000 + INFINITE['nsec']
 
 def per_step_depth(sim_time: bool) -> int:
     """
-    Return the history of a writer that sends one message a step: 1,000 on /clock, else 10.
+    Return the history of a writer that sends one message a step: 5,000 on /clock, else 10.
 
     In simulated time the steps come as fast as the nodes answer (about 2,000
     a second in lockstep). A reliable reader that falls behind (a recorder,
     a probe, on a loaded machine) gets a dropped sample re-sent only while it
-    is still in the writer's history: rclpy's usual 10 are 5 ms of it, 1,000
-    about 0.5 s (700 kB of Odometry). Real time keeps 10.
+    is still in the writer's history: rclpy's usual 10 are 5 ms of it, 5,000
+    about 2.5 s (at most 3.5 MB of Odometry).
+    Real time keeps 10.
     """
-    return 1000 if sim_time else 10
+    return 5000 if sim_time else 10
 
 
 def message_class(type_name: str) -> Any:

@@ -14,9 +14,9 @@ The rules:
 * one command per odometry message, for the reference at its stamp
   (:class:`~tracking.TrackingLoop`); with a ``command_period`` instead one
   per rate tick from the latest odometry, its rate limits ramping over the
-  time since the last tick or watchdog zero (at most the period): a command
-  held for one tick changes by at most one tick's acceleration, however
-  seldom the odometry comes;
+  time since the last tick or watchdog zero on the node's clock (at most
+  the period): a command held for one tick changes by at most one tick's
+  acceleration, however seldom the odometry comes;
 * with ``wait_for_reference``, odometry newer than the reference waits for
   it: until the reference catches up, or ``reference_wait`` of wall time
   counted from the later of the odometry's arrival and the first reference
@@ -156,7 +156,7 @@ class CommandGate:
         self.first_reference_at: float | None = None  # wall time, since the last reset
         self.moving = False  # the last command published was not zero
         self.idle = 0  # zeros sent in a row because the reference is gone
-        self.last_sent = -math.inf  # wall time of the last fixed-rate command or watchdog zero
+        self.last_sent_ns: int | None = None  # clock: the last fixed-rate command or watchdog zero
         self.throttle = Throttle()
 
     # --- inputs -----------------------------------------------------------
@@ -196,12 +196,19 @@ class CommandGate:
             return events
         return events + self._act(wall)
 
-    def on_rate_tick(self, wall: float) -> list[Event]:
-        """Fixed-rate mode: command from the latest odometry while it is fresh."""
+    def on_rate_tick(self, wall: float, now_ns: int) -> list[Event]:
+        """
+        Fixed-rate mode: command from the latest odometry while it is fresh.
+
+        ``now_ns`` is the node's clock, the one its rate timer runs on (on
+        /clock: the simulation's): the command ramps over the time on it since
+        the last tick or watchdog zero, at most the period.
+        """
         if self.active and self.latest is not None and not self.odometry_stale(wall):
-            held = min(self.config.command_period, max(wall - self.last_sent, 0.0))
-            self.last_sent = wall
-            return self._act(wall, held)
+            since = (math.inf if self.last_sent_ns is None
+                     else max(now_ns - self.last_sent_ns, 0) * 1e-9)
+            self.last_sent_ns = now_ns
+            return self._act(wall, min(self.config.command_period, since))
         return []
 
     def on_watchdog(self, wall: float, now_ns: int) -> list[Event]:
@@ -220,7 +227,7 @@ class CommandGate:
                                    'another node commands this robot too', wall)
         idle_wait = self.pending_since is not None and not self.moving
         if self.odometry_stale(wall, now_ns) and not idle_wait and not self.released():
-            self.last_sent = wall
+            self.last_sent_ns = now_ns
             return [*events, *self._notice('watchdog', 'zero command: no odometry within '
                                            'odom_timeout', wall), self._publish(ZERO, now_ns)]
         if (self.pending_since is not None

@@ -153,7 +153,8 @@ class TrackingLoop:
         Forget the odometry's timing and the base's windows.
 
         The last command sent stays: the base still holds it, so the next
-        commands ramp from it (until a step is known, they hold it).
+        commands ramp from it (the first over the reference's spacing, as at
+        a start: :meth:`_step_at`).
         """
         self._last_odometry_time = None
         self._last_step = self._step_before = math.nan
