@@ -138,6 +138,18 @@ def test_a_plan_through_follow_path_is_driven_and_replanned_then_cmd_vel_is_rele
         assert follower.stop() == 0
 
 
+def test_with_rate_hz_the_follower_commands_at_that_rate_and_reaches_the_goal():
+    """``rate_hz`` 30 on 50 Hz odometry: commands from the rate timer, the plan driven."""
+    with Probe() as probe, NodeProcess('unicycle_simulator', *SIMULATOR), \
+            NodeProcess('path_follower', *FOLLOWER, '-p', 'rate_hz:=30.0') as follower:
+        navigator = Navigator(probe)
+        probe.wait_for(lambda: navigator.odometry, 30, 'odometry')
+        result = navigator.result(navigator.send(path_msg(curve())))
+        assert result.error_code == FollowPath.Result.NONE, result.error_msg
+        assert math.dist(navigator.robot(), curve()[-1]) < 0.05 + 0.02
+        assert follower.stop() == 0
+
+
 @pytest.mark.parametrize('case', ['empty', 'nan', 'no_tf', 'stale_tf'])
 def test_bad_paths_and_bad_tf_end_with_nav2_error_codes(case):
     expected = {'empty': FollowPath.Result.INVALID_PATH, 'nan': FollowPath.Result.INVALID_PATH,

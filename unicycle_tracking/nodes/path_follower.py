@@ -194,6 +194,8 @@ class PathFollower(ManagedLifecycleNode):
             self.create_subscription(Odometry, 'odom', self.on_odometry, ODOMETRY_QOS, raw=True),
             self.create_timer(1.0 / self.config.controller_frequency, self.tick),
             self.create_timer(0.05, self.watchdog, clock=steady)]
+        if tracking.rate_hz > 0.0:  # commands at a fixed rate, as tracking_controller's
+            self.entities.append(self.create_timer(1.0 / tracking.rate_hz, self.on_rate_timer))
         from nav2_msgs.action import FollowPath
         self.action = FollowPath
         self.server = ActionServer(
@@ -377,6 +379,11 @@ class PathFollower(ManagedLifecycleNode):
                                      self.tracking.base_frame_id)
         if odometry is not None:
             self.perform(self.gate.on_odometry(*odometry, time.monotonic()))
+
+    def on_rate_timer(self) -> None:
+        """Fixed-rate mode (``rate_hz``): command from the latest odometry."""
+        if self.gate is not None:
+            self.perform(self.gate.on_rate_tick(time.monotonic(), clock_ns(self.get_clock())))
 
     def watchdog(self) -> None:
         """Stop the robot on stale odometry: the gate's watchdog tick."""
