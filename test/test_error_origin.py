@@ -12,6 +12,7 @@ ellipse (1 x 1.5 m, h = 0.3 rad/s, 50 Hz), the robot starts off it by
 
 import math
 
+import numpy as np
 import pytest
 
 from unicycle_tracking.core.control.controllers import make_controller
@@ -165,6 +166,7 @@ def test_the_rate_map_centre_is_slowest_the_path_fastest_far_away_slow_again():
     assert short_end > 4 * centre and long_end > 3 * centre
     assert paper_3_3 == pytest.approx(0.3252, abs=5e-4)
     assert far < 0.01
+    assert floquet_decay_rates(reference, np.empty((0, 2))).shape == (0,)  # no origin, no rate
 
 
 def test_the_best_origin_is_found_and_tracks_at_least_as_fast_as_the_centre():

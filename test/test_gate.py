@@ -311,6 +311,36 @@ def test_odometry_back_by_less_than_a_gap_after_the_gap_is_a_restart_not_late():
     assert 'reset' in [e.key for e in notices(restart)]
 
 
+def test_after_two_gaps_the_command_ramps_one_step_from_the_watchdog_zero():
+    """20 Hz, 0.45 s without odometry, one message, 2 s without: then one step's ramp."""
+    accel = 0.5
+    loop = TrackingLoop(make_controller('spatial'),
+                        limits=CommandLimits(max_linear_acceleration=accel))
+    gate = CommandGate(loop, GateConfig(odom_timeout=0.5))
+    for t in (10.0, 10.05, 10.1, 10.55):
+        gate.on_reference(reference_at(t), t)
+        gate.on_odometry(t, round(t * NS), STATE, t)
+    (stop,) = commands(gate.on_watchdog(12.55, round(12.55 * NS)))
+    assert stop.command == ZERO
+    gate.on_reference(reference_at(12.551), 12.551)
+    (back,) = commands(gate.on_odometry(12.551, round(12.551 * NS), STATE, 12.551))
+    assert back.command.v == pytest.approx(accel * 0.05, rel=1e-9)  # not 0.45 s of ramp
+
+
+def test_on_clock_odometry_stamped_ahead_of_it_is_still_stopped_for():
+    """Stamps 1000 s ahead of /clock: staleness counts from the odometry's arrival."""
+    gate = make_gate(odom_timeout=0.5, sim_time=True)
+    clock = 50 * NS
+    gate.on_reference(reference_at(1050.0), 0.0)
+    gate.on_odometry(1050.0, 1050 * NS, STATE, 0.0, clock)
+    assert gate.on_watchdog(0.4, clock + 4 * 10**8) == []  # fresh yet
+    (stop,) = commands(gate.on_watchdog(0.6, clock + 6 * 10**8))
+    assert stop.command == ZERO
+    # a clock that stands still (lockstep waiting for an answer) still has no stale odometry
+    gate.on_odometry(1050.1, round(1050.1 * NS), STATE, 1.0, clock + 10**9)
+    assert gate.on_watchdog(5.0, clock + 10**9) == []
+
+
 def test_time_going_backwards_resets_once_and_the_warning_is_throttled():
     gate = make_gate()
     gate.on_reference(reference_at(200.0), 0.0)

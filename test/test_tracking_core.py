@@ -167,6 +167,33 @@ def test_a_change_through_zero_decelerates_then_accelerates(keep_curvature):
     assert step.v == pytest.approx(-0.2, abs=1e-15)
 
 
+def test_without_a_deceleration_bound_a_reversal_stops_at_once_then_accelerates():
+    """Decelerating is free, accelerating 0.2 m/s^2: over dt = 0 only the zero is reachable."""
+    limits = CommandLimits(max_linear_acceleration=0.2, max_linear_deceleration=math.inf)
+    moving, back = UnicycleInput(0.0, 0.3), UnicycleInput(0.0, -0.6)
+    assert limit_command(back, moving, 0.0, limits).v == 0.0
+    assert limit_command(back, moving, 0.02, limits).v == pytest.approx(-0.2 * 0.02, abs=1e-15)
+
+
+@pytest.mark.parametrize('keep_curvature', [False, True])
+def test_limits_changed_live_hold_at_once_for_the_speeds_and_the_reversing_ban(keep_curvature):
+    """Backing up at 0.3 m/s when reversing is banned and the speed capped: within them now."""
+    limits = CommandLimits(max_linear_speed=0.1, max_angular_speed=0.5,
+                           max_linear_acceleration=0.5, max_angular_acceleration=1.0,
+                           keep_curvature=keep_curvature, allow_reversing=False)
+    step = limit_command(UnicycleInput(0.2, 0.05), UnicycleInput(0.0, -0.3), 0.02, limits)
+    assert step.v >= 0.0
+    fast = limit_command(UnicycleInput(0.0, 0.1), UnicycleInput(2.0, 0.5), 0.02, limits)
+    assert abs(fast.v) <= 0.1 and abs(fast.omega) <= 0.5
+
+
+@pytest.mark.parametrize('name', ['max_linear_acceleration', 'max_linear_deceleration',
+                                  'max_angular_acceleration', 'max_linear_speed'])
+def test_limits_no_command_could_meet_are_refused(name):
+    with pytest.raises(ValueError, match=name):
+        CommandLimits(**{name: -1.0 if 'speed' in name else 0.0})
+
+
 def test_no_interval_yet_allows_no_change_while_a_rate_is_limited():
     limits = CommandLimits(max_angular_acceleration=1.0)
     previous = UnicycleInput(0.2, 0.3)

@@ -378,7 +378,8 @@ class PathFollower(ManagedLifecycleNode):
         odometry = odometry_for_gate(self, data, self.tracking.odom_frame_id,
                                      self.tracking.base_frame_id)
         if odometry is not None:
-            self.perform(self.gate.on_odometry(*odometry, time.monotonic()))
+            self.perform(self.gate.on_odometry(*odometry, time.monotonic(),
+                                               clock_ns(self.get_clock())))
 
     def on_rate_timer(self) -> None:
         """Fixed-rate mode (``rate_hz``): command from the latest odometry."""

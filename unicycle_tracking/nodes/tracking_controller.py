@@ -28,8 +28,8 @@ L(E), y = position error |p - p_d| in m, z = heading error theta - theta_d in ra
 
 Safety (the timing rules are :mod:`unicycle_tracking.core.loop.gate`'s): never a
 non-finite command. Odometry that stops for ``odom_timeout`` (wall time; on
-/clock the clock must have moved that far past it too, so a lockstep
-simulation waiting for an answer never gets a zero for one):
+/clock the clock must have moved that far past its arrival too, so a
+lockstep simulation waiting for an answer never gets a zero for one):
 zero velocity at 20 Hz and a throttled warning until it returns; before the
 first odometry nothing is published (a base that was never commanded is
 standing still). No reference sample within ``reference_timeout`` of an
@@ -504,7 +504,8 @@ class TrackingController(ManagedLifecycleNode):
         odometry = odometry_for_gate(self, data, self.config.odom_frame_id,
                                      self.config.base_frame_id)
         if odometry is not None:
-            self.perform(self.gate.on_odometry(*odometry, time.monotonic()))
+            self.perform(self.gate.on_odometry(*odometry, time.monotonic(),
+                                               clock_ns(self.get_clock())))
 
     def on_rate_timer(self) -> None:
         """Fixed-rate mode: command from the latest odometry."""

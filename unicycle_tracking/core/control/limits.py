@@ -64,6 +64,20 @@ class CommandLimits:
     keep_curvature: bool = False
     allow_reversing: bool = True  # False: v is never below 0 (a base that must not back up)
 
+    def __post_init__(self) -> None:
+        """Refuse a bound that no command could meet (ValueError naming it)."""
+        rates = {'max_angular_acceleration': self.max_angular_acceleration,
+                 'max_linear_acceleration': self.max_linear_acceleration,
+                 'max_linear_deceleration': self.linear_deceleration}
+        speeds = {'max_angular_speed': self.max_angular_speed,
+                  'max_linear_speed': self.max_linear_speed}
+        for name, value in rates.items():
+            if not value > 0.0:
+                raise ValueError(f'{name}: got {value!r}, allowed: > 0 (inf: none)')
+        for name, value in speeds.items():
+            if not value >= 0.0:
+                raise ValueError(f'{name}: got {value!r}, allowed: >= 0 (inf: none)')
+
     @property
     def limits_rates(self) -> bool:
         """Return True when any acceleration bound is finite."""
@@ -104,8 +118,8 @@ def _reachable_change(v: float, change: float, limits: CommandLimits, dt: float)
     if not v * change < 0.0:
         return _step_bound(accelerate, dt)
     to_zero = abs(v) / decelerate  # 0 without a deceleration bound
-    if to_zero >= dt:
-        return _step_bound(decelerate, dt)
+    if to_zero > dt:
+        return decelerate * dt
     return abs(v) + _step_bound(accelerate, dt - to_zero)
 
 
@@ -130,7 +144,10 @@ def limit_command(command: UnicycleInput, previous: UnicycleInput, dt: float,
     is a deceleration and uses ``linear_deceleration``; one through zero
     decelerates to zero first and accelerates with the rest of dt
     (:func:`_reachable_change`). ``dt`` <= 0 or NaN (no interval known yet)
-    allows no change while a rate is limited.
+    allows no change while a rate is limited. The speed limits and
+    ``allow_reversing`` hold for every command: a ``previous`` outside them
+    (the limits changed live) is brought within them at once, a stop-like
+    step beyond the rate limits.
     """
     wanted = saturate(command, limits)
     if not limits.limits_rates:
@@ -141,9 +158,11 @@ def limit_command(command: UnicycleInput, previous: UnicycleInput, dt: float,
     omega_bound = _step_bound(limits.max_angular_acceleration, dt)
     if limits.keep_curvature:
         share = min(_share(d_omega, omega_bound), _share(d_v, v_bound))
-        return UnicycleInput(previous.omega + share * d_omega, previous.v + share * d_v)
-    return UnicycleInput(previous.omega + _clip(d_omega, omega_bound),
-                         previous.v + _clip(d_v, v_bound))
+        ramped = UnicycleInput(previous.omega + share * d_omega, previous.v + share * d_v)
+    else:
+        ramped = UnicycleInput(previous.omega + _clip(d_omega, omega_bound),
+                               previous.v + _clip(d_v, v_bound))
+    return saturate(ramped, limits)
 
 
 def is_finite(command: UnicycleInput) -> bool:

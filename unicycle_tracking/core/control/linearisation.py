@@ -96,6 +96,8 @@ def floquet_decay_rates(reference: CurveReference, origins: Any,
     ends it with TimeoutError.
     """
     origins = np.atleast_2d(np.asarray(origins, dtype=float))
+    if origins.size == 0:
+        return np.empty(0)
     period = reference.period
     probe = reference.pose(np.linspace(0.0, period, 257))
     reach = np.max(np.hypot(probe.x[:, None] - origins[None, :, 0],

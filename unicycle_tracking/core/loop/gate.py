@@ -118,11 +118,12 @@ Event = Publish | Notice
 
 
 class Odometry(NamedTuple):
-    """The latest good odometry: stamp (s and ns) and pose."""
+    """The latest good odometry: stamp (s and ns), pose, and the node's clock when it came."""
 
     t: float
     stamp_ns: int
     pose: Pose
+    arrived_ns: int | None = None  # None: not told (the stamp stands in)
 
 
 class Throttle:
@@ -178,8 +179,9 @@ class CommandGate:
             events += self._act(wall)
         return events
 
-    def on_odometry(self, t: float, stamp_ns: int, pose: Pose, wall: float) -> list[Event]:
-        """Command for this odometry, or hold it for the reference."""
+    def on_odometry(self, t: float, stamp_ns: int, pose: Pose, wall: float,
+                    now_ns: int | None = None) -> list[Event]:
+        """Command for this odometry, or hold it for the reference (``now_ns``: node clock)."""
         events = []
         if self.loop.odometry_out_of_order(t):
             return self._notice('late', 'odometry older than the last one: dropped', wall)
@@ -187,7 +189,7 @@ class CommandGate:
             events += self._notice('reset', 'odometry time went backwards: state reset', wall)
             self.reset()
         self.last_odometry_wall = wall
-        self.latest = Odometry(t, stamp_ns, pose)
+        self.latest = Odometry(t, stamp_ns, pose, now_ns)
         if self.config.command_period > 0.0 or not self.active:
             return events
         if self.config.wait_for_reference and not self.reference_caught_up():
@@ -265,15 +267,21 @@ class CommandGate:
         Return True when odometry came once but not within odom_timeout.
 
         On /clock (``sim_time``, given the clock's ``now_ns``) the clock must
-        also have moved odom_timeout past the odometry's stamp: a simulation
-        whose clock stands still (lockstep, waiting for this controller's
-        answer, or a stalled machine) has no stale odometry, and a zero sent
-        then would be taken for the answer to the pending step.
+        also have moved odom_timeout past the odometry's arrival (its stamp,
+        when the arrival's clock was not told): a simulation whose clock
+        stands still (lockstep, waiting for this controller's answer, or a
+        stalled machine) has no stale odometry, and a zero sent then would be
+        taken for the answer to the pending step. The arrival, not the stamp:
+        odometry stamped on another time source than /clock (ahead of it) is
+        still stopped for.
         """
         if self.latest is None or wall - self.last_odometry_wall <= self.config.odom_timeout:
             return False
-        return (not self.config.sim_time or now_ns is None
-                or (now_ns - self.latest.stamp_ns) * 1e-9 > self.config.odom_timeout)
+        if not self.config.sim_time or now_ns is None:
+            return True
+        arrived = self.latest.arrived_ns
+        since = now_ns - (self.latest.stamp_ns if arrived is None else arrived)
+        return since * 1e-9 > self.config.odom_timeout
 
     def reference_caught_up(self) -> bool:
         """Return True when the reference reaches what the latest odometry needs."""

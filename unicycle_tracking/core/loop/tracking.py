@@ -24,10 +24,10 @@ cannot act safely:
 The rate limits ramp from the command last *sent* (:meth:`TrackingLoop.sent`:
 the gate's own zeros -- a watchdog stop, a deactivation -- included) over the
 time the previous command was held: the step since the last odometry, at
-most the previous step (neither a stop nor a gap in the odometry lets the
-next command jump), none for odometry with the last one's stamp (a
-repeated message), or what the caller says (``held``: a fixed-rate tick
-commands from the same odometry several times).
+most the shorter of the two steps before (neither a stop nor a gap in the
+odometry lets the next command jump), none for odometry with the last
+one's stamp (a repeated message), or what the caller says (``held``: a
+fixed-rate tick commands from the same odometry several times).
 
 ``TrackingOutput.reference_offset`` is t minus the nearest sample's stamp,
 the clock skew when the reference is ahead.
@@ -178,8 +178,7 @@ class TrackingLoop:
         back by far more. The step is the shorter of the last two known (the
         last may be a gap). Before a step is known every step back is a restart.
         """
-        last, before = self._last_step, self._step_before
-        step = last if math.isnan(before) else before if math.isnan(last) else min(last, before)
+        step = min([s for s in (self._last_step, self._step_before) if s == s], default=math.nan)
         return (self.odometry_goes_back(t)
                 and self._last_odometry_time - t < OUT_OF_ORDER_STEPS * step)
 
@@ -249,9 +248,10 @@ class TrackingLoop:
         elif t == self._last_odometry_time:
             rate_dt = 0.0  # the same odometry again: no time has passed for the base
         else:
-            # at most the step before: after a gap the base got the last command
-            # (a stop) about one step ago, not a gap ago
-            rate_dt = dt if not self._last_step < dt else self._last_step
+            # at most the steps before (the shorter of the last two: one may be a gap):
+            # after a gap the base got the last command (a stop) about one step ago
+            rate_dt = min([s for s in (dt, self._last_step, self._step_before) if s == s],
+                          default=math.nan)
         if self._last_odometry_time is None or t > self._last_odometry_time:
             self._step_before, self._last_step, self._last_odometry_time = self._last_step, dt, t
         references = self.references
