@@ -327,6 +327,38 @@ def test_after_two_gaps_the_command_ramps_one_step_from_the_watchdog_zero():
     assert back.command.v == pytest.approx(accel * 0.05, rel=1e-9)  # not 0.45 s of ramp
 
 
+def test_after_a_stop_with_only_gaps_known_the_command_ramps_one_reference_step():
+    """One odometry, 3 s of watchdog zeros, odometry back: not 3 s of ramp from rest."""
+    accel = 0.2
+    loop = TrackingLoop(make_controller('spatial'),
+                        limits=CommandLimits(max_linear_acceleration=accel))
+    gate = CommandGate(loop, GateConfig(odom_timeout=0.5))
+    for k in range(81):  # the reference on a 50 ms grid, 10 s to 14 s
+        gate.on_reference(reference_at(10.0 + 0.05 * k), 0.0)
+    gate.on_odometry(10.0, 10 * NS, STATE, 10.0)
+    commands(gate.on_watchdog(12.99, round(12.99 * NS)))  # a zero, 10 ms before
+    (back,) = commands(gate.on_odometry(13.0, 13 * NS, STATE, 13.0))
+    # the only step known is the 3 s gap; the reference's 50 ms stands in for a step
+    assert back.command.v == pytest.approx(accel * 0.05, rel=1e-9)
+
+
+def test_a_clock_that_went_back_leaves_the_watchdog_to_wall_time():
+    """Odometry came at 110 s of /clock; the simulation restarts at 0 and odometry stops."""
+    gate = make_gate(odom_timeout=0.5, sim_time=True)
+    gate.on_reference(reference_at(110.0), 0.0)
+    gate.on_odometry(110.0, 110 * NS, STATE, 0.0, 110 * NS)
+    (stop,) = commands(gate.on_watchdog(0.6, 10**8))  # 0.1 s of the restarted clock
+    assert stop.command == ZERO
+
+
+def test_fixed_rate_ticks_on_a_slow_clock_go_on_while_the_clock_has_not_moved_on():
+    """A simulation at a tenth of real time: 0.6 s of wall is 0.06 s of clock, still fresh."""
+    gate = make_gate(command_period=0.05, odom_timeout=0.5, sim_time=True)
+    gate.on_reference(reference_at(10.0), 0.0)
+    gate.on_odometry(10.0, 10 * NS, STATE, 0.0, 10 * NS)
+    assert commands(gate.on_rate_tick(0.6, 10 * NS + 6 * 10**7))
+
+
 def test_on_clock_odometry_stamped_ahead_of_it_is_still_stopped_for():
     """Stamps 1000 s ahead of /clock: staleness counts from the odometry's arrival."""
     gate = make_gate(odom_timeout=0.5, sim_time=True)

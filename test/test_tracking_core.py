@@ -194,6 +194,15 @@ def test_limits_no_command_could_meet_are_refused(name):
         CommandLimits(**{name: -1.0 if 'speed' in name else 0.0})
 
 
+def test_keeping_the_curvature_never_rounds_a_speed_over_its_bound():
+    """0.79419... x (0.05 / 0.79419...) rounds to 0.05 + 1 ulp: the bound is kept exactly."""
+    wanted = UnicycleInput(0.010230582096372641, 0.7941910919286586)
+    limits = CommandLimits(max_linear_speed=0.05, keep_curvature=True)
+    command = saturate(wanted, limits)
+    assert command.v <= 0.05
+    assert command.omega / command.v == pytest.approx(wanted.omega / wanted.v, rel=1e-15)
+
+
 def test_no_interval_yet_allows_no_change_while_a_rate_is_limited():
     limits = CommandLimits(max_angular_acceleration=1.0)
     previous = UnicycleInput(0.2, 0.3)

@@ -130,7 +130,8 @@ def saturate(command: UnicycleInput, limits: CommandLimits) -> UnicycleInput:
     if limits.keep_curvature:
         scale = min(_share(command.omega, limits.max_angular_speed),
                     _share(command.v, limits.max_linear_speed))
-        return UnicycleInput(command.omega * scale, command.v * scale)
+        command = UnicycleInput(command.omega * scale, command.v * scale)
+    # the clip also takes off the rounding of the scaled component (an ulp over its bound)
     return UnicycleInput(_clip(command.omega, limits.max_angular_speed),
                          _clip(command.v, limits.max_linear_speed))
 

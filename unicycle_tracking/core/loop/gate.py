@@ -206,7 +206,7 @@ class CommandGate:
         /clock: the simulation's): the command ramps over the time on it since
         the last tick or watchdog zero, at most the period.
         """
-        if self.active and self.latest is not None and not self.odometry_stale(wall):
+        if self.active and self.latest is not None and not self.odometry_stale(wall, now_ns):
             since = (math.inf if self.last_sent_ns is None
                      else max(now_ns - self.last_sent_ns, 0) * 1e-9)
             self.last_sent_ns = now_ns
@@ -273,7 +273,8 @@ class CommandGate:
         stalled machine) has no stale odometry, and a zero sent then would be
         taken for the answer to the pending step. The arrival, not the stamp:
         odometry stamped on another time source than /clock (ahead of it) is
-        still stopped for.
+        still stopped for; and a clock gone back behind the arrival (a
+        restarted simulation) leaves wall time to decide.
         """
         if self.latest is None or wall - self.last_odometry_wall <= self.config.odom_timeout:
             return False
@@ -281,7 +282,9 @@ class CommandGate:
             return True
         arrived = self.latest.arrived_ns
         since = now_ns - (self.latest.stamp_ns if arrived is None else arrived)
-        return since * 1e-9 > self.config.odom_timeout
+        # a clock behind the odometry's arrival restarted (a clock standing still never
+        # goes back): wall time decides alone
+        return since < 0 or since * 1e-9 > self.config.odom_timeout
 
     def reference_caught_up(self) -> bool:
         """Return True when the reference reaches what the latest odometry needs."""

@@ -24,9 +24,10 @@ cannot act safely:
 The rate limits ramp from the command last *sent* (:meth:`TrackingLoop.sent`:
 the gate's own zeros -- a watchdog stop, a deactivation -- included) over the
 time the previous command was held: the step since the last odometry, at
-most the shorter of the two steps before (neither a stop nor a gap in the
-odometry lets the next command jump), none for odometry with the last
-one's stamp (a repeated message), or what the caller says (``held``: a
+most the shorter of the two steps before, and after a stop at most the
+shortest recent step (:meth:`TrackingLoop._ramp_time`: neither a stop nor a
+gap in the odometry lets the next command jump); none for odometry with the
+last one's stamp (a repeated message); or what the caller says (``held``: a
 fixed-rate tick commands from the same odometry several times).
 
 ``TrackingOutput.reference_offset`` is t minus the nearest sample's stamp,
@@ -47,6 +48,7 @@ controller's own, fixed.
 
 from __future__ import annotations
 
+from collections import deque
 import enum
 import math
 from typing import NamedTuple
@@ -65,6 +67,7 @@ from unicycle_tracking.core.loop.reference_buffer import (
 
 
 OUT_OF_ORDER_STEPS = 2.0  # odometry back by less than this many steps is late, not a restart
+RECENT_STEPS = 16  # odometry steps remembered: after a stop, the shortest bounds the ramp
 
 
 class Status(enum.Enum):
@@ -115,8 +118,10 @@ class TrackingLoop:
         self.origin = origin
         self.mismatch = mismatch  # the base's scale, steady error and delay, commanded through
         self._last_odometry_time: float | None = None
-        self._last_step = self._step_before = math.nan  # the last two odometry steps
+        self._last_step = math.nan
+        self._steps: deque[float] = deque(maxlen=RECENT_STEPS)  # the last odometry steps
         self._previous = ZERO  # the last command sent: the rate limits start from it
+        self._stopped = True  # the last command sent was a stop (or none was sent)
 
     def reconfigure(self, new: 'TrackingLoop') -> None:
         """
@@ -138,6 +143,7 @@ class TrackingLoop:
     def sent(self, command: UnicycleInput) -> None:
         """Note a command sent that :meth:`step` did not return (a stop): limits ramp from it."""
         self._previous = command
+        self._stopped = True
         if self.mismatch is not None:
             self.mismatch.interrupted()
 
@@ -157,7 +163,8 @@ class TrackingLoop:
         a start: :meth:`_step_at`).
         """
         self._last_odometry_time = None
-        self._last_step = self._step_before = math.nan
+        self._last_step = math.nan
+        self._steps.clear()
         if self.mismatch is not None:
             self.mismatch.reset()
 
@@ -178,7 +185,7 @@ class TrackingLoop:
         back by far more. The step is the shorter of the last two known (the
         last may be a gap). Before a step is known every step back is a restart.
         """
-        step = min([s for s in (self._last_step, self._step_before) if s == s], default=math.nan)
+        step = min(list(self._steps)[-2:], default=math.nan)
         return (self.odometry_goes_back(t)
                 and self._last_odometry_time - t < OUT_OF_ORDER_STEPS * step)
 
@@ -208,6 +215,24 @@ class TrackingLoop:
             return self._last_step
         return t - self._last_odometry_time
 
+    def _ramp_time(self, t: float, dt: float) -> float:
+        """
+        Return the time the rate limits may use for odometry at t, dt after the last.
+
+        At most the shorter of the two steps before (one may be a gap: after a
+        gap the base got the last command about one step ago). After a stop,
+        at most the shortest of the last ``RECENT_STEPS`` (the stop went out
+        between two odometry messages, or at the last one, and every step
+        since may be a gap), or before any step is known the reference's
+        spacing; no time at all when neither is known.
+        """
+        steps = list(self._steps)
+        ramp = min([dt, *steps[-2:]], key=lambda s: s if s == s else math.inf)
+        if self._stopped:
+            typical = min(steps, default=self.references.spacing_after(t))
+            ramp = min(ramp, typical) if typical == typical else 0.0
+        return ramp
+
     def step(self, t: float, state: Pose, held: float | None = None) -> TrackingOutput:
         """
         Compute the command for odometry (t, X).
@@ -234,6 +259,7 @@ class TrackingLoop:
             self.mismatch.observe(t, state)
         output = self._compute(t, state, held)
         self._previous = output.command
+        self._stopped = output.status is not Status.OK
         if self.mismatch is not None:
             if output.status is Status.OK:
                 self.mismatch.sent(t, output.command, self.limits)
@@ -248,12 +274,11 @@ class TrackingLoop:
         elif t == self._last_odometry_time:
             rate_dt = 0.0  # the same odometry again: no time has passed for the base
         else:
-            # at most the steps before (the shorter of the last two: one may be a gap):
-            # after a gap the base got the last command (a stop) about one step ago
-            rate_dt = min([s for s in (dt, self._last_step, self._step_before) if s == s],
-                          default=math.nan)
+            rate_dt = self._ramp_time(t, dt)
         if self._last_odometry_time is None or t > self._last_odometry_time:
-            self._step_before, self._last_step, self._last_odometry_time = self._last_step, dt, t
+            self._last_step, self._last_odometry_time = dt, t
+            if dt == dt:
+                self._steps.append(dt)
         references = self.references
         if references.latest is None:
             return TrackingOutput(Status.NO_REFERENCE, ZERO)
