@@ -27,7 +27,7 @@ The rules:
   lockstep a zero would be taken for an answer);
 * time going backwards (odometry, or a reference older than all samples):
   every time-dependent state is reset; odometry older than the last by less
-  than two odometry steps is late (stamp jitter, a reordering) and is
+  than two control steps is late (stamp jitter, a reordering) and is
   dropped instead, as a message filter would;
 * more than one publisher on ``reference``: a zero command instead of the
   law, whatever the samples say (two sources cannot both be right); more

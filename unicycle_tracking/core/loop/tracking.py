@@ -24,11 +24,12 @@ cannot act safely:
 The rate limits ramp from the command last *sent* (:meth:`TrackingLoop.sent`:
 the gate's own zeros -- a watchdog stop, a deactivation -- included) over the
 time the previous command was held: the step since the last odometry, at
-most the shorter of the two steps before, and after a stop at most the
-shortest recent step (:meth:`TrackingLoop._ramp_time`: neither a stop nor a
-gap in the odometry lets the next command jump); none for odometry with the
-last one's stamp (a repeated message); or what the caller says (``held``: a
-fixed-rate tick commands from the same odometry several times).
+most the control step (the median of the recent steps:
+:meth:`TrackingLoop._typical_step`; neither a stop nor a gap in the odometry
+lets the next command jump, and a short step among them does not slow the
+ramps); none for odometry with the last one's stamp (a repeated message); or
+what the caller says (``held``: a fixed-rate tick commands from the same
+odometry several times).
 
 ``TrackingOutput.reference_offset`` is t minus the nearest sample's stamp,
 the clock skew when the reference is ahead.
@@ -51,6 +52,7 @@ from __future__ import annotations
 from collections import deque
 import enum
 import math
+import statistics
 from typing import NamedTuple
 
 from unicycle_tracking.core.control.base_compensation import BaseCompensation
@@ -67,7 +69,7 @@ from unicycle_tracking.core.loop.reference_buffer import (
 
 
 OUT_OF_ORDER_STEPS = 2.0  # odometry back by less than this many steps is late, not a restart
-RECENT_STEPS = 16  # odometry steps remembered: after a stop, the shortest bounds the ramp
+RECENT_STEPS = 16  # odometry steps remembered: their median is the control step
 
 
 class Status(enum.Enum):
@@ -121,7 +123,6 @@ class TrackingLoop:
         self._last_step = math.nan
         self._steps: deque[float] = deque(maxlen=RECENT_STEPS)  # the last odometry steps
         self._previous = ZERO  # the last command sent: the rate limits start from it
-        self._stopped = True  # the last command sent was a stop (or none was sent)
 
     def reconfigure(self, new: 'TrackingLoop') -> None:
         """
@@ -143,7 +144,6 @@ class TrackingLoop:
     def sent(self, command: UnicycleInput) -> None:
         """Note a command sent that :meth:`step` did not return (a stop): limits ramp from it."""
         self._previous = command
-        self._stopped = True
         if self.mismatch is not None:
             self.mismatch.interrupted()
 
@@ -182,10 +182,10 @@ class TrackingLoop:
 
         Such a message is late (stamps with jitter, a reordering), not a
         clock that restarted: a replayed bag or a restarted simulation goes
-        back by far more. The step is the shorter of the last two known (the
-        last may be a gap). Before a step is known every step back is a restart.
+        back by far more. The step is :meth:`_typical_step` (a gap does not
+        widen it). Before a step is known every step back is a restart.
         """
-        step = min(list(self._steps)[-2:], default=math.nan)
+        step = self._typical_step(t)
         return (self.odometry_goes_back(t)
                 and self._last_odometry_time - t < OUT_OF_ORDER_STEPS * step)
 
@@ -215,23 +215,18 @@ class TrackingLoop:
             return self._last_step
         return t - self._last_odometry_time
 
-    def _ramp_time(self, t: float, dt: float) -> float:
+    def _typical_step(self, t: float) -> float:
         """
-        Return the time the rate limits may use for odometry at t, dt after the last.
+        Return the control step: the median of the last ``RECENT_STEPS`` odometry steps.
 
-        At most the shorter of the two steps before (one may be a gap: after a
-        gap the base got the last command about one step ago). After a stop,
-        at most the shortest of the last ``RECENT_STEPS`` (the stop went out
-        between two odometry messages, or at the last one, and every step
-        since may be a gap), or before any step is known the reference's
-        spacing; no time at all when neither is known.
+        A median, not the last step: a gap among them (a stop may have gone
+        out in it) and a short step (a late message, then one on time) leave
+        it alone. Before three steps are known (one of them may be a gap), the
+        reference's spacing stands in; NaN when it has none.
         """
-        steps = list(self._steps)
-        ramp = min([dt, *steps[-2:]], key=lambda s: s if s == s else math.inf)
-        if self._stopped:
-            typical = min(steps, default=self.references.spacing_after(t))
-            ramp = min(ramp, typical) if typical == typical else 0.0
-        return ramp
+        if len(self._steps) >= 3:
+            return statistics.median(self._steps)
+        return self.references.spacing_after(t)
 
     def step(self, t: float, state: Pose, held: float | None = None) -> TrackingOutput:
         """
@@ -259,7 +254,6 @@ class TrackingLoop:
             self.mismatch.observe(t, state)
         output = self._compute(t, state, held)
         self._previous = output.command
-        self._stopped = output.status is not Status.OK
         if self.mismatch is not None:
             if output.status is Status.OK:
                 self.mismatch.sent(t, output.command, self.limits)
@@ -274,7 +268,10 @@ class TrackingLoop:
         elif t == self._last_odometry_time:
             rate_dt = 0.0  # the same odometry again: no time has passed for the base
         else:
-            rate_dt = self._ramp_time(t, dt)
+            # at most the control step: after a gap the base got the last command
+            # (a watchdog's zero, say) about one step ago, not a gap ago
+            typical = self._typical_step(t)
+            rate_dt = min(dt, typical) if typical == typical else 0.0  # unknown: hold
         if self._last_odometry_time is None or t > self._last_odometry_time:
             self._last_step, self._last_odometry_time = dt, t
             if dt == dt:
