@@ -123,8 +123,9 @@ class ScaleEstimator:
             return
         middle = self._poses[bisect_left(self._poses, 0.5 * (t0 + t), key=lambda p: p[0])]
         t_mid, _, path_mid, turned_mid = middle
-        rotations = self.history.totals(t0, t_mid)[0], self.history.totals(t_mid, t)[0]
-        distances = self.history.totals(t0, t_mid)[1], self.history.totals(t_mid, t)[1]
+        (rotation0, distance0), (rotation1, distance1) = (self.history.totals(t0, t_mid),
+                                                          self.history.totals(t_mid, t))
+        rotations, distances = (rotation0, rotation1), (distance0, distance1)
         measured_omega = _ratio((turned_mid - turned0, turned - turned_mid), rotations,
                                 MIN_ROTATION)
         measured_v = _ratio((path_mid - path0, path - path_mid), distances, MIN_DISTANCE)

@@ -185,9 +185,8 @@ class TrackingLoop:
         back by far more. The step is :meth:`_typical_step` (a gap does not
         widen it). Before a step is known every step back is a restart.
         """
-        step = self._typical_step(t)
-        return (self.odometry_goes_back(t)
-                and self._last_odometry_time - t < OUT_OF_ORDER_STEPS * step)
+        return (self.odometry_goes_back(t)  # only then the median: not on every message
+                and self._last_odometry_time - t < OUT_OF_ORDER_STEPS * self._typical_step(t))
 
     def reference_needed_until(self, t: float) -> float:
         """
