@@ -219,17 +219,18 @@ def test_the_goal_checker_wants_the_reference_there_and_the_robot_within_both_to
     assert not checker.reached(Pose(4.0, 2.0, 0.3), goal, True)
 
 
-def test_the_progress_checker_counts_only_while_the_reference_moves():
+def test_the_progress_checker_counts_all_but_the_plans_own_turns_in_place():
+    """A reference waiting for a held robot, or arrived before it, is the robot's time."""
     from unicycle_tracking.core.loop.goal_checks import ProgressChecker
     checker = ProgressChecker(radius=0.5, allowance=10.0)
     stuck = Pose(1.0, 1.0, 0.0)
-    for k in range(200):  # 20 s of a reference on hold: no blame
-        assert checker.progressing(k * 0.1, stuck, reference_moving=False)
-    # each interval counts when the reference moves at its end: 9.9 s of it, then 10.2 s
-    assert all(checker.progressing(19.9 + k * 0.1, stuck, True) for k in range(1, 100))
-    assert not checker.progressing(19.9 + 102 * 0.1, stuck, True)
+    for k in range(200):  # 20 s of turning in place, as the plan asks: no blame
+        assert checker.progressing(k * 0.1, stuck, excused=True)
+    # each interval counts unless excused at its end: 9.9 s of it, then 10.2 s
+    assert all(checker.progressing(19.9 + k * 0.1, stuck) for k in range(1, 100))
+    assert not checker.progressing(19.9 + 102 * 0.1, stuck)
     checker.reset()
-    assert checker.progressing(40.0, Pose(2.0, 1.0, 0.0), True)  # moved: progress
+    assert checker.progressing(40.0, Pose(2.0, 1.0, 0.0))  # moved: progress
 
 
 def test_cmd_vel_is_released_after_a_few_zeros_once_the_reference_is_gone():

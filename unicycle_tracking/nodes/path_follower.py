@@ -47,18 +47,20 @@ no reversing; limits on).
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, replace
 import math
 import sys
+import threading
 import time
-from typing import Any
+from typing import Any, Mapping, NamedTuple
 
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
-from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.action import CancelResponse, GoalResponse
 from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import TransitionCallbackReturn
-from rclpy.task import Future
+from std_msgs.msg import Header
 
 from unicycle_tracking.core.config import validation
 from unicycle_tracking.core.config.settings import from_values, setting, settings_of
@@ -67,17 +69,21 @@ from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 from unicycle_tracking.core.loop.gate import CommandGate, Notice, Publish
 from unicycle_tracking.core.loop.goal_checks import GoalChecker, ProgressChecker
 from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
+from unicycle_tracking.core.loop.tracking import TrackingLoop
+from unicycle_tracking.core.loop.transform_watch import TransformWatch
 from unicycle_tracking.core.trajectory.path_timing import MotionLimits, Waypoints
 from unicycle_tracking.core.trajectory.reference_grid import SampleGrid
 from unicycle_tracking.core.trajectory.time_scaling import TimeScaling
-from unicycle_tracking.core.trajectory.timeline import PATH_TIMINGS, PlanTiming, ReferenceTimeline
+from unicycle_tracking.core.trajectory.timeline import (
+    PATH_TIMINGS, PlanTiming, ReferenceTimeline, WaitRule)
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.nodes.tracking_controller import (
-    build_loop, CONFIGURED, gate_config, tracking_config)
+    build_loop, CONFIGURED, gate_config, tracking_config, TrackingConfig, WATCHDOG_PERIOD)
+from unicycle_tracking.ros.action_thread import ActionThread
 from unicycle_tracking.ros.clock import clock_ns
 from unicycle_tracking.ros.conversions import BadMessage, odometry_for_gate, read_path
 from unicycle_tracking.ros.messages import ODOMETRY_QOS
-from unicycle_tracking.ros.parameters import ParameterError, read_declared
+from unicycle_tracking.ros.parameters import live_update_callback, ParameterError, read_declared
 from unicycle_tracking.ros.runner import AUTOSTART, ManagedLifecycleNode, run
 
 BOND_TOPIC = 'bond'  # Nav2's lifecycle_manager and servers: bond id = node name
@@ -86,6 +92,13 @@ BOND_HEARTBEAT_TIMEOUT = 4.0  # s, the manager's default bond_timeout
 PERIOD_NS = 10_000_000  # the reference's sample grid: 100 Hz
 LOOKAHEAD_NS = 100_000_000  # samples sent ahead of the clock (discrete feed-forward)
 TF_GRACE = 1.0  # s a new goal may wait for its first transform before TF_ERROR
+# poses of a path taken in: 2.5 km at 5 cm; its timing from the reference's state then
+# takes at most about 60 ms between two commands (measured), its reading happens off them
+MAX_PATH_POSES = 50_000
+FREE_CHUNK = 10_000  # poses of a refused path freed at a time (each a short pause)
+ANSWER_TIMEOUT = 1.0  # s the goals may take to be answered when the node stops
+WAIT_SLICE = 0.2  # s between two looks of a waiting goal at the node's state
+WAIT = WaitRule()
 
 
 @dataclass(frozen=True)
@@ -102,11 +115,12 @@ class FollowerConfig:
         0.5, 'progress checker: the robot must move this far (m) ...',
         validation.bounded(0.0, 100.0, low_open=True))
     movement_time_allowance: float = setting(
-        10.0, '... within this much time (s) of moving reference, else FAILED_TO_MAKE_PROGRESS',
-        validation.bounded(0.0, 3600.0, low_open=True))
+        10.0, '... within this much time (s) of its goal (turns in place the plan asks for '
+        'excepted), else FAILED_TO_MAKE_PROGRESS', validation.bounded(0.0, 3600.0, low_open=True))
     transform_tolerance: float = setting(
-        0.1, 'a transform from the path frame to odom_frame_id older than this (s) is a '
-        'TF_ERROR', validation.bounded(0.0, 100.0, low_open=True))
+        0.1, 'the transform from the path frame to odom_frame_id may be this much (s) later '
+        "than its publisher's period (TF_ERROR beyond)",
+        validation.bounded(0.0, 100.0, low_open=True))
     controller_frequency: float = setting(
         20.0, 'rate (Hz) of the reference samples, TF lookups, checks and feedback (commands '
         'answer every odometry)', validation.bounded(1.0, 1000.0))
@@ -133,14 +147,58 @@ TRACKING = tuple(replace(item, default=ROBOT_DEFAULTS[item.name])
                  if item.name in ROBOT_DEFAULTS else item for item in CONFIGURED)
 CONFIGURE = TRACKING + settings_of(FollowerConfig)
 SETTINGS = AUTOSTART + CONFIGURE
+LIMITS = ('max_linear_speed', 'max_linear_acceleration', 'max_angular_speed',
+          'max_angular_acceleration')
+
+
+class Setup(NamedTuple):
+    """What the parameters make: the loop's and the follower's configuration, the timing."""
+
+    tracking: TrackingConfig
+    config: FollowerConfig
+    loop: TrackingLoop
+    plans: PlanTiming
+
+
+def setup(values: Mapping[str, Any]) -> Setup:
+    """Return what checked parameter values make; ValueError (one line) for what cannot run."""
+    tracking = tracking_config(values)
+    config = from_values(FollowerConfig, values)
+    limits = [getattr(tracking, name) for name in LIMITS]
+    if not all(math.isfinite(v) and v > 0.0 for v in limits):
+        raise ValueError(f"the speed and acceleration limits ({', '.join(LIMITS)}) must all "
+                         'be set: the path is timed within them')
+    fraction = config.path_speed_fraction
+    plans = PlanTiming(MotionLimits(*(fraction * v for v in limits)),
+                       fraction * config.max_lateral_acceleration, config.path_tolerance,
+                       config.path_timing)
+    return Setup(tracking, config, build_loop(tracking), plans)
+
+
+class Ending(NamedTuple):
+    """How a goal ends: ``how`` one of succeed / abort / canceled, and its result."""
+
+    how: str
+    code: int
+    message: str
 
 
 class Goal:
-    """The goal being followed: its handle, path frame, last pose, and the future it ends."""
+    """A goal taken in: its handle, path (or why it cannot be followed), and its ending."""
 
-    def __init__(self, handle: Any, frame: str, end: Pose, start_ns: int) -> None:
-        self.handle, self.frame, self.end, self.start_ns = handle, frame, end, start_ns
-        self.done: Future = Future()
+    def __init__(self, handle: Any, frame: str, waypoints: Waypoints | None = None,
+                 end: Pose | None = None, error: str | None = None) -> None:
+        self.handle, self.frame, self.waypoints, self.end = handle, frame, waypoints, end
+        self.error = error
+        self.start_ns = 0
+        self.ending: Ending | None = None
+        self.ended = threading.Event()
+
+    def finish(self, how: str, code: int, message: str) -> None:
+        """End the goal (its execute callback answers): once; later endings are ignored."""
+        if self.ending is None:
+            self.ending = Ending(how, code, message)
+            self.ended.set()
 
 
 class PathFollower(ManagedLifecycleNode):
@@ -149,66 +207,72 @@ class PathFollower(ManagedLifecycleNode):
     def __init__(self, **node_options: Any) -> None:
         super().__init__('path_follower', **node_options)
         self.declare_settings(CONFIGURE)
+        self.values: dict[str, Any] = {}
+        self.add_on_set_parameters_callback(
+            live_update_callback(CONFIGURE, self.values, self.apply_parameters))
         self.gate: CommandGate | None = None
         self.goal: Goal | None = None
-        self.server: ActionServer | None = None
+        self.inbox: deque[Goal] = deque()  # goals taken in, for the control loop to start
+        self.goals: ActionThread | None = None
         self.bond = None
+        self.closing = False
 
     # --- lifecycle --------------------------------------------------------
     def configure(self) -> None:
         """Read and check the parameters; create the action server, topics, TF and timers."""
         values = read_declared(self, CONFIGURE)
         try:
-            tracking = tracking_config(values)
-            self.config = from_values(FollowerConfig, values)
-            loop = build_loop(tracking)
-            limits = [getattr(tracking, name) for name in (
-                'max_linear_speed', 'max_linear_acceleration', 'max_angular_speed',
-                'max_angular_acceleration')]
-            if not all(math.isfinite(v) and v > 0.0 for v in limits):
-                raise ValueError('the speed and acceleration limits (max_linear_speed, '
-                                 'max_linear_acceleration, max_angular_speed, '
-                                 'max_angular_acceleration) must all be set: the path is '
-                                 'timed within them')
-            fraction = self.config.path_speed_fraction
-            self.plans = PlanTiming(MotionLimits(*(fraction * v for v in limits)),
-                                    fraction * self.config.max_lateral_acceleration,
-                                    self.config.path_tolerance, self.config.path_timing)
+            made = setup(values)
         except ValueError as error:
             raise ParameterError(str(error)) from None
         import tf2_ros  # where the feature needs it: the paper study runs without tf2
-        self.tracking = tracking
-        self.gate = CommandGate(loop, gate_config(tracking, self.sim_time()), active=False)
+        self.values.clear()
+        self.values.update(values)
+        self.tracking, self.config, self.plans = made.tracking, made.config, made.plans
+        self.gate = CommandGate(made.loop, gate_config(made.tracking, self.sim_time()),
+                                active=False)
         self.gate.release()  # no goal yet: nothing to command, cmd_vel is free
-        self.goals = GoalChecker(self.config.xy_goal_tolerance, self.config.yaw_goal_tolerance)
+        self.goal_checker = GoalChecker(self.config.xy_goal_tolerance,
+                                        self.config.yaw_goal_tolerance)
         self.progress = ProgressChecker(self.config.required_movement_radius,
                                         self.config.movement_time_allowance)
         self.timeline = self.new_timeline()
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer, self)
-        command_type = TwistStamped if tracking.stamped_cmd_vel else Twist
+        command_type = TwistStamped if made.tracking.stamped_cmd_vel else Twist
         self.cmd_publisher = self.create_publisher(command_type, 'cmd_vel', 10)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.entities = [
             self.cmd_publisher,
             self.create_subscription(Odometry, 'odom', self.on_odometry, ODOMETRY_QOS, raw=True),
             self.create_timer(1.0 / self.config.controller_frequency, self.tick),
-            self.create_timer(0.05, self.watchdog, clock=steady)]
-        if tracking.rate_hz > 0.0:  # commands at a fixed rate, as tracking_controller's
-            self.entities.append(self.create_timer(1.0 / tracking.rate_hz, self.on_rate_timer))
+            self.create_timer(WATCHDOG_PERIOD, self.watchdog, clock=steady)]
+        if made.tracking.rate_hz > 0.0:  # commands at a fixed rate, as tracking_controller's
+            self.entities.append(self.create_timer(1.0 / made.tracking.rate_hz,
+                                                   self.on_rate_timer))
         from nav2_msgs.action import FollowPath
         self.action = FollowPath
-        self.server = ActionServer(
-            self, FollowPath, 'follow_path', execute_callback=self.execute,
-            goal_callback=self.on_goal, handle_accepted_callback=self.on_accepted,
-            cancel_callback=lambda _: CancelResponse.ACCEPT)
-        self.get_logger().info(f'controller {tracking.controller}, path timing '
+        self.closing = False
+        self.goals = ActionThread(self, FollowPath, 'follow_path', execute_callback=self.execute,
+                                  goal_callback=self.on_goal,
+                                  cancel_callback=lambda _: CancelResponse.ACCEPT)
+        self.get_logger().info(f'controller {made.tracking.controller}, path timing '
                                f'{self.config.path_timing}')
+
+    def apply_parameters(self, values: dict[str, Any]) -> None:
+        """Take a live parameter change, checked as at configure (raises ValueError to refuse)."""
+        if self.gate is None:
+            return  # checked one by one; configure reads them all
+        made = setup(values)
+        self.gate.loop.reconfigure(made.loop)
+        self.gate.config = gate_config(made.tracking, self.sim_time())
+        self.tracking, self.plans = made.tracking, made.plans
+        self.timeline.plans = made.plans  # the next plan (a replan) is timed within them
 
     def new_timeline(self) -> ReferenceTimeline:
         """Return an empty reference timeline for plans (in their own frame)."""
         line = ReferenceTimeline(None, SampleGrid(PERIOD_NS, LOOKAHEAD_NS), TimeScaling(0.5),
-                                 plans=self.plans)
+                                 plans=self.plans, wait=WAIT)
         line.resume(0)
         return line
 
@@ -223,8 +287,8 @@ class PathFollower(ManagedLifecycleNode):
         return super().on_activate(state)
 
     def on_deactivate(self, state: object) -> TransitionCallbackReturn:
-        """End any goal (aborted), one zero command, then silence; break the bond."""
-        self.end_goal('abort', self.action.Result.UNKNOWN, 'the controller was deactivated')
+        """End every goal (aborted), the zeros, then silence; break the bond."""
+        self.end_all(self.action.Result.UNKNOWN, 'the controller was deactivated')
         self.perform(self.gate.deactivate(clock_ns(self.get_clock())))
         self.break_bond()
         return super().on_deactivate(state)
@@ -241,71 +305,122 @@ class PathFollower(ManagedLifecycleNode):
         return super().on_shutdown(state)
 
     def forget(self) -> None:
-        """Destroy what configure made beyond the entities."""
-        if self.server is not None:
-            self.server.destroy()
-            self.server = None
+        """Answer the goals, destroy the action server and what configure made."""
+        if self.goals is not None:
+            self.end_all(self.action.Result.UNKNOWN, 'the controller is shutting down')
+            self.closing = True
+            self.goals.close(lambda: not self.answering, ANSWER_TIMEOUT)
+            self.goals = None
+        self.tf_listener = None
         self.gate = None
 
     def break_bond(self) -> None:
-        """Shut the bond down (the manager then sees this node leave on purpose)."""
-        if self.bond is not None:
-            self.bond.shutdown()
-            self.bond = None
+        """
+        Shut the bond down (the manager then sees this node leave on purpose).
+
+        bondpy destroys its subscription and publisher behind the node's
+        back, and the node's executor then fails on the subscription's dead
+        handle (the process ended at every deactivate): they are destroyed
+        through the node, the subscription before, the publisher after the
+        bond's last message.
+        """
+        bond, self.bond = self.bond, None
+        if bond is None:
+            return
+        self.destroy_subscription(bond.sub)
+        bond.shutdown()
+        self.destroy_publisher(bond.pub)
 
     def sim_time(self) -> bool:
         """Return True when the node runs on /clock (use_sim_time)."""
         return bool(self.get_parameter('use_sim_time').value)
 
-    # --- the action -------------------------------------------------------
+    # --- the action (its own thread: ros.action_thread) --------------------
+    answering = 0  # execute callbacks not yet returned
+
     def on_goal(self, _: Any) -> GoalResponse:
         """Accept goals while active."""
-        return GoalResponse.ACCEPT if self.gate is not None and self.gate.active else \
-            GoalResponse.REJECT
+        gate = self.gate
+        return GoalResponse.ACCEPT if gate is not None and gate.active else GoalResponse.REJECT
 
-    def on_accepted(self, handle: Any) -> None:
-        """Execute a new goal at once: it takes over from the one running (a replan)."""
-        handle.execute()
+    def execute(self, handle: Any) -> Any:
+        """Take the path in, hand it to the control loop, and answer when the goal ends."""
+        self.answering += 1
+        try:
+            goal = self.take_in(handle)
+            self.inbox.append(goal)
+            while not goal.ended.wait(WAIT_SLICE):
+                if self.closing:
+                    goal.finish('abort', self.action.Result.UNKNOWN, 'the controller stopped')
+            how, code, message = goal.ending
+            getattr(handle, how)()
+            return self.action.Result(error_code=code, error_msg=message)
+        finally:
+            self.answering -= 1
 
-    async def execute(self, handle: Any) -> Any:
-        """Check the path, take it over into the reference, and wait for the goal to end."""
-        result = self.action.Result()
+    def take_in(self, handle: Any) -> Goal:
+        """Read a goal's path (off the control loop); a path that cannot be driven says why."""
         path = handle.request.path
         frame = path.header.frame_id or self.tracking.odom_frame_id
+        if len(path.poses) > MAX_PATH_POSES:
+            count = len(path.poses)
+            _free_poses(path)
+            return Goal(handle, frame, error=f'invalid path: {count} poses, at most '
+                        f'{MAX_PATH_POSES} are taken')
         try:
             waypoints = read_path(path, frame)
-            end = _end_pose(path, waypoints)
+            return Goal(handle, frame, waypoints, _end_pose(waypoints))
         except (BadMessage, ValueError) as error:
-            result.error_code, result.error_msg = result.INVALID_PATH, f'invalid path: {error}'
-            handle.abort()
-            return result
-        try:
-            line = self.timeline.new_plan(waypoints)
-        except ValueError as error:
-            result.error_code, result.error_msg = result.INVALID_PATH, f'invalid path: {error}'
-            handle.abort()
-            return result
-        self.end_goal('abort', result.NONE, 'replaced by a new goal')
-        self.goal = Goal(handle, frame, end, clock_ns(self.get_clock()))
+            return Goal(handle, frame, error=f'invalid path: {error}')
+
+    def start_goal(self, new: Goal) -> None:
+        """Follow a goal taken in: take over from the running one (a replan) at speed."""
+        running, result = self.goal, self.action.Result
+        if running is not None and running.handle.is_cancel_requested:
+            self.end_goal('canceled', result.NONE, 'canceled')
+            running = None
+        if new.error is None and running is not None and running.frame != new.frame:
+            moved = self.frame_moved(running.frame, new.frame)
+            if isinstance(moved, str):
+                new.error = moved
+        else:
+            moved = None
+        if new.error is None:
+            try:
+                line = self.timeline.new_plan(new.waypoints, moved)
+            except ValueError as error:
+                new.error = f'invalid path: {error}'
+        if new.error is not None:  # as Nav2: the goal it was to replace ends too
+            code = result.TF_ERROR if new.error.startswith('no transform') else \
+                result.INVALID_PATH
+            self.end_goal('abort', code, new.error)
+            new.finish('abort', code, new.error)
+            return
+        if running is not None:  # no zero: the robot drives on under the new goal
+            running.finish('abort', result.NONE, 'replaced by a new goal')
+        new.start_ns = clock_ns(self.get_clock())
+        self.goal = new
+        self.watch = TransformWatch(self.config.transform_tolerance, TF_GRACE)
         self.progress.reset()
         self.get_logger().info(line)
-        return await self.goal.done
 
     def end_goal(self, how: str, code: int, message: str) -> None:
-        """End the running goal (succeed / abort / canceled) with its result code."""
+        """End the running goal (succeed / abort / canceled): the zeros, then silence."""
         goal, self.goal = self.goal, None
         if goal is None:
             return
-        result = self.action.Result(error_code=code, error_msg=message)
-        getattr(goal.handle, {'succeed': 'succeed', 'abort': 'abort',
-                              'cancel': 'canceled'}[how])()
-        goal.done.set_result(result)
-        if how != 'abort' or message != 'replaced by a new goal':
-            self.timeline = self.new_timeline()
-            self.gate.loop.references.clear()  # the reference is gone: idle zeros, silence
+        goal.finish(how, code, message)
+        self.timeline = self.new_timeline()
+        self.perform(self.gate.end_reference(clock_ns(self.get_clock())))
+
+    def end_all(self, code: int, message: str) -> None:
+        """End the running goal and those waiting to start (aborted)."""
+        self.end_goal('abort', code, message)
+        while self.inbox:
+            self.inbox.popleft().finish('abort', code, message)
 
     def frame_pose(self, frame: str) -> Pose | str:
-        """Return ``frame``'s pose in odom_frame_id from the latest TF, or the TF error line."""
+        """Return ``frame``'s pose in odom_frame_id from the latest TF, or why not (one line)."""
         odom = self.tracking.odom_frame_id
         if frame == odom:
             return Pose(0.0, 0.0, 0.0)
@@ -315,25 +430,35 @@ class PathFollower(ManagedLifecycleNode):
         except Exception as error:  # noqa: B902 - tf2's lookup raises several kinds
             return f'no transform from {frame} to {odom}: {str(error).splitlines()[0]}'
         stamp = stamped.header.stamp.sec * 1_000_000_000 + stamped.header.stamp.nanosec
-        age = (clock_ns(self.get_clock()) - stamp) * 1e-9
-        if stamp != 0 and age > self.config.transform_tolerance:  # 0: a static transform
-            return (f'the transform from {frame} to {odom} is {age:.3g} s old '
-                    f'(transform_tolerance {self.config.transform_tolerance:g} s)')
+        stale = self.watch.age_error(stamp, clock_ns(self.get_clock()))
+        if stale is not None:
+            return f'the transform from {frame} to {odom} is {stale}'
         t, q = stamped.transform.translation, stamped.transform.rotation
         try:
             return Pose(t.x, t.y, se2.yaw_from_quaternion(q.x, q.y, q.z, q.w))
         except ValueError as error:
             return f'the transform from {frame} to {odom}: {error}'
 
+    def frame_moved(self, old: str, new: str) -> Pose | str:
+        """Return frame ``old``'s pose in frame ``new`` (through odom), or why not."""
+        poses = [self.frame_pose(frame) for frame in (old, new)]
+        for pose in poses:
+            if isinstance(pose, str):
+                return pose
+        return se2.compose_poses(se2.invert_pose(poses[1]), poses[0])
+
     # --- the loop ---------------------------------------------------------
     def tick(self) -> None:
-        """Send the reference (moved into odom with the latest TF), check the goal, feed back."""
+        """Start goals taken in; send the reference (moved into odom); check the goal."""
+        if self.gate is None:
+            return
+        while self.inbox:
+            self.start_goal(self.inbox.popleft())
         goal = self.goal
-        if goal is None or self.gate is None:
+        if goal is None:
             return
         if goal.handle.is_cancel_requested:
-            self.end_goal('cancel', self.action.Result.NONE, 'canceled')
-            self.perform(self.gate.stop(clock_ns(self.get_clock())))
+            self.end_goal('canceled', self.action.Result.NONE, 'canceled')
             return
         into_odom = self.frame_pose(goal.frame)
         now_ns = clock_ns(self.get_clock())
@@ -342,24 +467,29 @@ class PathFollower(ManagedLifecycleNode):
             if (now_ns - goal.start_ns) * 1e-9 > max(TF_GRACE, self.config.transform_tolerance):
                 self.end_goal('abort', self.action.Result.TF_ERROR, into_odom)
             return
+        latest = self.gate.latest
+        if latest is not None:  # the reference waits for a robot that falls behind
+            self.timeline.on_odometry(latest.stamp_ns, se2.compose_poses(
+                se2.invert_pose(into_odom), latest.pose))
         wall = time.monotonic()
-        samples = self.timeline.window(now_ns, wall)
-        for sample in samples:  # re-sent ones replace theirs: the latest transform wins
+        for sample in self.timeline.window(now_ns, wall):  # re-sent: the latest transform wins
             self.perform(self.gate.on_reference(ReferenceSample(
                 sample.stamp_ns * 1e-9, se2.compose_poses(into_odom, sample.pose),
                 sample.control_input), wall))
-        latest = self.gate.latest
-        if latest is None:
-            return
-        robot, end = latest.pose, se2.compose_poses(into_odom, goal.end)
+        if latest is not None:
+            self.check_goal(goal, latest.pose, se2.compose_poses(into_odom, goal.end), now_ns)
+
+    def check_goal(self, goal: Goal, robot: Pose, end: Pose, now_ns: int) -> None:
+        """End the goal reached, or not getting anywhere; else feed its progress back."""
         reference = self.timeline.reference
         tau, _ = self.timeline.scaling.peek(self.timeline.grid.time_of(now_ns))
         done = tau >= reference.period
-        if self.goals.reached(robot, end, done):
+        if self.goal_checker.reached(robot, end, done):
             self.end_goal('succeed', self.action.Result.NONE, '')
             return
-        moving = any(s.control_input != (0.0, 0.0) for s in samples)
-        if not self.progress.progressing(now_ns * 1e-9, robot, moving):
+        # only the plan's own turns in place keep the robot where it is on purpose
+        excused = not done and float(reference.control_input(tau).v) == 0.0
+        if not self.progress.progressing(now_ns * 1e-9, robot, excused):
             self.end_goal('abort', self.action.Result.FAILED_TO_MAKE_PROGRESS,
                           f'the robot moved less than {self.progress.radius:g} m in '
                           f'{self.progress.allowance:g} s')
@@ -414,18 +544,28 @@ class PathFollower(ManagedLifecycleNode):
         """Publish a zero command from the signal's thread: the process ends at once."""
         if self.gate is not None and self.gate.active:
             self.cmd_publisher.publish(
-                TwistStamped() if self.tracking.stamped_cmd_vel else Twist())
+                TwistStamped(header=Header(frame_id=self.tracking.base_frame_id))
+                if self.tracking.stamped_cmd_vel else Twist())
 
     def on_exit(self) -> None:
-        """Leave the robot stopped; end any goal; break the bond."""
+        """Leave the robot stopped; answer every goal (aborted); break the bond."""
         if self.gate is not None:
-            self.end_goal('abort', self.action.Result.UNKNOWN, 'the controller is shutting down')
+            self.end_all(self.action.Result.UNKNOWN, 'the controller is shutting down')
             if self.gate.active:
                 self.perform(self.gate.stop(clock_ns(self.get_clock())))
+        self.forget()
         self.break_bond()
 
 
-def _end_pose(path: Any, waypoints: Waypoints) -> Pose:
+def _free_poses(path: Any) -> None:
+    """Drop a refused path's poses a chunk at a time (one free of all is one long pause)."""
+    poses = path.poses
+    path.poses = []
+    while poses:
+        del poses[-FREE_CHUNK:]
+
+
+def _end_pose(waypoints: Waypoints) -> Pose:
     """Return the path's last pose: its position, and its orientation or last direction."""
     x, y = (float(c) for c in waypoints.points[-1])
     if waypoints.end_heading is not None:

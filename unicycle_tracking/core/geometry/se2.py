@@ -220,6 +220,12 @@ def compose_poses(a: Pose, b: Pose) -> Pose:
     return Pose(a.x + c * b.x - s * b.y, a.y + s * b.x + c * b.y, wrap_angle(a.theta + b.theta))
 
 
+def invert_pose(a: Pose) -> Pose:
+    """Return the pose of X_a^-1: frame B's pose in frame A when ``a`` is A's pose in B."""
+    c, s = math.cos(a.theta), math.sin(a.theta)
+    return Pose(-c * a.x - s * a.y, s * a.x - c * a.y, wrap_angle(-a.theta))
+
+
 def minus(end: Pose, start: Pose, m: Any = math) -> tuple[Any, Any, Any]:
     """
     Right minus on poses: the twist xi = log(X_start^-1 X_end), so plus(start, xi) = end.

@@ -255,6 +255,20 @@ class CommandGate:
         """Return the last command before the process exits: zero."""
         return [self._publish(ZERO, now_ns)]
 
+    def end_reference(self, now_ns: int) -> list[Event]:
+        """
+        Forget the reference (a followed path ended): a zero now, the first of ``idle_zeros``.
+
+        The rest follow one per odometry message (the reference is gone),
+        then cmd_vel is released; with ``idle_zeros`` 0 a zero answers every
+        odometry until a reference comes back. Inactive: nothing.
+        """
+        self.loop.references.clear()
+        if not self.active:
+            return []
+        self.idle = 1
+        return [] if self.released() else [self._publish(ZERO, now_ns)]
+
     # --- state ------------------------------------------------------------
     def reset(self) -> None:
         """Forget everything time-dependent."""

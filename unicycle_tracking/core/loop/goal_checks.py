@@ -10,9 +10,12 @@ reference itself has arrived (a robot that passes the goal early on a path
 that comes back to it is not done). :class:`ProgressChecker` is Nav2's
 ``SimpleProgressChecker``: the robot must move ``required_movement_radius``
 (m) from where it last made progress within ``movement_time_allowance`` (s),
-else the goal fails (FAILED_TO_MAKE_PROGRESS); the clock stops while the
-reference itself stands (a hold, a turn in place), so a robot that waits
-for its reference is not blamed.
+else the goal fails (FAILED_TO_MAKE_PROGRESS). The clock runs whenever the
+goal is not reached -- while the reference waits for a robot held back (a
+person in the way), and once the reference has arrived with the robot
+short of the goal -- and stops only while the plan itself keeps the robot
+where it is (a turn in place), so a robot that turns as asked is not
+blamed.
 """
 
 from __future__ import annotations
@@ -38,27 +41,32 @@ class GoalChecker:
 
 
 class ProgressChecker:
-    """The robot moves ``radius`` (m) within ``allowance`` (s) of moving reference, or fails."""
+    """The robot moves ``radius`` (m) within ``allowance`` (s) of its goal's time, or fails."""
 
     def __init__(self, radius: float = 0.5, allowance: float = 10.0) -> None:
         if not (radius > 0.0 and allowance > 0.0):
             raise ValueError('radius and allowance must be > 0')
         self.radius, self.allowance = radius, allowance
         self.anchor: Pose | None = None
-        self.waited = 0.0  # s of a moving reference since the robot last made progress
+        self.waited = 0.0  # s of the goal's time since the robot last made progress
         self.last_t: float | None = None
 
     def reset(self) -> None:
         """Start again (a new goal)."""
         self.anchor, self.waited, self.last_t = None, 0.0, None
 
-    def progressing(self, t: float, robot: Pose, reference_moving: bool) -> bool:
-        """Return False once the robot stayed within ``radius`` for ``allowance`` of motion."""
+    def progressing(self, t: float, robot: Pose, excused: bool = False) -> bool:
+        """
+        Return False once the robot stayed within ``radius`` for ``allowance`` seconds.
+
+        ``excused``: the plan itself keeps the robot in place now (a turn):
+        that time does not count.
+        """
         if self.anchor is None or math.hypot(robot.x - self.anchor.x,
                                              robot.y - self.anchor.y) > self.radius:
             self.anchor, self.waited, self.last_t = robot, 0.0, t
             return True
-        if reference_moving and self.last_t is not None and t > self.last_t:
+        if not excused and self.last_t is not None and t > self.last_t:
             self.waited += t - self.last_t
         self.last_t = t
         return self.waited <= self.allowance

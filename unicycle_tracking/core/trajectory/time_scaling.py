@@ -10,7 +10,9 @@ tau advances at a rate s in [0, 1] per second of its clock t:
 
 X_r is the same path as X_d, driven slower, so it is still a unicycle motion
 (paper eq. (desired_trajectory_dynamics) with u_r = s u_d). s moves towards a
-target -- 1 to run, 0 to hold -- by at most 1 / ``ramp`` per second, so the
+target -- 1 to run, 0 to hold, or the lowest of the caps its callers set
+for their reasons (a robot falling behind: the reference waits for it) --
+by at most 1 / ``ramp`` per second, so the
 reference slows to a stand and speeds up again gradually (its acceleration
 is s' v_d + s^2 dv_d/dtau: at most v_max / ramp more than the plan's). A
 robot that lost its odometry or fell behind is then never asked to catch up
@@ -39,7 +41,7 @@ class TimeScaling:
         if not ramp > 0.0:
             raise ValueError(f'ramp: got {ramp!r}, allowed: a number > 0 (s)')
         self.ramp = ramp
-        self.holds: set[str] = set()  # reasons to hold; running when empty
+        self.caps: dict[str, float] = {}  # reason -> the highest rate it allows (0: a hold)
         self._times: list[float] = []  # the stamps computed, increasing
         self._values: list[tuple[float, float]] = []  # (tau, s) at each
         self._rate = rate
@@ -47,8 +49,13 @@ class TimeScaling:
 
     @property
     def target(self) -> float:
-        """Return the rate s moves towards: 0 while any hold is set, else 1."""
-        return 0.0 if self.holds else 1.0
+        """Return the rate s moves towards: the lowest cap, 1 without any."""
+        return min(self.caps.values(), default=1.0)
+
+    @property
+    def holds(self) -> set[str]:
+        """Return the reasons that hold the reference (a cap of 0)."""
+        return {reason for reason, cap in self.caps.items() if cap == 0.0}
 
     @property
     def rate(self) -> float:
@@ -57,11 +64,17 @@ class TimeScaling:
 
     def hold(self, reason: str) -> None:
         """Slow the reference to a stand for ``reason`` (until :meth:`release`)."""
-        self.holds.add(reason)
+        self.caps[reason] = 0.0
+
+    def cap(self, reason: str, rate: float) -> None:
+        """Slow the reference to at most ``rate`` (in [0, 1]) for ``reason``."""
+        if not 0.0 <= rate <= 1.0:
+            raise ValueError(f'rate cap: got {rate!r}, allowed: 0 to 1')
+        self.caps[reason] = rate
 
     def release(self, reason: str) -> None:
-        """Drop ``reason``; the reference runs again once no reason is left."""
-        self.holds.discard(reason)
+        """Drop ``reason``; the reference runs at full rate once no reason is left."""
+        self.caps.pop(reason, None)
 
     def restart(self, rate: float | None = None) -> None:
         """Start a new reference: tau = 0 at t = 0, keeping the rate unless given."""

@@ -18,6 +18,14 @@ topics, services and timers to it. Its parts:
 * the lag watch (``max_lag``): odometry further than max_lag from the
   reference *at the odometry's own stamp*, or none within
   ``odom_timeout``, holds it; within half of max_lag releases it;
+* the wait for the robot (:class:`WaitRule`, a followed path): the further
+  the robot is from the reference at its odometry's stamp, the slower the
+  reference runs -- at full rate within ``near``, at ``floor`` from ``far``
+  on, linear between -- so a robot slowed downstream (a collision
+  monitor's slowdown zone, a velocity smoother, a heavy load) is waited
+  for on the path and never chases a reference across its curves; the
+  floor keeps the reference creeping, because laws whose gains scale with
+  the reference's speed (RAMSETE) command nothing at a standing one;
 * ``start_at_robot``: the first odometry moves the curve rigidly to the
   robot and sets t = 0 there;
 * plans (:class:`PlanTiming`): the first one starts from rest (held if
@@ -36,7 +44,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from unicycle_tracking.core.geometry import plausibility
-from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.geometry.se2 import compose_poses, Pose, UnicycleInput
 from unicycle_tracking.core.trajectory.path_timing import MotionLimits, replan_from, Waypoints
 from unicycle_tracking.core.trajectory.reference_grid import SampleGrid
 from unicycle_tracking.core.trajectory.references import anchored_at
@@ -113,16 +121,32 @@ class LagRule:
     odom_timeout: float  # s of the clock
 
 
+@dataclass(frozen=True)
+class WaitRule:
+    """Slow the reference as the robot falls behind: the rate cap at a lag of d metres."""
+
+    near: float = 0.1  # m: full rate within this (localisation steps of a few cm pass)
+    far: float = 0.3  # m: the floor from this on
+    floor: float = 0.1  # the lowest rate
+
+    def rate(self, lag: float) -> float:
+        """Return the rate cap at lag ``lag`` (m): 1 to ``near``, linear to ``floor`` at far."""
+        share = (lag - self.near) / (self.far - self.near)
+        return min(1.0, max(self.floor, 1.0 - share * (1.0 - self.floor)))
+
+
 class ReferenceTimeline:
     """The publisher's decisions: samples, holds, lag, plans, pause and resume."""
 
     def __init__(self, reference: Reference | None, grid: SampleGrid, scaling: TimeScaling,
                  lag: LagRule | None = None, plans: PlanTiming | None = None,
-                 start_at_robot: bool = False, resend_after: float = 0.1) -> None:
+                 start_at_robot: bool = False, resend_after: float = 0.1,
+                 wait: WaitRule | None = None) -> None:
         self.reference = reference  # None: a path reference before its first plan
         self.grid = grid
         self.scaling = scaling
         self.lag = lag
+        self.wait = wait
         self.plans = plans
         self.waiting_for_robot = start_at_robot
         self.resend_after = resend_after
@@ -160,7 +184,7 @@ class ReferenceTimeline:
 
     # --- input ------------------------------------------------------------
     def on_odometry(self, stamp_ns: int, pose: Pose) -> list[str]:
-        """Anchor the curve at the robot (start_at_robot); hold it while the robot lags."""
+        """Anchor the curve at the robot (start_at_robot); hold or slow it while the robot lags."""
         lines = []
         if self.waiting_for_robot and self.reference is not None:
             self.reference = anchored_at(self.reference, pose)
@@ -168,14 +192,16 @@ class ReferenceTimeline:
             self.waiting_for_robot = False
             self.path_changed = True
             lines.append(f'reference starts at the robot: {pose}')
-        if self.lag is None:
+        if self.lag is None and self.wait is None:
             return lines
         self.last_odometry_ns = stamp_ns
-        if self.reference is None or self.grid.start_ns is None or self.grid.next_ns is None:
+        lag = self.lag_of(stamp_ns, pose)
+        if lag is None:
             return lines
-        tau, _ = self.scaling.peek(self.grid.time_of(stamp_ns))  # the reference at this stamp
-        want = self.reference.pose(tau)
-        lag = math.hypot(pose.x - want.x, pose.y - want.y)
+        if self.wait is not None:
+            self.scaling.cap('robot behind', self.wait.rate(lag))
+        if self.lag is None:
+            return lines
         if lag > self.lag.max_lag:
             if 'robot behind' not in self.scaling.holds:
                 lines.append(f'robot {lag:.2f} m behind the reference: holding it')
@@ -184,13 +210,22 @@ class ReferenceTimeline:
             self.scaling.release('robot behind')
         return lines
 
-    def new_plan(self, waypoints: Waypoints) -> str:
+    def lag_of(self, stamp_ns: int, pose: Pose) -> float | None:
+        """Return how far (m) ``pose`` is from the reference at ``stamp_ns``; None before one."""
+        if self.reference is None or self.grid.start_ns is None or self.grid.next_ns is None:
+            return None
+        tau, _ = self.scaling.peek(self.grid.time_of(stamp_ns))  # the reference at this stamp
+        want = self.reference.pose(tau)
+        return math.hypot(pose.x - want.x, pose.y - want.y)
+
+    def new_plan(self, waypoints: Waypoints, moved: Pose | None = None) -> str:
         """
         Drive a new plan; return the line to log. ValueError (one line) leaves the old one.
 
         From rest if nothing was sent yet (held, if stopped); else taking
         over at the first stamp not yet sent, at the pose and speed the
-        reference has there.
+        reference has there -- moved by ``moved`` (the old plan's frame in
+        the new one's) when the new plan comes in another frame.
         """
         if self.plans is None:
             raise ValueError('this reference takes no plans')
@@ -204,7 +239,11 @@ class ReferenceTimeline:
             switch_ns = self.grid.next_ns
             tau, rate = self.scaling.at(self.grid.time_of(switch_ns))
             speed = rate * float(self.reference.control_input(tau).v)
-            reference = self.plans.takeover(self.reference.pose(tau), speed, waypoints)
+            here = self.reference.pose(tau)
+            here = Pose(*map(float, here))
+            if moved is not None:
+                here = compose_poses(moved, here)
+            reference = self.plans.takeover(here, speed, waypoints)
             check_plausible(reference)
             self.reference = reference
             self.grid.start_ns = switch_ns
@@ -238,10 +277,12 @@ class ReferenceTimeline:
         return self.due(now_ns, wall) or self._samples(self.grid.repeat(now_ns), wall)
 
     def window(self, now_ns: int, wall: float) -> list[Sample]:
-        """Return the samples due, and those already sent from ``now_ns`` on, again."""
+        """Return the samples due, and those of this plan already sent from ``now_ns`` on."""
         if not self.ready():
             return []
-        return self.due(now_ns, wall) + self._samples(self.grid.repeat(now_ns), wall)
+        due = self.due(now_ns, wall)
+        start = self.grid.start_ns  # a plan taken over: the stamps before it were the old one's
+        return due + self._samples([k for k in self.grid.repeat(now_ns) if k >= start], wall)
 
     def _samples(self, stamps: list[int], wall: float) -> list[Sample]:
         samples = []
