@@ -72,10 +72,12 @@ def test_every_exception_of_the_package_has_one_root():
     from unicycle_tracking.bag.errors import BagError, BagExists
     from unicycle_tracking.experiment import RunFailed
     from unicycle_tracking.ros.conversions import BadMessage
+    from unicycle_tracking.ros.launch_arguments import LaunchArgumentError
     from unicycle_tracking.ros.parameters import ParameterError
     from unicycle_tracking.ros.runner import StartupError
     for error, second in ((BagError, None), (BagExists, FileExistsError),
                           (RunFailed, RuntimeError), (BadMessage, ValueError),
-                          (ParameterError, ValueError), (StartupError, None)):
+                          (ParameterError, ValueError), (StartupError, None),
+                          (LaunchArgumentError, ValueError)):
         assert issubclass(error, unicycle_tracking.Error), error
         assert second is None or issubclass(error, second), error

@@ -11,12 +11,16 @@ on each; ``physics_base`` answers in lockstep over DDS.
 
 import math
 from pathlib import Path
+import signal
 import subprocess
 import sys
+import time
+import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
 from unicycle_tracking.core.geometry.se2 import Pose
+from unicycle_tracking.core.sim import physics
 from unicycle_tracking.core.sim.physics import diff_drive_urdf, PhysicsBase, ROBOTS
 from unicycle_tracking.study.physics import measure
 import yaml
@@ -118,6 +122,90 @@ def test_bad_arguments_are_refused():
     with pytest.raises(ValueError, match='odom_rate'):
         PhysicsBase('diff_drive', odom_rate=50.0)  # 240 / 50 is not a whole number
     assert '<robot name="diff_drive">' in diff_drive_urdf()
+
+
+def test_the_position_range_is_where_float32_and_the_ground_still_hold():
+    below = np.nextafter(np.float32(physics.FLOAT32_RANGE), np.float32(0.0))
+    assert np.spacing(below) <= 1e-5 < np.spacing(np.float32(physics.FLOAT32_RANGE))
+    assert np.spacing(np.float32(9e5)) == 0.0625  # the issue's centimetres
+    ground = ET.parse(Path(physics._pybullet()[1].getDataPath()) / physics.GROUND_URDF)
+    size = [float(v) for v in ground.find('.//collision/geometry/box').get('size').split()]
+    assert size[:2] == [2.0 * physics.GROUND_HALF_SIZE] * 2
+    assert physics.MAX_POSITION == 99.0
+    assert physics.position_problem(99.0, -99.0) is None
+    for x, y in ((99.01, 0.0), (0.0, -9e5), (math.nan, 0.0)):
+        assert 'beyond the 99 m' in physics.position_problem(x, y)
+    with pytest.raises(ValueError, match='initial_pose: .* beyond the 99 m'):
+        PhysicsBase('diff_drive', initial_pose=Pose(9e5, 0.0, 0.0))
+
+
+@pytest.mark.parametrize('robot', sorted(ROBOTS))
+def test_at_the_edge_of_the_range_a_base_drives_as_at_the_origin(robot):
+    """Within 3 mm over 4 s: what a start 1 mm away gives too (the contacts' sensitivity)."""
+    def drive(x, y):
+        with PhysicsBase(robot, initial_pose=Pose(x, y, 0.3)) as bench:
+            start = bench.ground_truth()[0]
+            for _ in range(4 * 48):
+                bench.set_command(0.4, 0.3)
+                bench.step_odometry()
+            end = bench.ground_truth()[0]
+        return end.x - start.x, end.y - start.y
+    here, there = drive(0.0, 0.0), drive(-98.5, 98.5)
+    assert math.dist(here, there) < 0.003
+
+
+def test_a_base_that_drives_out_of_the_range_is_said_to():
+    with PhysicsBase('diff_drive', initial_pose=Pose(98.8, 0.0, 0.0)) as bench:
+        assert bench.range_problem() is None
+        for _ in range(2 * 48):
+            bench.set_command(0.4, 0.0)
+            bench.step_odometry()
+            if bench.range_problem() is not None:
+                break
+        assert bench.ground_truth()[0].x == pytest.approx(99.0, abs=0.01)
+        assert bench.range_problem().startswith('the base drove to (99.0')
+    # with body_friction_axes pybullet's world moves with the base, which stays at its origin
+    with PhysicsBase('diff_drive', initial_pose=Pose(98.8, 0.0, 0.0),
+                     body_friction_axes=True) as bench:
+        for _ in range(2 * 48):
+            bench.set_command(0.4, 0.0)
+            bench.step_odometry()
+        assert bench.ground_truth()[0].x > 99.1 and bench.range_problem() is None
+
+
+@pytest.mark.dds
+def test_in_real_time_a_machine_too_slow_for_the_physics_rate_stops_it_with_one_line():
+    """
+    A CPU share of 10 % (the test stops the processes 45 ms of every 50) makes a slow machine.
+
+    The same bench at 10 kHz (this machine steps the diff_drive base at
+    about 35 kHz) falls ever further behind and ends with one line and exit
+    1; at 240 Hz it keeps up and runs on until stopped.
+    """
+    from ros_harness import NodeProcess
+    common = ('-p', 'robot:=diff_drive')
+    with NodeProcess('physics_base', *common, '-p', 'physics_rate_hz:=10000.0',
+                     '-p', 'odom_rate_hz:=50.0') as fast, \
+            NodeProcess('physics_base', *common) as slow:
+        time.sleep(2.0)  # both started, stepping in real time
+        deadline = time.monotonic() + 60.0
+        try:
+            while fast.running() and time.monotonic() < deadline:
+                for process in (fast, slow):
+                    process.process.send_signal(signal.SIGSTOP)
+                time.sleep(0.045)
+                for process in (fast, slow):
+                    process.process.send_signal(signal.SIGCONT)
+                time.sleep(0.005)
+        finally:
+            for process in (fast, slow):
+                process.process.send_signal(signal.SIGCONT)
+        assert fast.wait(timeout=30) == 1
+        lines = fast.log().strip().splitlines()
+        assert slow.running(), slow.log()
+        assert slow.stop() == 0, slow.log()
+    assert len(lines) == 1 and lines[0].startswith('physics_base: real time lost: '), lines
+    assert 'cannot step physics_rate_hz 10000 in real time' in lines[0]
 
 
 @pytest.mark.parametrize('odom_delay', [0.0, 0.1])

@@ -2,10 +2,12 @@
 # Licensed under the Apache License, Version 2.0 (see LICENSE)
 """The simulator's time modes, without ROS (core.sim_clock)."""
 
+import re
+
 import pytest
 
 from unicycle_tracking.core.sim.sim_clock import (
-    LockstepClock, PhasedClock, RealTimeClock, SimulatedClock)
+    LockstepClock, MAX_LATE, PhasedClock, RealTimeClock, RealTimePace, SimulatedClock)
 
 MS = 1_000_000
 
@@ -120,3 +122,65 @@ def test_each_clock_says_what_the_simulator_asks_of_it():
     assert not real.finished and not real.ends_run
     lockstep.sent(5.0)
     assert not lockstep.resend_due(5.5) and lockstep.resend_due(6.5)
+
+
+def paced(pace, capability, period, until, stall=None):
+    """
+    Run ``pace`` on a machine that steps ``capability`` steps a second, ticking every ``period``.
+
+    A tick comes on its grid, or at once when the last one ended late (as a
+    timer does); ``stall`` = (at, seconds) stops the process once. Return
+    (wall, judgement) at the first failure, or (wall, None) at ``until``.
+    """
+    wall = tick = pace.start
+    while wall < until:
+        tick += period
+        wall = max(wall, tick)
+        if stall is not None and wall >= stall[0]:
+            wall, stall = wall + stall[1], None
+        wall += pace.due(wall) / capability
+        judgement = pace.judge(wall)
+        if judgement is not None:
+            return wall, judgement
+    return wall, None
+
+
+def achieved(judgement):
+    """Return the step rate a failed real-time judgement reports."""
+    return float(re.search(r'(\d+) steps a second', judgement).group(1))
+
+
+def test_real_time_steps_hand_out_every_step_due_however_late():
+    pace = RealTimePace(0.25, 10.0)
+    assert [pace.due(wall) for wall in (10.0, 10.6, 10.6, 11.5)] == [0, 2, 0, 4]
+    assert pace.late(11.5) == pytest.approx(0.0)
+    pace.hold(20.0)  # time stood still until 20: step 1 is due at 20.25
+    assert (pace.due(20.2), pace.due(20.25)) == (0, 1)
+    with pytest.raises(ValueError):
+        RealTimePace(0.0, 0.0)
+
+
+def test_a_machine_that_keeps_up_is_never_judged_behind():
+    pace = RealTimePace(1.0 / 240.0, 0.0)
+    wall, judgement = paced(pace, 1.1 * 240.0, 1.0 / 48.0, 120.0)  # 91 % of its time stepping
+    assert judgement is None
+    assert pace.late(wall) < 2.0 / 48.0  # by the last tick's stepping and part of a step
+
+
+def test_a_stall_that_is_caught_up_is_not_a_failure():
+    pace = RealTimePace(1.0 / 240.0, 0.0)
+    assert paced(pace, 20 * 240.0, 1.0 / 48.0, 30.0, stall=(10.0, 3.0))[1] is None
+
+
+@pytest.mark.parametrize('rate, capability, within', [
+    (10000.0, 2000.0, 5.0),  # the issue's rate on a machine five times too slow
+    (240.0, 0.97 * 240.0, 60.0),  # 3 % short: ever further behind all the same
+])
+def test_a_machine_too_slow_for_the_rate_is_judged_behind_with_the_rate_it_achieved(
+        rate, capability, within):
+    pace = RealTimePace(1.0 / rate, 0.0)
+    wall, judgement = paced(pace, capability, 0.02, 600.0)
+    assert judgement is not None and wall < within, (wall, judgement)
+    assert pace.late(wall) > MAX_LATE
+    assert achieved(judgement) == pytest.approx(capability, rel=0.05)
+    assert f'against the {rate:g} asked' in judgement

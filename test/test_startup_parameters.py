@@ -63,6 +63,10 @@ CASES = [
      "parameter 'robots': got 0, allowed: an integer in [1, 500]"),
     ('fleet', None, ['odometry_phases:=0'],  # a parameter of the fleet's simulator node
      "parameter 'odometry_phases': got 0, allowed: an integer in [1, 100]"),
+    ('physics_base', None, ['initial_pose:=[900000.0, 0.0, 0.0]'],  # float32: 6 cm steps there
+     "parameter 'initial_pose': got [900000.0, 0.0, 0.0], allowed: an array of 3 numbers "
+     '[x, y, theta], |x| and |y| at most 99 m (the ground ends at 100 m), |theta| at most '
+     '1e+06'),
 ]
 
 

@@ -237,6 +237,7 @@ class PathFollower(ManagedLifecycleNode):
         self.progress = ProgressChecker(self.config.required_movement_radius,
                                         self.config.movement_time_allowance)
         self.timeline = self.new_timeline()
+        self.watch = TransformWatch(self.config.transform_tolerance, TF_GRACE)
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer, self)
         command_type = TwistStamped if made.tracking.stamped_cmd_vel else Twist
@@ -385,6 +386,8 @@ class PathFollower(ManagedLifecycleNode):
                 new.error = moved
         else:
             moved = None
+        if new.error is None and self.timeline.reference is None:
+            new.waypoints = self.from_the_robot(new)
         if new.error is None:
             try:
                 line = self.timeline.new_plan(new.waypoints, moved)
@@ -403,6 +406,20 @@ class PathFollower(ManagedLifecycleNode):
         self.watch = TransformWatch(self.config.transform_tolerance, TF_GRACE)
         self.progress.reset()
         self.get_logger().info(line)
+
+    def from_the_robot(self, goal: Goal) -> Waypoints:
+        """
+        Return a plan from rest that starts at the robot's own heading, when it is known.
+
+        The reference then turns in place from where the robot faces (not
+        from the first pose's orientation, which a planner may leave as the
+        identity) and drives on.
+        """
+        into_odom = self.frame_pose(goal.frame) if self.gate.latest is not None else None
+        if into_odom is None or isinstance(into_odom, str):
+            return goal.waypoints
+        robot = se2.compose_poses(se2.invert_pose(into_odom), self.gate.latest.pose)
+        return replace(goal.waypoints, start_heading=robot.theta)
 
     def end_goal(self, how: str, code: int, message: str) -> None:
         """End the running goal (succeed / abort / canceled): the zeros, then silence."""

@@ -23,7 +23,11 @@ Time modes, as ``unicycle_simulator``'s
 per odometry instant:
 
 * real time (``publish_clock: false``): each tick steps the physics as far
-  as the wall clock has moved;
+  as the wall clock has moved (:class:`~unicycle_tracking.core.sim.sim_clock.RealTimePace`);
+  a machine that cannot step ``physics_rate_hz`` that fast falls ever
+  further behind, and once 1 s behind the node stops with one error line
+  (the rate it achieved) and exit 1 rather than run on slower than real
+  time;
 * simulated time (``publish_clock: true``): the node owns ``/clock`` and
   advances it by one odometry period per tick, at ``real_time_factor``
   times real time;
@@ -33,6 +37,12 @@ per odometry instant:
   TwistStamped: the one stamped like that odometry; with Twist: the first one
   after), and only then steps the physics to t_{k+1}. Runs are
   deterministic and as fast as the controller answers.
+
+The bench simulates a base within 99 m of the origin on each axis
+(:data:`~unicycle_tracking.core.sim.physics.MAX_POSITION`: pybullet's
+ground ends at 100 m, and it is single precision): an ``initial_pose``
+beyond it is refused at start-up (one line, exit 2), and a base that drives
+beyond it stops the node with one error line and exit 1, in every time mode.
 
 ``wait_for_subscribers`` and ``duration`` behave as the simulator's. pybullet
 is imported when the node starts (it is not a dependency of any other node).
@@ -51,9 +61,10 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 
 from unicycle_tracking.core.config import validation
 from unicycle_tracking.core.config.settings import setting, settings_of
-from unicycle_tracking.core.geometry.plausibility import MAX_POSITION
 from unicycle_tracking.core.geometry.se2 import Pose
-from unicycle_tracking.core.sim.physics import ODOMETRY_SOURCES, PhysicsBase, ROBOTS
+from unicycle_tracking.core.sim.physics import (
+    check_initial_pose, ODOMETRY_SOURCES, PhysicsBase, ROBOTS)
+from unicycle_tracking.core.sim.sim_clock import RealTimePace
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.cdr import (
     encode_clock, encode_odometry_fields, OdometryFields, TwistFields)
@@ -67,7 +78,6 @@ from unicycle_tracking.ros.runner import ManagedNode, run, StartupError
 from unicycle_tracking.ros.simulated_time import SimulatedBaseConfig, start_clock
 
 ACK_TIMEOUT = 2.0  # s to wait at exit for subscribers to acknowledge the last messages
-MAX_CATCH_UP = 1.0  # s of physics one real-time tick may step at most (a stalled process)
 
 
 @dataclass(frozen=True)
@@ -76,10 +86,10 @@ class PhysicsBaseConfig(SimulatedBaseConfig):
 
     robot: str = setting('husky', 'the robot model', validation.one_of(tuple(ROBOTS)))
     initial_pose: list[float] = setting(
-        [0.0, 0.0, 0.0], '[x (m), y (m), theta (rad)] at start',
-        validation.bounded_array(3, -MAX_POSITION, MAX_POSITION))
+        [0.0, 0.0, 0.0], '[x (m), y (m), theta (rad)] at start', check_initial_pose)
     physics_rate_hz: float = setting(
-        240.0, 'physics step rate (Hz)', validation.bounded(10.0, 10000.0))
+        240.0, 'physics step rate (Hz); in real time the machine must step this fast (1 s '
+        'behind the wall clock: one error line and exit 1)', validation.bounded(10.0, 10000.0))
     odom_rate_hz: float = setting(
         48.0, 'odometry rate (Hz): the physics rate divided by a whole number',
         validation.bounded(0.0, 10000.0, low_open=True))
@@ -155,7 +165,7 @@ class PhysicsBaseNode(ManagedNode):
         self.subscribers = SubscriberWait(odom_publisher, p.wait_for_subscribers)
         command_type = TwistStamped if p.stamped_cmd_vel else Twist
         self.create_subscription(command_type, 'cmd_vel', self.on_command, 10, raw=True)
-        self.behind = 0.0  # s of wall time not yet stepped (real time)
+        self.pace = RealTimePace(self.bench.dt, time.monotonic())  # real time
         # the odometry is stamped with the time it describes, as a ROS driver stamps it; a
         # simulated clock starts that much late, so that the first stamp is 0
         self.odometry_delay_ns = round(self.bench.odometry_delay * 1e9)
@@ -190,23 +200,39 @@ class PhysicsBaseNode(ManagedNode):
 
     def advance(self) -> None:
         """Step the physics to the next odometry instant and publish it (simulated time)."""
-        if not self.subscribers.check() or self.clock.finished:
+        if not self.subscribers.check() or self.clock.finished or self.finished:
             return
         self.clock.advance()
         self.bench.step_odometry()
-        self.publish_state()
+        if not self.stopped(self.bench.range_problem()):
+            self.publish_state()
 
     def tick_real_time(self) -> None:
         """Real time: step the physics as far as the wall clock moved; publish the odometry."""
         wall = time.monotonic()
+        self.clock.tick(wall)
         if not self.subscribers.check():
-            self.clock.tick(wall)  # time starts with the first publication
+            self.pace.hold(wall)  # time starts with the first publication
             return
-        self.behind = min(self.behind + self.clock.tick(wall), MAX_CATCH_UP)
-        steps = int(self.behind / self.bench.dt)
-        self.behind -= steps * self.bench.dt
-        self.bench.step(steps)
-        self.publish_state()
+        if self.finished:
+            return
+        self.bench.step(self.pace.due(wall))
+        if not self.stopped(self.bench.range_problem() or self.falling_behind()):
+            self.publish_state()
+
+    def falling_behind(self) -> str | None:
+        """Return why real time failed (the physics is 1 s behind the wall clock), or None."""
+        problem = self.pace.judge(time.monotonic())
+        return problem and (f'{problem}: this machine cannot step physics_rate_hz '
+                            f'{self.config.physics_rate_hz:g} in real time (lower it, or run in '
+                            'simulated time: publish_clock)')
+
+    def stopped(self, problem: str | None) -> bool:
+        """End the run on a problem (the runner prints it, exit 1); return True if it did."""
+        if problem is not None:
+            self.failure = problem
+            self.finished = True
+        return problem is not None
 
     # --- commands ---------------------------------------------------------
     def on_command(self, data: bytes | TwistFields) -> None:
@@ -230,6 +256,8 @@ class PhysicsBaseNode(ManagedNode):
 
     def resend_if_unanswered(self) -> None:
         """Lockstep: re-send the current instant when nobody answered it (or send it first)."""
+        if self.finished:
+            return  # the run ended (its last instant, or a problem): nothing more to send
         if self.subscribers.check() and self.clock.resend_due(time.monotonic()):
             if self.clock.finished:
                 self.finished = True  # the last instant went unanswered: end anyway

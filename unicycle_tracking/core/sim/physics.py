@@ -46,6 +46,29 @@ twist (Omega, v). A command takes effect ``cmd_delay`` after it was set
 (the base's latency), and the base stops when no command took effect within
 ``cmd_timeout``, as a base's driver does.
 
+The bench simulates a base within :data:`MAX_POSITION` (99 m) of the
+origin on each axis and refuses one outside it (:func:`position_problem`:
+an initial pose beyond it raises ValueError, and :meth:`PhysicsBase.range_problem`
+says when the base has driven beyond it), for two reasons:
+
+* float32. pybullet is built in single precision (Bullet's ``btScalar`` is
+  ``float``): a position of magnitude in [2^e, 2^(e+1)) is kept to 2^(e-23) m.
+  The bench's errors are read in millimetres (docs/robustness.md: 2-5 mm RMS
+  on diff_drive, figures to 0.1 mm), so it needs that spacing two orders
+  below a millimetre, at most 10 um: e <= 6, |x| < 2^7 = 128 m
+  (:data:`FLOAT32_RANGE`; spacing 2^-17 m = 7.6 um; from 128 m 15 um, at 9e5 m
+  6.25 cm, the centimetres an issue saw lost).
+* the ground. pybullet_data's ``plane.urdf`` collides as a 200 m x 200 m
+  box: at |x| = 100 m a base drives off its edge and falls
+  (:data:`GROUND_HALF_SIZE`); less :data:`ROBOT_REACH` (1 m: the Husky's
+  chassis corners are 0.58 m from base_link, the diff_drive's caster 0.3 m)
+  that leaves 99 m, the tighter of the two.
+
+Within it a 4 s drive ((v, Omega) = (0.4 m/s, 0.3 rad/s)) started from 1 m
+to 98.5 m out follows the one from the origin within 2.2 mm on both robots,
+with no trend in the distance (measured: the contacts' own sensitivity; 4 m
+out already gives 1.2 mm).
+
 pybullet is imported when the first base is made, never by importing this
 module: nothing that does not simulate a physical robot needs it.
 """
@@ -62,13 +85,42 @@ from pathlib import Path
 import tempfile
 from typing import Any, Iterator
 
-from unicycle_tracking.core.geometry import se2
+from unicycle_tracking.core.config import validation
+from unicycle_tracking.core.geometry import plausibility, se2
 from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 
 GRAVITY = 9.81  # m/s^2
 SETTLE_TIME = 0.5  # s the robot stands on the ground before t = 0 (its suspension settles)
 ODOMETRY_SOURCES = ('chassis', 'wheels')
 GROUND_URDF = 'plane.urdf'
+FLOAT32_RANGE = 128.0  # m: float32 keeps a position below it to 2^-17 m = 7.6 um
+GROUND_HALF_SIZE = 100.0  # m: GROUND_URDF collides as a 200 m x 200 m box
+ROBOT_REACH = 1.0  # m from base_link that no part of a robot reaches
+MAX_POSITION = min(FLOAT32_RANGE, GROUND_HALF_SIZE - ROBOT_REACH)  # m, on each axis: 99 m
+_POSE = validation.bounded_array(3, -plausibility.MAX_POSITION, plausibility.MAX_POSITION)
+
+
+def check_initial_pose(value: Any) -> list[float]:
+    """Accept [x (m), y (m), theta (rad)] with x and y where the bench simulates a base."""
+    message = (f'allowed: an array of 3 numbers [x, y, theta], |x| and |y| at most '
+               f'{MAX_POSITION:g} m (the ground ends at {GROUND_HALF_SIZE:g} m), |theta| at '
+               f'most {plausibility.MAX_POSITION:g}')
+    try:
+        pose = _POSE(value)
+    except ValueError:
+        raise ValueError(message) from None
+    if position_problem(*pose[:2]) is not None:
+        raise ValueError(message)
+    return pose
+
+
+def position_problem(x: float, y: float) -> str | None:
+    """Return why the bench cannot simulate a base at (x, y), or None (see the module)."""
+    if math.isfinite(x) and math.isfinite(y) and max(abs(x), abs(y)) <= MAX_POSITION:
+        return None
+    return (f'({x:.6g}, {y:.6g}) m is beyond the {MAX_POSITION:g} m of the origin the physics '
+            f'bench simulates on each axis (its ground ends at {GROUND_HALF_SIZE:g} m; pybullet '
+            'is single precision)')
 
 
 @dataclass(frozen=True)
@@ -203,6 +255,9 @@ class PhysicsBase:
                 and cmd_delay >= 0.0):
             raise ValueError('dt and odom_rate must be > 0, cmd_timeout, odom_delay and '
                              'cmd_delay >= 0')
+        outside = position_problem(initial_pose.x, initial_pose.y)
+        if outside is not None:
+            raise ValueError(f'initial_pose: {outside}')
         steps = round(1.0 / (dt * odom_rate))
         if steps < 1 or abs(steps * dt * odom_rate - 1.0) > 1e-9:
             raise ValueError(f'odom_rate: got {odom_rate!r}, allowed: the physics rate '
@@ -378,6 +433,12 @@ class PhysicsBase:
         self._frame = se2.compose_poses(self._frame, Pose(x, y, theta))
 
     # --- state ------------------------------------------------------------
+    def range_problem(self) -> str | None:
+        """Return why the base, where it is in pybullet's world now, cannot be simulated."""
+        (x, y, _), _ = self._call(self._p.getBasePositionAndOrientation, self._body)
+        outside = position_problem(x, y)
+        return None if outside is None else f'the base drove to {outside}'
+
     def _chassis(self) -> tuple[Pose, UnicycleInput]:
         p = self._p
         (x, y, _), q = self._call(p.getBasePositionAndOrientation, self._body)

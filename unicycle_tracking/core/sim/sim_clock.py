@@ -17,6 +17,10 @@ The simulator's three time modes, without ROS: when to step, by how much, when d
   every ``resend_after`` seconds of wall time (a controller that starts late
   still gets it).
 
+:class:`RealTimePace` is real time for a simulation of fixed steps (the
+physics base): how many steps the wall clock asks for, and whether the
+machine keeps up with them.
+
 A simulated clock starts at ``start_ns`` (0 unless the odometry it stamps is
 older than the clock: a base whose odometry lags ``start_ns`` behind) and is
 ``finished`` once it has run ``duration_ns`` (0: never).
@@ -24,7 +28,11 @@ older than the clock: a base whose odometry lags ``start_ns`` behind) and is
 
 from __future__ import annotations
 
+from collections import deque
 import math
+
+PACE_WINDOW = 2.0  # s of wall time the achieved step rate is reported over
+MAX_LATE = 1.0  # s the stepped time may trail the wall clock before real time has failed
 
 
 class RealTimeClock:
@@ -57,6 +65,67 @@ class RealTimeClock:
     def until_next(self, wall: float) -> float:
         """Return the wall time (s) until the next tick is due (0 when overdue)."""
         return max(0.0, self.due - wall)
+
+
+class RealTimePace:
+    """
+    Fixed steps of ``dt`` due as the wall clock moves, and whether they keep up with it.
+
+    Step k is due at ``start + k dt`` (wall time): :meth:`due` returns the
+    steps that have come due since the last call, all of them, however late.
+    :meth:`judge`, after they are stepped, compares the time stepped with
+    the wall clock: the stepped time trails it by the stepping itself (and
+    less than a step), which a machine that keeps up does within a tick; a
+    machine that steps slower than ``1 / dt`` trails by more each tick, each
+    tick longer than the one before, without bound. Past ``max_late``
+    (``MAX_LATE``, 1 s) real time has failed, and :meth:`judge` says so with
+    the step rate achieved over the last ``window`` of wall time
+    (``PACE_WINDOW``). A rate below ``1 / dt`` by however little fails in
+    the end (no tolerance on the rate to choose), one far below it within
+    seconds; a stall whose steps are caught up within a tick does not (the
+    base ran on through it, as a real one would, until its command timeout
+    stopped it). Time stands still (:meth:`hold`) until the simulation
+    starts.
+    """
+
+    def __init__(self, dt: float, wall: float, max_late: float = MAX_LATE,
+                 window: float = PACE_WINDOW) -> None:
+        if not (dt > 0.0 and max_late > 0.0 and window > 0.0):
+            raise ValueError('dt, max_late and window must be > 0')
+        self.dt = dt
+        self.max_late = max_late
+        self.window = window
+        self.hold(wall)
+
+    def hold(self, wall: float) -> None:
+        """Let time stand still until ``wall``: step 1 is due a step later."""
+        self.start = wall
+        self.steps = 0  # steps due (and handed out) since start
+        self._done: deque[tuple[float, int]] = deque([(wall, 0)])  # (wall, steps) when judged
+
+    def due(self, wall: float) -> int:
+        """Return the steps that have come due by ``wall`` since the last call."""
+        total = math.floor((wall - self.start) / self.dt)
+        count, self.steps = max(0, total - self.steps), max(total, self.steps)
+        return count
+
+    def late(self, wall: float) -> float:
+        """Return how far (s) the time stepped trails the wall clock at ``wall``."""
+        return wall - self.start - self.steps * self.dt
+
+    def judge(self, wall: float) -> str | None:
+        """After stepping what was due: None while keeping up, else why real time failed."""
+        done = self._done
+        done.append((wall, self.steps))
+        while len(done) > 2 and wall - done[1][0] >= self.window:
+            done.popleft()  # keep one sample at least a window old
+        late = self.late(wall)
+        if late <= self.max_late:
+            return None
+        then, steps = done[0]
+        rate = (self.steps - steps) / (wall - then) if wall > then else 0.0
+        return (f'real time lost: {late:.1f} s behind the wall clock, {rate:.0f} steps a second '
+                f'over the last {wall - then:.1f} s against the {1.0 / self.dt:g} asked')
 
 
 class PhasedClock:

@@ -127,7 +127,7 @@ class WaitRule:
 
     near: float = 0.1  # m: full rate within this (localisation steps of a few cm pass)
     far: float = 0.3  # m: the floor from this on
-    floor: float = 0.1  # the lowest rate
+    floor: float = 0.25  # the lowest rate
 
     def rate(self, lag: float) -> float:
         """Return the rate cap at lag ``lag`` (m): 1 to ``near``, linear to ``floor`` at far."""

@@ -1,0 +1,325 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+path_follower in a lifecycle manager's and a navigator's hands: how its goals end, over DDS.
+
+Each way a goal ends -- reached, TF_ERROR, FAILED_TO_MAKE_PROGRESS, a
+cancel, an invalid or oversized replacement, a deactivation, a stop
+signal -- leaves a zero as the last word on cmd_vel and the follower alive
+(or, for the signal, exited 0 with the goal answered). A robot held back
+downstream (a relay that scales the follower's commands, as a collision
+monitor's slowdown zone does) is waited for and driven to the end. The
+lifecycle is driven with the real ``ros2 lifecycle`` and a manager-side
+bond; live parameters with ``ros2 param set``. Waits are on conditions.
+"""
+
+import math
+import subprocess
+import sys
+import time
+
+from bond.msg import Status
+from geometry_msgs.msg import TransformStamped, Twist
+from nav2_msgs.action import FollowPath
+import pytest
+from ros_harness import NodeProcess, Probe
+from test_path_follower_dds import curve, FOLLOWER, Navigator, path_msg, SIMULATOR
+from test_ros_tools_dds import ros2 as ros2_tool
+
+pytestmark = pytest.mark.dds
+
+IDLE_ZEROS = 3  # path_follower's default
+
+
+def ros2(*args):
+    """Run a ros2 verb until it finds the node; return its exit code and output."""
+    code, out = ros2_tool(*args)
+    return subprocess.CompletedProcess(args, code, out, '')
+
+
+def straight(length, step=0.05):
+    return [(k * step, 0.0) for k in range(round(length / step) + 1)]
+
+
+def tail_after_motion(commands):
+    """Return the commands after the last non-zero one."""
+    values = [(c.linear.x, c.angular.z) for c in commands]
+    moving = [k for k, c in enumerate(values) if c != (0.0, 0.0)]
+    return values[moving[-1] + 1:] if moving else values
+
+
+class Relay:
+    """The probe between follower and base: cmd_vel_nav scaled by ``scale`` onto cmd_vel."""
+
+    def __init__(self, probe):
+        self.scale = 1.0
+        self.out = probe.publisher(Twist, 'cmd_vel')
+        self.received = probe.record(Twist, 'cmd_vel_nav')
+        probe.node.create_subscription(Twist, 'cmd_vel_nav', self.forward, 10)
+
+    def forward(self, msg):
+        scaled = Twist()
+        scaled.linear.x, scaled.angular.z = self.scale * msg.linear.x, self.scale * msg.angular.z
+        self.out.publish(scaled)
+
+
+def started(probe, navigator):
+    """Wait for odometry and for the follower to be active (its bond heartbeats start then)."""
+    heartbeats = probe.record(Status, 'bond')
+    probe.wait_for(lambda: navigator.odometry and any(
+        h.id == 'path_follower' for h in list(heartbeats)), 30, 'odometry, an active follower')
+    return navigator
+
+
+def under_way(probe, navigator, commands, x=0.3):
+    probe.wait_for(lambda: navigator.robot()[0] > x and commands and commands[-1].linear.x > 0.1,
+                   60, 'the robot under way')
+
+
+def test_deactivate_aborts_the_goal_with_a_zero_and_the_follower_configures_again():
+    """ros2 lifecycle deactivate / cleanup / configure / activate under a manager's bond."""
+    with Probe() as probe, NodeProcess('unicycle_simulator', *SIMULATOR), \
+            NodeProcess('path_follower', *FOLLOWER) as follower:
+        navigator = started(probe, Navigator(probe))
+        heartbeats = probe.received['bond']
+        from bondpy.bondpy import Bond
+        bond = Bond(probe.node, 'bond', 'path_follower')  # the lifecycle manager's side
+        bond.start()
+        handle = navigator.send(path_msg(curve()))
+        under_way(probe, navigator, navigator.commands)
+        assert ros2('lifecycle', 'set', '/path_follower', 'deactivate').returncode == 0
+        future = handle.get_result_async()
+        probe.wait_for(future.done, 30, 'the result')
+        assert future.result().status == 6  # GoalStatus.STATUS_ABORTED
+        probe.wait_for(lambda: navigator.commands[-1].linear.x == 0.0, 10, 'a zero')
+        count = len(navigator.commands)
+        for transition in ('cleanup', 'configure', 'activate'):
+            done = ros2('lifecycle', 'set', '/path_follower', transition)
+            assert done.returncode == 0, done.stdout + done.stderr
+        assert follower.process.poll() is None, 'the follower is alive'
+        assert len(navigator.commands) == count  # inactive: silence
+        rest = navigator.robot()
+        result = navigator.result(navigator.send(path_msg([rest, (rest[0] + 1.0, rest[1])])))
+        assert result.error_code == FollowPath.Result.NONE, result.error_msg
+        assert any(h.id == 'path_follower' and h.active for h in heartbeats)
+        bond.shutdown()
+        assert follower.stop() == 0
+
+
+@pytest.mark.parametrize('node', ['tracking_controller', 'reference_publisher'])
+def test_the_other_lifecycle_nodes_go_round_the_lifecycle_and_stay_alive(node):
+    with Probe() as probe, NodeProcess(node) as process:
+        probe.wait_for(lambda: node in probe.node.get_node_names(), 30, f'{node} discovered')
+        for transition in ('deactivate', 'cleanup', 'configure', 'activate', 'deactivate',
+                           'activate'):
+            done = ros2('lifecycle', 'set', f'/{node}', transition)
+            assert done.returncode == 0, done.stdout + done.stderr
+        assert 'active' in ros2('lifecycle', 'get', f'/{node}').stdout
+        assert process.process.poll() is None
+        assert process.stop() == 0
+
+
+BIG_GOAL = """
+import sys, rclpy
+from rclpy.action import ActionClient
+from geometry_msgs.msg import PoseStamped
+from nav2_msgs.action import FollowPath
+rclpy.init()
+node = rclpy.create_node('big_goal')
+client = ActionClient(node, FollowPath, 'follow_path')
+goal = FollowPath.Goal()
+goal.path.header.frame_id = 'map'
+for k in range(int(sys.argv[1])):
+    pose = PoseStamped()
+    pose.pose.position.x, pose.pose.orientation.w = 0.0001 * k, 1.0
+    goal.path.poses.append(pose)
+assert client.wait_for_server(timeout_sec=30.0)
+sent = client.send_goal_async(goal)
+rclpy.spin_until_future_complete(node, sent, timeout_sec=60.0)
+result = sent.result().get_result_async()
+rclpy.spin_until_future_complete(node, result, timeout_sec=60.0)
+print(result.result().result.error_code, result.result().result.error_msg)
+"""
+
+
+def test_an_oversized_replan_never_blinds_the_command_path():
+    """
+    200,000 poses (14 MB) while a goal runs: refused INVALID_PATH; commands flow meanwhile.
+
+    The big goal comes from a process of its own, so that building and
+    sending it does not hold up the probe that times the commands.
+    """
+    with Probe() as probe, NodeProcess('unicycle_simulator', *SIMULATOR), \
+            NodeProcess('path_follower', *FOLLOWER) as follower:
+        navigator = started(probe, Navigator(probe))
+        stamps = []
+        probe.node.create_subscription(Twist, 'cmd_vel', lambda _: stamps.append(
+            time.monotonic()), 100)
+        running = navigator.send(path_msg(straight(20.0)))
+        under_way(probe, navigator, navigator.commands)
+        sent = time.monotonic()
+        done = subprocess.run([sys.executable, '-c', BIG_GOAL, '200000'], capture_output=True,
+                              text=True, timeout=120)
+        assert done.stdout.startswith(f'{FollowPath.Result.INVALID_PATH} '), done.stderr
+        assert '200000 poses' in done.stdout
+        # as Nav2: the goal it was to replace ends too, with a zero
+        assert navigator.result(running).error_code == FollowPath.Result.INVALID_PATH
+        with probe.lock:
+            answered = [t for t in stamps if t >= sent]
+        gaps = [b - a for a, b in zip(answered, answered[1:])]
+        # odometry at 50 Hz is answered throughout: never as long as odom_timeout (0.5 s)
+        assert answered and max(gaps) < 0.5, max(gaps)
+        probe.wait_for(lambda: navigator.commands[-1].linear.x == 0.0, 10, 'a zero')
+        assert follower.stop() == 0
+
+
+class StoppableNavigator(Navigator):
+    """A navigator whose map -> odom can stop (the localiser dies) or come on time at a rate."""
+
+    tf_stopped = False
+
+    def publish_tf(self):
+        if not self.tf_stopped:
+            super().publish_tf()
+
+
+@pytest.mark.parametrize('ending', ['tf_error', 'no_progress', 'cancel', 'invalid_replan',
+                                    'reached'])
+def test_every_goal_ending_leaves_zeros_then_silence(ending):
+    expected = {'tf_error': FollowPath.Result.TF_ERROR,
+                'no_progress': FollowPath.Result.FAILED_TO_MAKE_PROGRESS,
+                'cancel': FollowPath.Result.NONE, 'invalid_replan': FollowPath.Result.INVALID_PATH,
+                'reached': FollowPath.Result.NONE}[ending]
+    with Probe() as probe, NodeProcess('unicycle_simulator', *SIMULATOR, '-r',
+                                       'cmd_vel:=cmd_vel'), \
+            NodeProcess('path_follower', *FOLLOWER, '-p', 'movement_time_allowance:=2.0',
+                        '-r', 'cmd_vel:=cmd_vel_nav'):
+        relay = Relay(probe)
+        navigator = started(probe, StoppableNavigator(probe))
+        handle = navigator.send(path_msg(straight(1.5 if ending == 'reached' else 4.0)))
+        under_way(probe, navigator, relay.received)
+        if ending == 'tf_error':
+            navigator.tf_stopped = True
+        elif ending == 'no_progress':
+            relay.scale = 0.0  # held: a person in the way
+        elif ending == 'cancel':
+            cancel = handle.cancel_goal_async()
+            probe.wait_for(cancel.done, 30, 'the cancel')
+        elif ending == 'invalid_replan':
+            navigator.result(navigator.send(path_msg([(0.0, 0.0), (math.nan, 1.0)])))
+        result = navigator.result(handle)
+        assert result.error_code == expected, result.error_msg
+        with probe.lock:
+            seen = len(navigator.odometry)
+        probe.wait_for(lambda: len(navigator.odometry) > seen + 50, 30, 'a second of odometry')
+        tail = tail_after_motion(relay.received)
+        assert 1 <= len(tail) <= IDLE_ZEROS, tail  # the zeros, then silence
+
+
+def test_a_goal_running_at_a_stop_signal_is_answered_and_the_last_word_is_a_zero():
+    with Probe() as probe, NodeProcess('unicycle_simulator', *SIMULATOR), \
+            NodeProcess('path_follower', *FOLLOWER) as follower:
+        navigator = started(probe, Navigator(probe))
+        handle = navigator.send(path_msg(straight(4.0)))
+        under_way(probe, navigator, navigator.commands)
+        future = handle.get_result_async()
+        assert follower.stop() == 0  # SIGINT
+        probe.wait_for(future.done, 10, 'the result')
+        assert future.result().status == 6  # GoalStatus.STATUS_ABORTED
+        probe.wait_for(lambda: navigator.commands[-1].linear.x == 0.0, 10, 'a zero')
+
+
+def test_a_robot_held_back_for_good_ends_its_goal_within_the_movement_allowance():
+    """A person in the way for good: the reference waits, creeps on, and the goal fails."""
+    with Probe() as probe, NodeProcess('unicycle_simulator', *SIMULATOR), \
+            NodeProcess('path_follower', *FOLLOWER, '-r', 'cmd_vel:=cmd_vel_nav'):
+        relay = Relay(probe)
+        navigator = started(probe, Navigator(probe))
+        handle = navigator.send(path_msg(straight(2.0)))
+        under_way(probe, navigator, relay.received)
+        relay.scale = 0.0
+        held = time.monotonic()
+        result = navigator.result(handle, timeout=60)
+        assert result.error_code == FollowPath.Result.FAILED_TO_MAKE_PROGRESS
+        assert time.monotonic() - held < 10.0 + 2.0  # movement_time_allowance, a tick, delivery
+        probe.wait_for(lambda: relay.received[-1].linear.x == 0.0, 10, 'a zero')
+
+
+def set_parameter(name, value):
+    return ros2('param', 'set', '/path_follower', name, value)
+
+
+def test_live_parameters_are_checked_as_at_start_up_and_take_effect_at_once():
+    with Probe() as probe, NodeProcess('unicycle_simulator', *SIMULATOR), \
+            NodeProcess('path_follower', *FOLLOWER) as follower:
+        navigator = started(probe, Navigator(probe))
+        for name, value, reason in (('max_linear_speed', '-5', 'allowed'),
+                                    ('controller', 'bogus', 'allowed'),
+                                    ('max_angular_speed', '1e6', 'allowed'),
+                                    ('max_linear_speed', '0.0', 'must all be set')):
+            done = set_parameter(name, value)
+            assert 'Setting parameter failed' in done.stdout + done.stderr, done.stdout
+            assert reason in done.stdout + done.stderr, done.stdout
+        assert 'successful' in set_parameter('max_linear_speed', '0.2').stdout
+        handle = navigator.send(path_msg(straight(4.0)))
+        under_way(probe, navigator, navigator.commands, x=0.0)
+        count = len(navigator.commands)
+        probe.wait_for(lambda: len(navigator.commands) > count + 50, 30, 'commands')
+        assert max(c.linear.x for c in navigator.commands[count:]) <= 0.2
+        assert 'successful' in set_parameter('controller', 'kanayama').stdout
+        handle.cancel_goal_async()
+        navigator.result(handle)
+        for transition in ('deactivate', 'cleanup', 'configure', 'activate'):
+            assert ros2('lifecycle', 'set', '/path_follower', transition).returncode == 0
+        assert follower.stop() == 0
+
+
+class OnTimeNavigator(Navigator):
+    """map -> odom stamped on time, at ``rate`` Hz, as robot_localization publishes it."""
+
+    def __init__(self, probe, rate):
+        super().__init__(probe)
+        self.broadcast = self.publish_tf
+        probe.node.create_timer(1.0 / rate, self.on_time)
+
+    def publish_tf(self):
+        pass  # replaced by on_time
+
+    def on_time(self):
+        msg = TransformStamped()
+        msg.header.stamp = self.probe.node.get_clock().now().to_msg()
+        msg.header.frame_id, msg.child_frame_id = 'odom', 'map'
+        msg.transform.translation.x, msg.transform.translation.y = self.offset
+        msg.transform.rotation.w = 1.0
+        self.broadcaster.sendTransform(msg)
+
+
+def test_an_on_time_map_to_odom_at_5_hz_is_followed_without_tf_errors():
+    with Probe() as probe, NodeProcess('unicycle_simulator', *SIMULATOR), \
+            NodeProcess('path_follower', *FOLLOWER):
+        navigator = started(probe, OnTimeNavigator(probe, 5.0))
+        result = navigator.result(navigator.send(path_msg(curve())))
+        assert result.error_code == FollowPath.Result.NONE, result.error_msg
+
+
+def test_a_replan_in_another_frame_takes_over_at_speed_and_a_cancel_then_a_goal_is_canceled():
+    with Probe() as probe, NodeProcess('unicycle_simulator', *SIMULATOR), \
+            NodeProcess('path_follower', *FOLLOWER):
+        navigator = started(probe, Navigator(probe))
+        first = navigator.send(path_msg(straight(4.0)))
+        under_way(probe, navigator, navigator.commands, x=0.5)
+        count = len(navigator.commands)
+        # the same line ahead, now in odom (map's origin is at (-0.5 + drift, 0) in odom)
+        p = navigator.odometry[-1].pose.pose.position
+        second = navigator.send(path_msg([(p.x + 0.05 * k, 0.0) for k in range(40)],
+                                         frame='odom'))
+        assert navigator.result(first).error_code == FollowPath.Result.NONE  # replaced
+        probe.wait_for(lambda: len(navigator.commands) > count + 40, 30, 'commands')
+        assert min(c.linear.x for c in navigator.commands[count:count + 40]) > 0.1
+        cancel = second.cancel_goal_async()
+        third = navigator.send(path_msg(straight(1.0)))
+        probe.wait_for(cancel.done, 30, 'the cancel')
+        future = second.get_result_async()
+        probe.wait_for(future.done, 30, 'the result')
+        assert future.result().status == 5  # GoalStatus.STATUS_CANCELED
+        third.cancel_goal_async()
