@@ -1,0 +1,84 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""The core decisions behind path_follower's goals: waiting for the robot, TF age, endings."""
+
+import math
+
+import pytest
+
+from unicycle_tracking.core.control.controllers import make_controller
+from unicycle_tracking.core.control.limits import ZERO
+from unicycle_tracking.core.geometry import se2
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
+from unicycle_tracking.core.loop.gate import CommandGate, GateConfig, Publish
+from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
+from unicycle_tracking.core.loop.tracking import TrackingLoop
+from unicycle_tracking.core.loop.transform_watch import TransformWatch
+from unicycle_tracking.core.trajectory.time_scaling import TimeScaling
+from unicycle_tracking.core.trajectory.timeline import WaitRule
+
+MS = 1_000_000
+
+
+def test_the_wait_rule_is_full_rate_near_the_reference_and_the_floor_far_from_it():
+    rule = WaitRule(near=0.1, far=0.3, floor=0.25)
+    assert rule.rate(0.0) == rule.rate(0.1) == 1.0
+    assert rule.rate(0.2) == pytest.approx(0.625, abs=1e-12)  # half way: (1 + 0.25) / 2
+    assert rule.rate(0.3) == rule.rate(5.0) == 0.25
+
+
+def test_a_cap_ramps_the_rate_to_it_and_a_hold_wins_over_it():
+    scaling = TimeScaling(ramp=0.5)
+    scaling.cap('robot behind', 0.4)
+    tau, rate = scaling.at(0.3)  # 1 -> 0.4 takes 0.6 * 0.5 = 0.3 s, s linear: tau = 0.3 * 0.7
+    assert rate == pytest.approx(0.4, abs=1e-12) and tau == pytest.approx(0.21, abs=1e-12)
+    scaling.hold('stop service')
+    assert scaling.target == 0.0 and scaling.holds == {'stop service'}
+    scaling.release('stop service')
+    assert scaling.target == 0.4
+    scaling.release('robot behind')
+    assert scaling.target == 1.0
+    with pytest.raises(ValueError):
+        scaling.cap('x', 1.5)
+
+
+def test_a_transform_may_be_one_period_plus_the_tolerance_old():
+    watch = TransformWatch(tolerance=0.1, first_wait=1.0)
+    assert watch.age_error(0, 10**12) is None  # static
+    # the first one: the period is unknown, first_wait stands in
+    assert watch.age_error(1000 * MS, 2000 * MS) is None
+    assert watch.age_error(1000 * MS, 2101 * MS) is not None
+    for k in range(1, 6):  # on time at 5 Hz
+        assert watch.age_error((1000 + 200 * k) * MS, (1000 + 200 * k + 5) * MS) is None
+    assert watch.allowed_age() == pytest.approx(0.3, abs=1e-12)
+    last = 2000 * MS
+    assert watch.age_error(last, last + 299 * MS) is None  # the next one is due, not late yet
+    assert 'old' in watch.age_error(last, last + 301 * MS)  # none came: stale
+
+
+def loop():
+    return TrackingLoop(make_controller('kanayama'))
+
+
+def test_a_path_ending_sends_a_zero_at_once_and_idle_zeros_in_all_then_silence():
+    gate = CommandGate(loop(), GateConfig(idle_zeros=3))
+    for k in range(5):
+        gate.on_reference(ReferenceSample(0.1 * k, Pose(0.1 * k, 0.0, 0.0),
+                                          UnicycleInput(0.0, 1.0)), 0.0)
+    events = gate.on_odometry(0.2, 200 * MS, Pose(0.2, 0.0, 0.0), 0.0)
+    assert [e for e in events if isinstance(e, Publish)][0].command != ZERO
+    ended = gate.end_reference(250 * MS)
+    assert [e.command for e in ended] == [ZERO]
+    later = []
+    for k in range(3, 10):
+        later += [e.command for e in gate.on_odometry(0.1 * k, k * 100 * MS,
+                                                     Pose(0.1 * k, 0.0, 0.0), 0.0)
+                  if isinstance(e, Publish)]
+    assert later == [ZERO, ZERO]  # three zeros in all, then cmd_vel is free
+
+
+def test_inverting_a_pose_undoes_it():
+    a = Pose(1.0, -2.0, 2.5)
+    b = se2.compose_poses(se2.invert_pose(a), se2.compose_poses(a, Pose(0.3, 0.4, -1.0)))
+    assert max(abs(u - v) for u, v in zip(b, (0.3, 0.4, -1.0))) < 1e-12
+    assert math.isclose(se2.invert_pose(Pose(0.0, 0.0, 0.0)).theta, 0.0, abs_tol=0.0)
