@@ -4,6 +4,7 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from unicycle_tracking.core.control.controllers import make_controller
@@ -71,9 +72,8 @@ def test_a_path_ending_sends_a_zero_at_once_and_idle_zeros_in_all_then_silence()
     assert [e.command for e in ended] == [ZERO]
     later = []
     for k in range(3, 10):
-        later += [e.command for e in gate.on_odometry(0.1 * k, k * 100 * MS,
-                                                     Pose(0.1 * k, 0.0, 0.0), 0.0)
-                  if isinstance(e, Publish)]
+        events = gate.on_odometry(0.1 * k, k * 100 * MS, Pose(0.1 * k, 0.0, 0.0), 0.0)
+        later += [e.command for e in events if isinstance(e, Publish)]
     assert later == [ZERO, ZERO]  # three zeros in all, then cmd_vel is free
 
 
@@ -82,3 +82,27 @@ def test_inverting_a_pose_undoes_it():
     b = se2.compose_poses(se2.invert_pose(a), se2.compose_poses(a, Pose(0.3, 0.4, -1.0)))
     assert max(abs(u - v) for u, v in zip(b, (0.3, 0.4, -1.0))) < 1e-12
     assert math.isclose(se2.invert_pose(Pose(0.0, 0.0, 0.0)).theta, 0.0, abs_tol=0.0)
+
+
+def test_the_timeline_slows_its_reference_for_a_robot_held_back_and_runs_on_when_it_follows():
+    from unicycle_tracking.core.trajectory.path_timing import MotionLimits, Waypoints
+    from unicycle_tracking.core.trajectory.reference_grid import SampleGrid
+    from unicycle_tracking.core.trajectory.timeline import PlanTiming, ReferenceTimeline
+    plans = PlanTiming(MotionLimits(0.5, 0.5, 1.0, 1.0))
+    line = ReferenceTimeline(None, SampleGrid(10 * MS, 100 * MS), TimeScaling(0.5),
+                             plans=plans, wait=WaitRule())
+    line.resume(0)
+    line.new_plan(Waypoints(np.array([[0.0, 0.0], [20.0, 0.0]])))
+    now = 0
+    for _ in range(600):  # 6 s: the robot within a lookahead (4.5 cm) of the reference
+        samples = line.due(now, now * 1e-9)
+        if samples:
+            line.on_odometry(now, samples[0].pose)
+        now += 10 * MS
+    assert line.scaling.rate == 1.0
+    for _ in range(300):  # 3 s held where it stands: the reference slows to the floor
+        line.on_odometry(now, Pose(2.0, 0.0, 0.0))
+        samples = line.due(now, now * 1e-9)
+        now += 10 * MS
+    assert line.scaling.rate == WaitRule().floor
+    assert samples[-1].control_input.v == pytest.approx(WaitRule().floor * 0.5, abs=1e-9)

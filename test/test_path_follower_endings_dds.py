@@ -19,22 +19,16 @@ import sys
 import time
 
 from bond.msg import Status
-from geometry_msgs.msg import TransformStamped, Twist
+from geometry_msgs.msg import Twist
 from nav2_msgs.action import FollowPath
 import pytest
 from ros_harness import NodeProcess, Probe
 from test_path_follower_dds import curve, FOLLOWER, Navigator, path_msg, SIMULATOR
-from test_ros_tools_dds import ros2 as ros2_tool
+from test_ros_tools_dds import ros2
 
 pytestmark = pytest.mark.dds
 
 IDLE_ZEROS = 3  # path_follower's default
-
-
-def ros2(*args):
-    """Run a ros2 verb until it finds the node; return its exit code and output."""
-    code, out = ros2_tool(*args)
-    return subprocess.CompletedProcess(args, code, out, '')
 
 
 def straight(length, step=0.05):
@@ -87,15 +81,15 @@ def test_deactivate_aborts_the_goal_with_a_zero_and_the_follower_configures_agai
         bond.start()
         handle = navigator.send(path_msg(curve()))
         under_way(probe, navigator, navigator.commands)
-        assert ros2('lifecycle', 'set', '/path_follower', 'deactivate').returncode == 0
+        assert ros2('lifecycle', 'set', '/path_follower', 'deactivate')[0] == 0
         future = handle.get_result_async()
         probe.wait_for(future.done, 30, 'the result')
         assert future.result().status == 6  # GoalStatus.STATUS_ABORTED
         probe.wait_for(lambda: navigator.commands[-1].linear.x == 0.0, 10, 'a zero')
         count = len(navigator.commands)
         for transition in ('cleanup', 'configure', 'activate'):
-            done = ros2('lifecycle', 'set', '/path_follower', transition)
-            assert done.returncode == 0, done.stdout + done.stderr
+            code, out = ros2('lifecycle', 'set', '/path_follower', transition)
+            assert code == 0, out
         assert follower.process.poll() is None, 'the follower is alive'
         assert len(navigator.commands) == count  # inactive: silence
         rest = navigator.robot()
@@ -112,9 +106,9 @@ def test_the_other_lifecycle_nodes_go_round_the_lifecycle_and_stay_alive(node):
         probe.wait_for(lambda: node in probe.node.get_node_names(), 30, f'{node} discovered')
         for transition in ('deactivate', 'cleanup', 'configure', 'activate', 'deactivate',
                            'activate'):
-            done = ros2('lifecycle', 'set', f'/{node}', transition)
-            assert done.returncode == 0, done.stdout + done.stderr
-        assert 'active' in ros2('lifecycle', 'get', f'/{node}').stdout
+            code, out = ros2('lifecycle', 'set', f'/{node}', transition)
+            assert code == 0, out
+        assert 'active' in ros2('lifecycle', 'get', f'/{node}')[1]
         assert process.process.poll() is None
         assert process.stop() == 0
 
@@ -210,10 +204,13 @@ def test_every_goal_ending_leaves_zeros_then_silence(ending):
         result = navigator.result(handle)
         assert result.error_code == expected, result.error_msg
         with probe.lock:
-            seen = len(navigator.odometry)
+            seen, answered = len(navigator.odometry), len(relay.received)
         probe.wait_for(lambda: len(navigator.odometry) > seen + 50, 30, 'a second of odometry')
-        tail = tail_after_motion(relay.received)
-        assert 1 <= len(tail) <= IDLE_ZEROS, tail  # the zeros, then silence
+        # the last word is a zero; after the result, zeros only and at most idle_zeros of
+        # them, then silence (the law's own exact zeros at the end of a path come before)
+        assert tail_after_motion(relay.received), 'no zero after the last motion'
+        later = [(c.linear.x, c.angular.z) for c in relay.received[answered:]]
+        assert len(later) <= IDLE_ZEROS and set(later) <= {(0.0, 0.0)}, later
 
 
 def test_a_goal_running_at_a_stop_signal_is_answered_and_the_last_word_is_a_zero():
@@ -257,49 +254,64 @@ def test_live_parameters_are_checked_as_at_start_up_and_take_effect_at_once():
                                     ('controller', 'bogus', 'allowed'),
                                     ('max_angular_speed', '1e6', 'allowed'),
                                     ('max_linear_speed', '0.0', 'must all be set')):
-            done = set_parameter(name, value)
-            assert 'Setting parameter failed' in done.stdout + done.stderr, done.stdout
-            assert reason in done.stdout + done.stderr, done.stdout
-        assert 'successful' in set_parameter('max_linear_speed', '0.2').stdout
+            out = set_parameter(name, value)[1]
+            assert 'Setting parameter failed' in out and reason in out, out
+        assert 'successful' in set_parameter('max_linear_speed', '0.2')[1]
         handle = navigator.send(path_msg(straight(4.0)))
         under_way(probe, navigator, navigator.commands, x=0.0)
         count = len(navigator.commands)
         probe.wait_for(lambda: len(navigator.commands) > count + 50, 30, 'commands')
         assert max(c.linear.x for c in navigator.commands[count:]) <= 0.2
-        assert 'successful' in set_parameter('controller', 'kanayama').stdout
+        assert 'successful' in set_parameter('controller', 'kanayama')[1]
         handle.cancel_goal_async()
         navigator.result(handle)
         for transition in ('deactivate', 'cleanup', 'configure', 'activate'):
-            assert ros2('lifecycle', 'set', '/path_follower', transition).returncode == 0
+            assert ros2('lifecycle', 'set', '/path_follower', transition)[0] == 0
         assert follower.stop() == 0
 
 
-class OnTimeNavigator(Navigator):
-    """map -> odom stamped on time, at ``rate`` Hz, as robot_localization publishes it."""
+LOCALISER = """
+import sys, threading, rclpy
+from geometry_msgs.msg import TransformStamped
+import tf2_ros
+rclpy.init()
+node = rclpy.create_node('localiser')
+broadcaster = tf2_ros.TransformBroadcaster(node)
+period = 1.0 / float(sys.argv[1])
+stop = threading.Event()
+while not stop.wait(period):
+    msg = TransformStamped()
+    msg.header.stamp = node.get_clock().now().to_msg()
+    msg.header.frame_id, msg.child_frame_id = 'odom', 'map'
+    msg.transform.translation.x, msg.transform.rotation.w = -0.5, 1.0
+    broadcaster.sendTransform(msg)
+"""
 
-    def __init__(self, probe, rate):
-        super().__init__(probe)
-        self.broadcast = self.publish_tf
-        probe.node.create_timer(1.0 / rate, self.on_time)
+
+class OnTimeNavigator(Navigator):
+    """A navigator that leaves map -> odom to a localiser process (stamped on time)."""
 
     def publish_tf(self):
-        pass  # replaced by on_time
-
-    def on_time(self):
-        msg = TransformStamped()
-        msg.header.stamp = self.probe.node.get_clock().now().to_msg()
-        msg.header.frame_id, msg.child_frame_id = 'odom', 'map'
-        msg.transform.translation.x, msg.transform.translation.y = self.offset
-        msg.transform.rotation.w = 1.0
-        self.broadcaster.sendTransform(msg)
+        pass
 
 
 def test_an_on_time_map_to_odom_at_5_hz_is_followed_without_tf_errors():
-    with Probe() as probe, NodeProcess('unicycle_simulator', *SIMULATOR), \
-            NodeProcess('path_follower', *FOLLOWER):
-        navigator = started(probe, OnTimeNavigator(probe, 5.0))
-        result = navigator.result(navigator.send(path_msg(curve())))
-        assert result.error_code == FollowPath.Result.NONE, result.error_msg
+    """
+    A localiser stamping map -> odom on time at 5 Hz, as robot_localization does.
+
+    It runs in a process of its own, as a localiser does: a timer in the
+    test's busy process slips by more than ``transform_tolerance``.
+    """
+    localiser = subprocess.Popen([sys.executable, '-c', LOCALISER, '5.0'])
+    try:
+        with Probe() as probe, NodeProcess('unicycle_simulator', *SIMULATOR), \
+                NodeProcess('path_follower', *FOLLOWER):
+            navigator = started(probe, OnTimeNavigator(probe))
+            result = navigator.result(navigator.send(path_msg(curve())))
+            assert result.error_code == FollowPath.Result.NONE, result.error_msg
+    finally:
+        localiser.kill()
+        localiser.wait()
 
 
 def test_a_replan_in_another_frame_takes_over_at_speed_and_a_cancel_then_a_goal_is_canceled():

@@ -49,6 +49,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, replace
+import functools
 import math
 import sys
 import threading
@@ -60,7 +61,6 @@ from nav_msgs.msg import Odometry
 from rclpy.action import CancelResponse, GoalResponse
 from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import TransitionCallbackReturn
-from std_msgs.msg import Header
 
 from unicycle_tracking.core.config import validation
 from unicycle_tracking.core.config.settings import from_values, setting, settings_of
@@ -80,8 +80,10 @@ from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.nodes.tracking_controller import (
     build_loop, CONFIGURED, gate_config, tracking_config, TrackingConfig, WATCHDOG_PERIOD)
 from unicycle_tracking.ros.action_thread import ActionThread
+from unicycle_tracking.ros.cdr import encode_twist_fields, stop_fields, TwistFields
 from unicycle_tracking.ros.clock import clock_ns
 from unicycle_tracking.ros.conversions import BadMessage, odometry_for_gate, read_path
+from unicycle_tracking.ros.intra_process import in_process
 from unicycle_tracking.ros.messages import ODOMETRY_QOS
 from unicycle_tracking.ros.parameters import live_update_callback, ParameterError, read_declared
 from unicycle_tracking.ros.runner import AUTOSTART, ManagedLifecycleNode, run
@@ -184,10 +186,10 @@ class Ending(NamedTuple):
 
 
 class Goal:
-    """A goal taken in: its handle, path (or why it cannot be followed), and its ending."""
+    """A goal taken in: its handle, path (or the error code and why it cannot be followed)."""
 
     def __init__(self, handle: Any, frame: str, waypoints: Waypoints | None = None,
-                 end: Pose | None = None, error: str | None = None) -> None:
+                 end: Pose | None = None, error: tuple[int, str] | None = None) -> None:
         self.handle, self.frame, self.waypoints, self.end = handle, frame, waypoints, end
         self.error = error
         self.start_ns = 0
@@ -214,6 +216,7 @@ class PathFollower(ManagedLifecycleNode):
         self.goal: Goal | None = None
         self.inbox: deque[Goal] = deque()  # goals taken in, for the control loop to start
         self.goals: ActionThread | None = None
+        self.answering: set[bytes] = set()  # the goal ids of execute callbacks not yet returned
         self.bond = None
         self.closing = False
 
@@ -242,6 +245,8 @@ class PathFollower(ManagedLifecycleNode):
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer, self)
         command_type = TwistStamped if made.tracking.stamped_cmd_vel else Twist
         self.cmd_publisher = self.create_publisher(command_type, 'cmd_vel', 10)
+        self.commands = in_process(None, self.cmd_publisher, functools.partial(
+            encode_twist_fields, frame_id=made.tracking.base_frame_id))
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.entities = [
             self.cmd_publisher,
@@ -337,8 +342,6 @@ class PathFollower(ManagedLifecycleNode):
         return bool(self.get_parameter('use_sim_time').value)
 
     # --- the action (its own thread: ros.action_thread) --------------------
-    answering = 0  # execute callbacks not yet returned
-
     def on_goal(self, _: Any) -> GoalResponse:
         """Accept goals while active."""
         gate = self.gate
@@ -346,7 +349,8 @@ class PathFollower(ManagedLifecycleNode):
 
     def execute(self, handle: Any) -> Any:
         """Take the path in, hand it to the control loop, and answer when the goal ends."""
-        self.answering += 1
+        goal_id = bytes(handle.goal_id.uuid)
+        self.answering.add(goal_id)
         try:
             goal = self.take_in(handle)
             self.inbox.append(goal)
@@ -357,22 +361,22 @@ class PathFollower(ManagedLifecycleNode):
             getattr(handle, how)()
             return self.action.Result(error_code=code, error_msg=message)
         finally:
-            self.answering -= 1
+            self.answering.discard(goal_id)
 
     def take_in(self, handle: Any) -> Goal:
         """Read a goal's path (off the control loop); a path that cannot be driven says why."""
-        path = handle.request.path
+        path, invalid = handle.request.path, self.action.Result.INVALID_PATH
         frame = path.header.frame_id or self.tracking.odom_frame_id
         if len(path.poses) > MAX_PATH_POSES:
             count = len(path.poses)
             _free_poses(path)
-            return Goal(handle, frame, error=f'invalid path: {count} poses, at most '
-                        f'{MAX_PATH_POSES} are taken')
+            return Goal(handle, frame, error=(invalid, f'invalid path: {count} poses, at most '
+                                              f'{MAX_PATH_POSES} are taken'))
         try:
             waypoints = read_path(path, frame)
             return Goal(handle, frame, waypoints, _end_pose(waypoints))
         except (BadMessage, ValueError) as error:
-            return Goal(handle, frame, error=f'invalid path: {error}')
+            return Goal(handle, frame, error=(invalid, f'invalid path: {error}'))
 
     def start_goal(self, new: Goal) -> None:
         """Follow a goal taken in: take over from the running one (a replan) at speed."""
@@ -380,24 +384,21 @@ class PathFollower(ManagedLifecycleNode):
         if running is not None and running.handle.is_cancel_requested:
             self.end_goal('canceled', result.NONE, 'canceled')
             running = None
+        moved = None
         if new.error is None and running is not None and running.frame != new.frame:
             moved = self.frame_moved(running.frame, new.frame)
             if isinstance(moved, str):
-                new.error = moved
-        else:
-            moved = None
+                new.error, moved = (result.TF_ERROR, moved), None
         if new.error is None and self.timeline.reference is None:
             new.waypoints = self.from_the_robot(new)
         if new.error is None:
             try:
                 line = self.timeline.new_plan(new.waypoints, moved)
             except ValueError as error:
-                new.error = f'invalid path: {error}'
+                new.error = (result.INVALID_PATH, f'invalid path: {error}')
         if new.error is not None:  # as Nav2: the goal it was to replace ends too
-            code = result.TF_ERROR if new.error.startswith('no transform') else \
-                result.INVALID_PATH
-            self.end_goal('abort', code, new.error)
-            new.finish('abort', code, new.error)
+            self.end_goal('abort', *new.error)
+            new.finish('abort', *new.error)
             return
         if running is not None:  # no zero: the robot drives on under the new goal
             running.finish('abort', result.NONE, 'replaced by a new goal')
@@ -415,10 +416,10 @@ class PathFollower(ManagedLifecycleNode):
         from the first pose's orientation, which a planner may leave as the
         identity) and drives on.
         """
-        into_odom = self.frame_pose(goal.frame) if self.gate.latest is not None else None
-        if into_odom is None or isinstance(into_odom, str):
+        known = self.transform(goal.frame) if self.gate.latest is not None else None
+        if known is None or isinstance(known, str):
             return goal.waypoints
-        robot = se2.compose_poses(se2.invert_pose(into_odom), self.gate.latest.pose)
+        robot = se2.compose_poses(se2.invert_pose(known[0]), self.gate.latest.pose)
         return replace(goal.waypoints, start_heading=robot.theta)
 
     def end_goal(self, how: str, code: int, message: str) -> None:
@@ -436,33 +437,40 @@ class PathFollower(ManagedLifecycleNode):
         while self.inbox:
             self.inbox.popleft().finish('abort', code, message)
 
-    def frame_pose(self, frame: str) -> Pose | str:
-        """Return ``frame``'s pose in odom_frame_id from the latest TF, or why not (one line)."""
+    def transform(self, frame: str) -> tuple[Pose, int] | str:
+        """Return ``frame``'s pose in odom_frame_id (latest TF) and its stamp, or why not."""
         odom = self.tracking.odom_frame_id
         if frame == odom:
-            return Pose(0.0, 0.0, 0.0)
+            return Pose(0.0, 0.0, 0.0), 0  # stamp 0: a static transform
         from rclpy.time import Time
         try:
             stamped = self.tf_buffer.lookup_transform(odom, frame, Time())
         except Exception as error:  # noqa: B902 - tf2's lookup raises several kinds
             return f'no transform from {frame} to {odom}: {str(error).splitlines()[0]}'
         stamp = stamped.header.stamp.sec * 1_000_000_000 + stamped.header.stamp.nanosec
-        stale = self.watch.age_error(stamp, clock_ns(self.get_clock()))
-        if stale is not None:
-            return f'the transform from {frame} to {odom} is {stale}'
         t, q = stamped.transform.translation, stamped.transform.rotation
         try:
-            return Pose(t.x, t.y, se2.yaw_from_quaternion(q.x, q.y, q.z, q.w))
+            return Pose(t.x, t.y, se2.yaw_from_quaternion(q.x, q.y, q.z, q.w)), stamp
         except ValueError as error:
             return f'the transform from {frame} to {odom}: {error}'
 
+    def frame_pose(self, frame: str) -> Pose | str:
+        """Return the running goal's frame in odom_frame_id, or why not: TF, or its age."""
+        known = self.transform(frame)
+        if isinstance(known, str):
+            return known
+        stale = self.watch.age_error(known[1], clock_ns(self.get_clock()))
+        if stale is not None:
+            return f'the transform from {frame} to {self.tracking.odom_frame_id} is {stale}'
+        return known[0]
+
     def frame_moved(self, old: str, new: str) -> Pose | str:
         """Return frame ``old``'s pose in frame ``new`` (through odom), or why not."""
-        poses = [self.frame_pose(frame) for frame in (old, new)]
-        for pose in poses:
+        known = [self.transform(frame) for frame in (old, new)]
+        for pose in known:
             if isinstance(pose, str):
                 return pose
-        return se2.compose_poses(se2.invert_pose(poses[1]), poses[0])
+        return se2.compose_poses(se2.invert_pose(known[1][0]), known[0][0])
 
     # --- the loop ---------------------------------------------------------
     def tick(self) -> None:
@@ -547,22 +555,15 @@ class PathFollower(ManagedLifecycleNode):
                 self.publish_command(event.command, event.stamp_ns)
 
     def publish_command(self, command: UnicycleInput, stamp_ns: int) -> None:
-        """Publish a command on cmd_vel."""
+        """Publish a command on cmd_vel (its CDR bytes, as tracking_controller does)."""
         self.last_v = float(command.v)
-        msg = TwistStamped() if self.tracking.stamped_cmd_vel else Twist()
-        twist = msg.twist if self.tracking.stamped_cmd_vel else msg
-        twist.linear.x, twist.angular.z = float(command.v), float(command.omega)
-        if self.tracking.stamped_cmd_vel:
-            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
-            msg.header.frame_id = self.tracking.base_frame_id
-        self.cmd_publisher.publish(msg)
+        self.commands.publish(TwistFields.of(
+            command, stamp_ns if self.tracking.stamped_cmd_vel else None))
 
     def emergency_stop(self) -> None:
         """Publish a zero command from the signal's thread: the process ends at once."""
         if self.gate is not None and self.gate.active:
-            self.cmd_publisher.publish(
-                TwistStamped(header=Header(frame_id=self.tracking.base_frame_id))
-                if self.tracking.stamped_cmd_vel else Twist())
+            self.commands.publish_on_dds(stop_fields(self.tracking.stamped_cmd_vel))
 
     def on_exit(self) -> None:
         """Leave the robot stopped; answer every goal (aborted); break the bond."""

@@ -80,7 +80,6 @@ from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
-from std_msgs.msg import Header
 
 from unicycle_tracking.core.config import validation
 from unicycle_tracking.core.config.settings import from_values, setting, settings_of
@@ -100,7 +99,8 @@ from unicycle_tracking.core.loop.reference_buffer import Continuity
 from unicycle_tracking.core.loop.tracking import Status, TrackingLoop, TrackingOutput
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.cdr import (
-    encode_pose_stamped, encode_twist_fields, encode_vector3_stamped, OdometryFields, TwistFields)
+    encode_pose_stamped, encode_twist_fields, encode_vector3_stamped, OdometryFields, stop_fields,
+    TwistFields)
 from unicycle_tracking.ros.clock import clock_ns
 from unicycle_tracking.ros.conversions import (
     BadMessage, check_reference, odometry_for_gate, odometry_from, read_timed_lap, report_dropped)
@@ -613,9 +613,7 @@ class TrackingController(ManagedLifecycleNode):
     def emergency_stop(self) -> None:
         """Publish a zero command from the signal's thread: the process ends at once."""
         if self.gate is not None and self.gate.active:
-            self.cmd_publisher.publish(
-                TwistStamped(header=Header(frame_id=self.config.base_frame_id))
-                if self.config.stamped_cmd_vel else Twist())
+            self.commands.publish_on_dds(stop_fields(self.config.stamped_cmd_vel))
 
     def on_exit(self) -> None:
         """Leave the robot stopped (when this controller was commanding it); hear no more."""

@@ -95,6 +95,11 @@ class TwistFields(NamedTuple):
                    None if stamp_ns is None else int(stamp_ns))
 
 
+def stop_fields(stamped: bool) -> TwistFields:
+    """Return a zero command's fields: a TwistStamped stamped 0, or a Twist (an emergency stop)."""
+    return TwistFields(UnicycleInput(0.0, 0.0), 0 if stamped else None)
+
+
 def _string(text: str, offset: int) -> tuple[bytes, int]:
     """Return a CDR string starting at payload ``offset`` (4-aligned), and the offset after."""
     pad = -offset % 4

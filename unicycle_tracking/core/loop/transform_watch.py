@@ -46,9 +46,9 @@ class TransformWatch:
         """Return why the transform stamped ``stamp_ns`` is stale at ``now_ns``, or None."""
         if stamp_ns == 0:
             return None  # a static transform
-        if self.last_stamp_ns is not None and stamp_ns > self.last_stamp_ns:
-            self.steps.append(stamp_ns - self.last_stamp_ns)
         if self.last_stamp_ns is None or stamp_ns > self.last_stamp_ns:
+            if self.last_stamp_ns is not None:
+                self.steps.append(stamp_ns - self.last_stamp_ns)
             self.last_stamp_ns = stamp_ns
         age = (now_ns - stamp_ns) * 1e-9
         allowed = self.allowed_age()

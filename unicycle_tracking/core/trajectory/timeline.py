@@ -199,7 +199,7 @@ class ReferenceTimeline:
         if lag is None:
             return lines
         if self.wait is not None:
-            self.scaling.cap('robot behind', self.wait.rate(lag))
+            self.scaling.cap('waiting for the robot', self.wait.rate(lag))
         if self.lag is None:
             return lines
         if lag > self.lag.max_lag:
@@ -239,8 +239,7 @@ class ReferenceTimeline:
             switch_ns = self.grid.next_ns
             tau, rate = self.scaling.at(self.grid.time_of(switch_ns))
             speed = rate * float(self.reference.control_input(tau).v)
-            here = self.reference.pose(tau)
-            here = Pose(*map(float, here))
+            here = Pose(*map(float, self.reference.pose(tau)))
             if moved is not None:
                 here = compose_poses(moved, here)
             reference = self.plans.takeover(here, speed, waypoints)
