@@ -106,3 +106,33 @@ def test_the_timeline_slows_its_reference_for_a_robot_held_back_and_runs_on_when
         now += 10 * MS
     assert line.scaling.rate == WaitRule().floor
     assert samples[-1].control_input.v == pytest.approx(WaitRule().floor * 0.5, abs=1e-9)
+
+
+def test_what_is_left_of_a_path_starts_at_the_robot_and_goes_on_from_the_vertex_ahead():
+    from unicycle_tracking.core.trajectory.path_timing import Waypoints
+    path = Waypoints(np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [2.0, 1.0]]), None, 1.0)
+    rest = path.rest_from(Pose(1.2, 0.1, 0.3))  # nearest vertex (1, 0) is behind: from (2, 0)
+    assert rest.points.tolist() == [[1.2, 0.1], [2.0, 0.0], [2.0, 1.0]]
+    assert (rest.start_heading, rest.end_heading) == (0.3, 1.0)
+    assert path.rest_from(Pose(0.9, 0.0, 0.0)).points.tolist()[1] == [1.0, 0.0]  # ahead
+
+
+def test_a_restart_drives_from_rest_at_the_robot_and_an_impossible_one_keeps_the_old():
+    from unicycle_tracking.core.trajectory.path_timing import MotionLimits, Waypoints
+    from unicycle_tracking.core.trajectory.reference_grid import SampleGrid
+    from unicycle_tracking.core.trajectory.timeline import PlanTiming, ReferenceTimeline
+    line = ReferenceTimeline(None, SampleGrid(10 * MS, 100 * MS), TimeScaling(0.5),
+                             plans=PlanTiming(MotionLimits(0.5, 0.5, 1.0, 1.0)), wait=WaitRule())
+    line.resume(0)
+    line.new_plan(Waypoints(np.array([[0.0, 0.0], [1.0, 0.0]])))
+    for k in range(500):  # 5 s: the reference arrives; the robot stays at 0.8 m
+        line.due(k * 10 * MS, 0.0)
+        line.on_odometry(k * 10 * MS, Pose(0.8, 0.0, 0.0))
+    old = line.reference
+    line.restart(Waypoints(np.array([[0.8, 0.0], [1.0, 0.0]]), 0.0))
+    first = line.due(5000 * MS, 5.0)[0]
+    assert line.reference is not old and WaitRule().floor < 1.0 == line.scaling.target
+    assert abs(first.pose.x - 0.8) < 1e-3 and first.control_input.v < 0.05  # at rest there
+    with pytest.raises(ValueError):
+        line.restart(Waypoints(np.array([[1.0, 0.0], [1.0, 0.0]])))
+    assert line.reference is not old  # the restarted one stays

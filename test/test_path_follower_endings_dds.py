@@ -226,8 +226,15 @@ def test_a_goal_running_at_a_stop_signal_is_answered_and_the_last_word_is_a_zero
         probe.wait_for(lambda: navigator.commands[-1].linear.x == 0.0, 10, 'a zero')
 
 
-def test_a_robot_held_back_for_good_ends_its_goal_within_the_movement_allowance():
-    """A person in the way for good: the reference waits, creeps on, and the goal fails."""
+@pytest.mark.parametrize('held', [6.0, None])
+def test_a_robot_held_back_is_driven_to_the_end_once_freed_or_its_goal_fails(held):
+    """
+    A person in the way for 6 s on a 2 m line: the goal ends at its end (NONE); for good: it fails.
+
+    The reference waits (it creeps on at a quarter of its rate), arrives
+    before the freed robot, and starts again from it; held for good, the
+    goal ends FAILED_TO_MAKE_PROGRESS within ``movement_time_allowance``.
+    """
     with Probe() as probe, NodeProcess('unicycle_simulator', *SIMULATOR), \
             NodeProcess('path_follower', *FOLLOWER, '-r', 'cmd_vel:=cmd_vel_nav'):
         relay = Relay(probe)
@@ -235,10 +242,17 @@ def test_a_robot_held_back_for_good_ends_its_goal_within_the_movement_allowance(
         handle = navigator.send(path_msg(straight(2.0)))
         under_way(probe, navigator, relay.received)
         relay.scale = 0.0
-        held = time.monotonic()
+        since = time.monotonic()
+        if held is not None:
+            probe.wait_for(lambda: time.monotonic() > since + held, held + 1.0, 'the hold')
+            relay.scale = 1.0
         result = navigator.result(handle, timeout=60)
-        assert result.error_code == FollowPath.Result.FAILED_TO_MAKE_PROGRESS
-        assert time.monotonic() - held < 10.0 + 2.0  # movement_time_allowance, a tick, delivery
+        if held is None:
+            assert result.error_code == FollowPath.Result.FAILED_TO_MAKE_PROGRESS
+            assert time.monotonic() - since < 10.0 + 2.0  # the allowance, a tick, delivery
+        else:
+            assert result.error_code == FollowPath.Result.NONE, result.error_msg
+            assert math.dist(navigator.robot(), (2.0, 0.0)) < 0.05 + 0.02
         probe.wait_for(lambda: relay.received[-1].linear.x == 0.0, 10, 'a zero')
 
 

@@ -422,6 +422,15 @@ class PathFollower(ManagedLifecycleNode):
         robot = se2.compose_poses(se2.invert_pose(known[0]), self.gate.latest.pose)
         return replace(goal.waypoints, start_heading=robot.theta)
 
+    def start_from_the_robot(self, goal: Goal, robot: Pose) -> None:
+        """Start the rest of the goal's path again from rest at the robot (path frame)."""
+        try:
+            line = self.timeline.restart(goal.waypoints.rest_from(robot))
+        except ValueError:
+            return  # nothing left to drive (only a heading): the progress checker decides
+        self.gate.loop.references.clear()  # the reference comes back to the robot
+        self.get_logger().info(f'robot short of the arrived reference: {line}, from the robot')
+
     def end_goal(self, how: str, code: int, message: str) -> None:
         """End the running goal (succeed / abort / canceled): the zeros, then silence."""
         goal, self.goal = self.goal, None
@@ -494,24 +503,32 @@ class PathFollower(ManagedLifecycleNode):
             return
         latest = self.gate.latest
         if latest is not None:  # the reference waits for a robot that falls behind
-            self.timeline.on_odometry(latest.stamp_ns, se2.compose_poses(
-                se2.invert_pose(into_odom), latest.pose))
+            robot = se2.compose_poses(se2.invert_pose(into_odom), latest.pose)  # path frame
+            self.timeline.on_odometry(latest.stamp_ns, robot)
         wall = time.monotonic()
         for sample in self.timeline.window(now_ns, wall):  # re-sent: the latest transform wins
             self.perform(self.gate.on_reference(ReferenceSample(
                 sample.stamp_ns * 1e-9, se2.compose_poses(into_odom, sample.pose),
                 sample.control_input), wall))
         if latest is not None:
-            self.check_goal(goal, latest.pose, se2.compose_poses(into_odom, goal.end), now_ns)
+            self.check_goal(goal, robot, now_ns)
 
-    def check_goal(self, goal: Goal, robot: Pose, end: Pose, now_ns: int) -> None:
-        """End the goal reached, or not getting anywhere; else feed its progress back."""
+    def check_goal(self, goal: Goal, robot: Pose, now_ns: int) -> None:
+        """
+        End the goal reached, or not getting anywhere; else feed its progress back.
+
+        ``robot`` is in the path's frame. A robot short of a reference that
+        has arrived, and given a zero (RAMSETE's gains vanish at a standing
+        reference), is driven on by a reference that starts again from it.
+        """
         reference = self.timeline.reference
         tau, _ = self.timeline.scaling.peek(self.timeline.grid.time_of(now_ns))
         done = tau >= reference.period
-        if self.goal_checker.reached(robot, end, done):
+        if self.goal_checker.reached(robot, goal.end, done):
             self.end_goal('succeed', self.action.Result.NONE, '')
             return
+        if done and not self.gate.moving:
+            self.start_from_the_robot(goal, robot)
         # only the plan's own turns in place keep the robot where it is on purpose
         excused = not done and float(reference.control_input(tau).v) == 0.0
         if not self.progress.progressing(now_ns * 1e-9, robot, excused):
@@ -520,7 +537,7 @@ class PathFollower(ManagedLifecycleNode):
                           f'{self.progress.allowance:g} s')
             return
         feedback = self.action.Feedback()
-        feedback.distance_to_goal = math.hypot(end.x - robot.x, end.y - robot.y)
+        feedback.distance_to_goal = math.hypot(goal.end.x - robot.x, goal.end.y - robot.y)
         feedback.speed = self.last_v
         goal.handle.publish_feedback(feedback)
 

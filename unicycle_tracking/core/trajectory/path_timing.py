@@ -280,6 +280,20 @@ class Waypoints:
         """Return the reference driving these waypoints (:func:`time_path`)."""
         return time_path(self.points, limits, self.start_heading, self.end_heading, tolerance)
 
+    def rest_from(self, pose: Pose) -> Waypoints:
+        """
+        Return what is left of these waypoints for a robot at ``pose``: from it to the same end.
+
+        The path goes on from the vertex nearest the robot (the one after it
+        when that one lies behind), starting at the robot's own heading.
+        """
+        here = np.array([pose.x, pose.y])
+        nearest = int(np.argmin(np.hypot(*(self.points - here).T)))
+        ahead = self.points[nearest:]
+        if len(ahead) > 1 and float(np.dot(ahead[0] - here, ahead[1] - ahead[0])) < 0.0:
+            ahead = ahead[1:]  # the nearest vertex is behind the robot
+        return Waypoints(np.vstack(([here], ahead)), pose.theta, self.end_heading)
+
 
 def load_waypoints(path: Any) -> Waypoints:
     """Read a CSV or YAML file of waypoints; ValueError (one line) on any problem."""

@@ -53,6 +53,7 @@ from unicycle_tracking.core.trajectory.time_scaling import TimeScaling
 
 PATH_TIMINGS = ('smooth', 'stop')
 CHECKED_SAMPLES = 2000  # poses of a new reference checked against the plausible range
+WAITING = 'waiting for the robot'  # the wait rule's reason to slow the reference
 
 
 class Reference(Protocol):
@@ -199,7 +200,7 @@ class ReferenceTimeline:
         if lag is None:
             return lines
         if self.wait is not None:
-            self.scaling.cap('waiting for the robot', self.wait.rate(lag))
+            self.scaling.cap(WAITING, self.wait.rate(lag))
         if self.lag is None:
             return lines
         if lag > self.lag.max_lag:
@@ -251,6 +252,26 @@ class ReferenceTimeline:
             self.scaling.restart(rate=1.0 if speed != 0.0 or not self.scaling.holds else 0.0)
         self.path_changed = True
         return f'new plan: {len(waypoints.points)} poses, {self.reference.period:.1f} s'
+
+    def restart(self, waypoints: Waypoints) -> str:
+        """
+        Drive ``waypoints`` from rest, from the next publication on (:meth:`new_plan`).
+
+        For a robot left behind by a reference at rest (it arrived first): a
+        law whose gains scale with the reference's speed commands nothing
+        then, so the reference starts again where the robot is, its samples
+        from the clock's next stamp on (those already sent ahead are
+        replaced). ValueError (one line) leaves the old reference.
+        """
+        old, self.reference = self.reference, None
+        sent, self.grid.next_ns = self.grid.next_ns, None  # its samples from now on
+        try:
+            line = self.new_plan(waypoints)
+        except ValueError:
+            self.reference, self.grid.next_ns = old, sent
+            raise
+        self.scaling.release(WAITING)  # it starts where the robot is
+        return line
 
     # --- output -----------------------------------------------------------
     def ready(self) -> bool:
