@@ -16,11 +16,14 @@ ends (a waiting coroutine would instead be resumed at every turn of an
 rclpy executor, keeping a core busy for as long as a goal runs); the other
 workers take replans, cancels and result requests meanwhile.
 
-Python's cyclic garbage collector is paused while a request is taken: a
-collection started among millions of new objects holds the interpreter for
-hundreds of milliseconds, the other thread included (measured: 176 ms of
-the main thread's 1 ms loop, 71 ms with the collector paused, for 200,000
-poses). Reference counting frees everything as usual meanwhile.
+Python's cyclic garbage collector is paused while a request is taken, and
+what was taken is frozen (``gc.freeze``, as the runner freezes what start-up
+built) before it resumes: a collection that walks millions of new objects
+holds the interpreter for hundreds of milliseconds, the other thread
+included (measured for 200,000 poses, the longest gap in another thread's
+1 ms loop: 176 ms while taken with the collector on; 227 ms at the first
+collection after a pause alone; 46 ms paused and frozen). A message is a
+tree, never a cycle: reference counting frees it as usual, frozen or not.
 """
 
 from __future__ import annotations
@@ -41,7 +44,7 @@ SETTLE = 0.1  # s the thread spins on after the goals are answered: their result
 
 
 class _PausingCollector(ActionServer):
-    """An ActionServer that takes its requests with the cyclic garbage collector paused."""
+    """An ActionServer that takes its requests with the cyclic collector paused, then frozen."""
 
     def take_data(self) -> Any:
         """Take what is ready (a goal may be megabytes of poses) with the collector paused."""
@@ -50,6 +53,7 @@ class _PausingCollector(ActionServer):
         try:
             return super().take_data()
         finally:
+            gc.freeze()  # no collection walks what was taken
             if enabled:
                 gc.enable()
 
