@@ -44,7 +44,7 @@ for unbounded commands (the speed limits apply after it anyway).
 Only windows of uninterrupted tracking count: a stop (a zero the controller
 sent for a watchdog, a deactivation or a reference problem: :meth:`interrupted`)
 forgets the history, and a gap in the odometry (:func:`~odometry_gap.is_gap`,
-above ``MAX_GAP`` of a window) the poses of the window (the commands in
+above ``GAP_FLOOR_FRACTION`` of a window) the poses of the window (the commands in
 flight stay: the delay prediction needs them), so a pause is never read as
 a base that does not move. A window
 whose ratio falls outside [``MIN_SCALE``, ``MAX_SCALE``] -- a robot stuck
@@ -65,7 +65,7 @@ from unicycle_tracking.core.geometry import se2
 from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 
 MIN_SCALE, MAX_SCALE = 0.4, 2.5  # a skid-steer base turns at about half its command
-MAX_GAP = 0.25  # of a window: above it a step between two odometry stamps may be a gap
+GAP_FLOOR_FRACTION = 0.25  # of the window: above it a step of the odometry may be a gap
 MAX_UNSTEADY = 0.5  # the most the halves' ratios of a window may differ, of the larger
 PRIOR_WINDOWS = 0.25  # the weight of the prior k = 1, in windows of odometry
 MIN_ROTATION = 0.05  # rad commanded over a window (half over each half) for k_Omega
@@ -108,7 +108,7 @@ class ScaleEstimator:
         if self._poses:
             before, last, path, turned = self._poses[-1]
             step, step_before, self._step = t - before, self._step, t - before
-            if is_gap(step, step_before, MAX_GAP * self.window):
+            if is_gap(step, step_before, GAP_FLOOR_FRACTION * self.window):
                 self._poses.clear()  # what the base did meanwhile is unknown
                 path = turned = step = 0.0
             else:

@@ -36,7 +36,7 @@ without bound; while the speed limits clip the command, z does not move
 further the way they clip (clamping: more of it could not be sent, so no
 wind-up on saturation) but still unwinds; every stop, and every moment the
 reference stands (:mod:`base_compensation`), sets z back to zero. A gap in
-the odometry (:func:`~odometry_gap.is_gap`, above ``MAX_GAP``) is not
+the odometry (:func:`~odometry_gap.is_gap`, above ``GAP_FLOOR_S``) is not
 integrated.
 """
 
@@ -51,7 +51,7 @@ from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 
 MAX_GAIN_DELAY = 1.0 / math.e  # gain x delay: above it z' = -gain z(t - delay) oscillates
 MAX_CORRECTION = UnicycleInput(1.0, 0.5)  # rad/s, m/s: the most z may add to a command
-MAX_GAP = 0.25  # s between two odometry stamps: above it a step may be a gap (odometry_gap)
+GAP_FLOOR_S = 0.25  # s between two odometry stamps: above it a step may be a gap (odometry_gap)
 
 
 class RateIntegral:
@@ -99,7 +99,7 @@ class RateIntegral:
         if last is None or not t > last[0]:
             return
         step, step_before, self._step = t - last[0], self._step, t - last[0]
-        if is_gap(step, step_before, MAX_GAP) or not self.intended:
+        if is_gap(step, step_before, GAP_FLOOR_S) or not self.intended:
             return
         rotation, distance = self.intended.totals(last[0], t)
         real_rotation, real_distance, _ = se2.minus(pose, last[1])

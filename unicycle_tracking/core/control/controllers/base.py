@@ -16,6 +16,21 @@ Gains are dataclass fields declared with :func:`gain`: settings of
 configuration, which the ROS node declares as ``<controller>.<gain>``
 parameters; the node and the core apply the same check and cannot disagree
 on what is allowed.
+
+Adding a law is one file in this folder and its test, nothing else to edit:
+the package imports every module here. The file holds a frozen dataclass
+subclass of :class:`Controller` decorated with :func:`register`, whose class
+attribute ``name`` is its registry key and the prefix of its parameters,
+whose fields are its gains (each declared with :func:`gain`), and which
+implements :meth:`Controller.command`, the one abstract method, with the math
+of ``m`` (``m.sin``, ``m.cos``; no ``if`` on a value, which a batch has many
+of) so that floats and arrays take the same code. The rest of the interface has defaults for a law
+without an error frame (``has_error_frame``, ``frame_origin``,
+``with_frame_origin``, ``linearisation_gains``: see the spatial law). The tests
+parametrised over :data:`CONTROLLERS` then run it; ``docs/parameters.md`` is
+written again from the settings (``python -m
+unicycle_tracking.nodes.parameter_reference --output docs/parameters.md``)
+and ``docs/controllers.md`` gets its row.
 """
 
 from __future__ import annotations
@@ -81,7 +96,12 @@ ControllerType = TypeVar('ControllerType', bound=type[Controller])
 
 
 def register(cls: ControllerType) -> ControllerType:
-    """Class decorator: make a controller constructible by its ``name``."""
+    """Class decorator: make a controller constructible by its ``name`` (taken once)."""
+    taken = CONTROLLERS.get(cls.name)
+    if taken is not None and (taken.__module__, taken.__qualname__) != (
+            cls.__module__, cls.__qualname__):  # the same class imported again is no clash
+        raise ValueError(f'controller name {cls.name!r} of {cls.__module__}.{cls.__qualname__}'
+                         f' is taken by {taken.__module__}.{taken.__qualname__}')
     CONTROLLERS[cls.name] = cls
     return cls
 
