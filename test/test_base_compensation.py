@@ -23,7 +23,7 @@ def drive_integral(integral, model, wanted, seconds, start=0.0):
         integral.observe(t, model.measured_pose())
         z = integral.correction
         command = UnicycleInput(wanted.omega + z.omega, wanted.v + z.v)
-        integral.intend(t, wanted)
+        integral.note_intended(t, wanted)
         model.set_command(command, t)
         model.step(t, DT)
 
@@ -44,16 +44,16 @@ def test_the_integral_makes_a_base_that_turns_less_turn_as_asked():
 def test_the_integral_does_not_grow_the_way_the_limits_clip_and_is_bounded():
     integral = RateIntegral(gain=2.0)
     integral.observe(0.0, Pose(0.0, 0.0, 0.0))
-    integral.intend(0.0, UnicycleInput(1.0, 1.0), clipped=UnicycleInput(0.5, 0.0))
+    integral.note_intended(0.0, UnicycleInput(1.0, 1.0), clipped=UnicycleInput(0.5, 0.0))
     integral.observe(0.02, Pose(0.0, 0.0, 0.0))  # the base did nothing of it
     # turning was cut down by the limits: more could not have been sent; driving was not
     assert integral.correction == pytest.approx((0.0, 2.0 * 0.02 * 1.0), abs=1e-15)
-    integral.intend(0.02, UnicycleInput(0.0, 0.0), clipped=UnicycleInput(0.5, 0.5))
+    integral.note_intended(0.02, UnicycleInput(0.0, 0.0), clipped=UnicycleInput(0.5, 0.5))
     integral.observe(0.04, Pose(0.0, 0.0, 0.1))  # it turned 0.1 rad that nobody asked for
     # still cut down: z may shrink (it unwinds), not grow
     assert integral.correction == pytest.approx((-2.0 * 0.1, 2.0 * 0.02), abs=1e-15)
     for k in range(1, 2000):  # a base that never moves, the commands unclipped
-        integral.intend(k * DT, UnicycleInput(1.0, 1.0))
+        integral.note_intended(k * DT, UnicycleInput(1.0, 1.0))
         integral.observe((k + 1) * DT, Pose(0.0, 0.0, 0.0))
     assert integral.correction == MAX_CORRECTION
     integral.interrupted()
@@ -65,7 +65,7 @@ def test_a_stuck_base_gets_no_integral_push():
     for k in range(200):  # commanded at (0.3, 0.4) for 4 s, odometry standing still
         t = k * DT
         compensation.observe(t, Pose(1.0, 1.0, 0.0))
-        compensation.sent(t, compensation.compensate(UnicycleInput(0.3, 0.4), MOVING))
+        compensation.note_sent(t, compensation.compensate(UnicycleInput(0.3, 0.4), MOVING))
     assert compensation.fault is not None
     assert compensation.correction == (0.0, 0.0)
     assert compensation.compensate(UnicycleInput(0.3, 0.4), MOVING) == (0.3, 0.4)
@@ -80,7 +80,7 @@ def test_a_standing_reference_gets_no_integral():
         t = k * DT
         compensation.observe(t, model.measured_pose())
         command = compensation.compensate(UnicycleInput(0.4, 0.3), MOVING)
-        compensation.sent(t, command)
+        compensation.note_sent(t, command)
         model.set_command(command, t)
         model.step(t, DT)
     assert compensation.correction != (0.0, 0.0)
@@ -107,7 +107,7 @@ def test_the_prediction_is_where_the_base_is_when_the_command_acts(latency):
         if k % 5 == 0 and k < 240:
             predicted[round((t + latency) / DT) * DT] = ahead
         command = UnicycleInput(0.8 * math.sin(0.3 * t), 0.4 + 0.1 * math.cos(t))
-        compensation.sent(t, compensation.compensate(command, command))
+        compensation.note_sent(t, compensation.compensate(command, command))
         model.set_command(command, t)
         model.step(t, DT)
     assert checked == 48 and not predicted
@@ -120,7 +120,8 @@ def loop_with(delay, integral_gain=1.0, controller='kanayama'):
     limits = CommandLimits(max_angular_speed=1.5, max_linear_speed=0.6,
                            max_angular_acceleration=4.0, max_linear_acceleration=1.0,
                            allow_reversing=False)
-    return TrackingLoop(make_controller(controller), 'discrete', limits, 0.25,
+    return TrackingLoop(make_controller(controller), feedforward='discrete', limits=limits,
+                        reference_timeout=0.25,
                         mismatch=BaseCompensation(delay=delay, integral_gain=integral_gain))
 
 
@@ -232,7 +233,7 @@ def test_the_integral_works_on_odometry_at_3_hz():
         t = k * dt
         integral.observe(t, model.measured_pose())
         z = integral.correction
-        integral.intend(t, wanted)
+        integral.note_intended(t, wanted)
         model.set_command(UnicycleInput(wanted.omega + z.omega, wanted.v + z.v), t)
         model.step(t, dt)
     # as at 50 Hz: the error shrinks as (1 - gain k dt)^n = 0.77^n, below 1e-9 after 90 steps
@@ -249,7 +250,7 @@ def test_after_a_gap_in_the_odometry_the_commands_in_flight_are_still_predicted(
     for k in range(100):
         t = k * DT
         compensation.observe(t, model.measured_pose())
-        compensation.sent(t, compensation.compensate(command, command))
+        compensation.note_sent(t, compensation.compensate(command, command))
         model.set_command(command, t)
         model.step(t, DT)
     for k in range(100, 125):  # 0.5 s: the base moves, no odometry reaches the controller
@@ -277,7 +278,7 @@ def test_on_slow_odometry_the_integral_gain_of_a_step_is_capped_by_delay_plus_st
     from unicycle_tracking.core.control.rate_integral import MAX_GAIN_DELAY
     step, delay = 1.0 / 3.0, 0.2
     integral = RateIntegral(gain=1.0, delay=delay)
-    integral.intend(0.0, UnicycleInput(0.3, 0.0))  # held; the base does not turn at all
+    integral.note_intended(0.0, UnicycleInput(0.3, 0.0))  # held; the base does not turn at all
     for k in range(3):  # the first step has no step before it: above the floor, a gap
         integral.observe(k * step, Pose(0.0, 0.0, 0.0))
     commanded = 0.3 * step  # over [1/3, 2/3], all of it acting (from 0.2 s on)

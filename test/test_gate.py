@@ -16,7 +16,8 @@ import pytest
 from unicycle_tracking.core.control.controllers import make_controller
 from unicycle_tracking.core.control.limits import CommandLimits, ZERO
 from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
-from unicycle_tracking.core.loop.gate import AnswerHold, CommandGate, GateConfig, Notice, Publish
+from unicycle_tracking.core.loop.gate import (
+    CommandGate, GateConfig, HoldUntilSubscribed, Notice, Publish)
 from unicycle_tracking.core.loop.health import GraphFacts, Level, TrackingHealth
 from unicycle_tracking.core.loop.reference_buffer import (
     Continuity, ReferenceBuffer, ReferenceSample)
@@ -194,7 +195,7 @@ def test_on_a_clock_that_stands_still_odometry_is_never_stale():
 
 
 def test_answers_wait_for_the_subscribers_only_the_latest_and_stops_are_dropped():
-    gate, hold = make_gate(), AnswerHold()
+    gate, hold = make_gate(), HoldUntilSubscribed()
     first, last = (commands(gate.on_reference(reference_at(t), 0.0) + gate.on_odometry(
         t, round(t * NS), STATE, 0.0))[0] for t in (1.0, 2.0))
     stop = Publish(ZERO, 3 * NS, None)

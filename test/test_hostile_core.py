@@ -41,7 +41,8 @@ class Bench:
     """A gate on a kinematic base; wall time is the odometry time (a real-time run)."""
 
     def __init__(self, limits=LIMITS, mismatch=None, controller='spatial'):
-        loop = TrackingLoop(make_controller(controller), 'discrete', limits, mismatch=mismatch)
+        loop = TrackingLoop(make_controller(controller), feedforward='discrete', limits=limits,
+                            mismatch=mismatch)
         self.gate = CommandGate(loop, GateConfig(odom_timeout=0.5))
         self.state = se2.plus(REFERENCE.pose(0.0), (0.2, -0.3, 0.2))
         self.t = 0.0
@@ -234,7 +235,7 @@ def test_the_progress_checker_counts_all_but_the_plans_own_turns_in_place():
 
 
 def test_cmd_vel_is_released_after_a_few_zeros_once_the_reference_is_gone():
-    loop = TrackingLoop(make_controller('spatial'), 'continuous')
+    loop = TrackingLoop(make_controller('spatial'), feedforward='continuous')
     gate = CommandGate(loop, GateConfig(odom_timeout=0.5, idle_zeros=3))
     sent = []
     for k in range(100):
@@ -260,7 +261,7 @@ def test_odometry_stamps_with_jitter_are_dropped_when_late_not_a_reset():
     """1 kHz odometry stamped with 0.3 ms of jitter: a late one is dropped, nothing resets."""
     rng = np.random.default_rng(7)
     step = 0.001
-    loop = TrackingLoop(make_controller('spatial'), 'discrete', LIMITS,
+    loop = TrackingLoop(make_controller('spatial'), feedforward='discrete', limits=LIMITS,
                         mismatch=BaseCompensation(1.0, 3.0))
     gate = CommandGate(loop, GateConfig(odom_timeout=0.5))
     state, events, late = REFERENCE.pose(0.0), [], 0
@@ -283,7 +284,7 @@ def test_odometry_stamps_with_jitter_are_dropped_when_late_not_a_reset():
 def test_the_loop_on_its_own_forgets_a_stamp_from_the_future_once_time_goes_back():
     """Without the gate: odometry at 1e9 s, then the real clock; afterwards as a fresh loop."""
     def make():
-        return TrackingLoop(make_controller('spatial'), 'discrete', LIMITS,
+        return TrackingLoop(make_controller('spatial'), feedforward='discrete', limits=LIMITS,
                             mismatch=BaseCompensation(1.0, 3.0, delay=0.1))
 
     jumped, fresh = make(), make()

@@ -15,7 +15,7 @@ def drive(estimator, model, command, seconds, dt=0.02, start=0.0):
         t = start + k * dt
         estimator.observe(t, model.measured_pose())
         sent = estimator.compensate(command)
-        estimator.sent(t, sent)
+        estimator.note_sent(t, sent)
         model.set_command(sent, t)
         model.step(t, dt)
 
@@ -56,7 +56,7 @@ def test_a_base_moved_by_hand_is_a_fault_not_a_scale():
     for k in range(100):
         t = k * 0.02
         estimator.observe(t, Pose(10.0 * t, 0.0, 5.0 * t))
-        estimator.sent(t, UnicycleInput(0.1, 0.1))
+        estimator.note_sent(t, UnicycleInput(0.1, 0.1))
     assert estimator.scale == (1.0, 1.0)
     assert 'does not follow its commands' in estimator.fault
     assert MIN_SCALE <= 1.0 <= MAX_SCALE
@@ -144,8 +144,9 @@ def scales_on_the_real_robot_ellipse(base, delay, seconds, dt=0.02):
     model = UnicycleModel(Pose(float(start.x) + 0.3, float(start.y) - 0.2,
                                float(start.theta) + 0.3), cmd_timeout=0.5, limits=base.limits,
                           noise_std=base.pose_noise, seed=0, impairments=base.impairments)
-    loop = TrackingLoop(make_controller('spatial'), 'discrete', robustness.REAL_ROBOT_LIMITS,
-                        origin=FollowingOrigin(), mismatch=BaseCompensation(delay=delay))
+    loop = TrackingLoop(make_controller('spatial'), feedforward='discrete',
+                        limits=robustness.REAL_ROBOT_LIMITS, origin=FollowingOrigin(),
+                        mismatch=BaseCompensation(delay=delay))
     scales = []
     for k in range(round(seconds / dt)):
         t = k * dt

@@ -121,7 +121,8 @@ def _track(name, reference, initial, limits, dt=0.01):
     from unicycle_tracking.core.loop.tracking import TrackingLoop
     from unicycle_tracking.core.sim.simulation import run_node_loop
     from unicycle_tracking.core.sim.unicycle_model import UnicycleModel
-    loop = TrackingLoop(make_controller(name), 'discrete', limits, origin=FollowingOrigin())
+    loop = TrackingLoop(make_controller(name), feedforward='discrete', limits=limits,
+                        origin=FollowingOrigin())
     run = run_node_loop(loop, UnicycleModel(initial, cmd_timeout=1.0), reference,
                         reference.period + 2.0, dt)
     errors = np.hypot(run.state.x - run.reference.x, run.state.y - run.reference.y)

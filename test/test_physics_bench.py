@@ -252,15 +252,10 @@ def test_the_node_answers_in_lockstep_over_dds(odom_delay):
     assert 0.05 < last < 0.2  # 0.3 m/s from rest for about half a second
 
 
-def test_the_compensation_defaults_and_the_lookahead_are_the_nodes():
+def test_the_lookahead_is_the_reference_publishers():
     from unicycle_tracking.core.sim.simulation import LOOKAHEAD
     from unicycle_tracking.nodes.reference_publisher import ReferenceConfig
-    from unicycle_tracking.nodes.tracking_controller import TrackingConfig
     assert LOOKAHEAD == ReferenceConfig().lookahead
-    defaults = TrackingConfig()
-    assert measure.MISMATCH_WINDOW == defaults.mismatch_window
-    assert measure.MISMATCH_TIME_CONSTANT == defaults.mismatch_time_constant
-    assert measure.MISMATCH_INTEGRAL_GAIN == defaults.mismatch_integral_gain
 
 
 # the base's latency and odometry age; the file's base_delay (0.05 s) is right for the second

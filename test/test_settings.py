@@ -15,6 +15,7 @@ import pytest
 from unicycle_tracking.core.config import validation
 from unicycle_tracking.core.config.settings import from_values, setting, settings_of
 from unicycle_tracking.core.control.controllers import CONTROLLERS
+from unicycle_tracking.core.loop import loop_config
 from unicycle_tracking.nodes import (
     fleet, fleet_simulator, recorder, reference_publisher, stack, tracking_controller,
     unicycle_simulator)
@@ -75,15 +76,15 @@ def test_a_bad_value_is_one_line_naming_the_parameter(values, message):
 
 
 def test_gains_are_settings_of_the_same_kind_under_the_controller_name():
-    values = {item.name: item.default for item in tracking_controller.CONFIGURED}
+    values = loop_config.default_values()
     values['kanayama.k_x'] = 3.0
-    config = tracking_controller.tracking_config(values)
+    config = loop_config.tracking_config(values)
     assert config.laws['kanayama'].k_x == 3.0 and set(config.laws) == set(CONTROLLERS)
-    gains = {item.name for item in tracking_controller.GAIN_SETTINGS}
-    assert 'kanayama.k_x' in gains and all(item.live for item in tracking_controller.GAIN_SETTINGS)
+    gains = {item.name for item in loop_config.GAIN_SETTINGS}
+    assert 'kanayama.k_x' in gains and all(item.live for item in loop_config.GAIN_SETTINGS)
     values['ramsete.zeta'] = 1.0  # an open bound, as the descriptor says
     with pytest.raises(ValueError) as error:
-        tracking_controller.tracking_config(values)
+        loop_config.tracking_config(values)
     assert str(error.value) == "parameter 'ramsete.zeta': got 1.0, allowed: a number in (0, 1)"
 
 

@@ -86,7 +86,7 @@ def test_the_reference_is_a_unicycle_motion():
 
 
 def closed_loop(reference_at, duration, law='ramsete', dt=0.02):
-    loop = TrackingLoop(make_controller(law), 'discrete', BASE)
+    loop = TrackingLoop(make_controller(law), feedforward='discrete', limits=BASE)
     state = reference_at(0.0)[0]
     rows = []
     for k in range(int(duration / dt)):

@@ -117,7 +117,7 @@ def test_every_law_retraces_a_recorded_run_within_2_cm(name):
                         se2.plus(reference.pose(0.0), (0.3, -0.2, 0.3)), 40.0, 0.02)
     poses = TimedPoses.from_rows(list(zip(recorded.t, *recorded.state)))
     first = poses.pose(0.0)
-    loop = TrackingLoop(make_controller(name), 'discrete', origin=FollowingOrigin())
+    loop = TrackingLoop(make_controller(name), feedforward='discrete', origin=FollowingOrigin())
     robot = UnicycleModel(Pose(first.x + 0.2, first.y - 0.1, first.theta + 0.2), 1.0)
     run = run_node_loop(loop, robot, poses, 40.0, 0.02)
     errors = np.hypot(run.state.x - run.reference.x, run.state.y - run.reference.y)

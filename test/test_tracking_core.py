@@ -236,7 +236,7 @@ def test_loop_commands_respect_the_acceleration_limits_from_rest(keep_curvature)
     limits = CommandLimits(1.5, 0.6, 2.0, 0.5, 1.0, keep_curvature)
     dt = 0.02
     for name in ('spatial', 'kanayama', 'ramsete', 'panteley'):
-        loop = TrackingLoop(make_controller(name), 'discrete', limits)
+        loop = TrackingLoop(make_controller(name), feedforward='discrete', limits=limits)
         state = se2.plus(reference.pose(0.0), (0.3, -0.2, 0.3))
         previous, error = ZERO, []
         for k in range(int(30.0 / dt)):
@@ -329,16 +329,16 @@ def test_validation(check, value, ok):
 
 def test_reconfigure_takes_the_new_settings_and_keeps_what_the_loop_learnt():
     from unicycle_tracking.core.control.error_origin import FollowingOrigin
-    loop = TrackingLoop(make_controller('spatial'), 'discrete', CommandLimits(),
-                        origin=FollowingOrigin(radius=10.0))
+    loop = TrackingLoop(make_controller('spatial'), feedforward='discrete',
+                        limits=CommandLimits(), origin=FollowingOrigin(radius=10.0))
     reference = circle(2.0, angular_frequency=0.5)
     for t in (0.0, 0.02, 0.04):
         loop.add_reference(sample(reference, t))
     state = Pose(2.1, 0.1, 1.6)
     first = loop.step(0.0, state)
     followed = loop.origin.origin
-    loop.reconfigure(TrackingLoop(make_controller('kanayama'), 'continuous',
-                                  CommandLimits(max_linear_speed=0.1),
+    loop.reconfigure(TrackingLoop(make_controller('kanayama'), feedforward='continuous',
+                                  limits=CommandLimits(max_linear_speed=0.1),
                                   origin=FollowingOrigin(radius=3.0)))
     assert loop.controller.name == 'kanayama' and loop.feedforward == 'continuous'
     assert loop.origin.radius == 3.0 and loop.origin.origin == followed  # still followed

@@ -161,7 +161,8 @@ def write_planner_path(path: Path, controllers: Sequence[str]) -> Path:
     limits = CommandLimits(1.0, 0.5, 2.0, 0.5, 0.5)
     runs = {}
     for name in controllers:
-        loop = TrackingLoop(make_controller(name), 'discrete', limits, origin=FollowingOrigin())
+        loop = TrackingLoop(make_controller(name), feedforward='discrete', limits=limits,
+                            origin=FollowingOrigin())
         model = UnicycleModel(Pose(0.0, 0.02, 0.02), cmd_timeout=1.0)
         run = run_node_loop(loop, model, reference, reference.period + 2.0, 0.01)
         runs[name] = Trajectory(run.t, run.state, run.reference,

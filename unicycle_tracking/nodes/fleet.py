@@ -75,8 +75,8 @@ from unicycle_tracking.nodes.fleet_simulator import (
     FleetSimulator, robot_namespaces, RobotsConfig, SIMULATOR_SETTINGS)
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.nodes.reference_publisher import ReferencePublisher, RESEND_AFTER
-from unicycle_tracking.nodes.tracking_controller import (
-    DIAGNOSTICS_PERIOD, GRAPH_PERIOD, TrackingController, WATCHDOG_PERIOD)
+from unicycle_tracking.nodes.tracking_controller import TrackingController
+from unicycle_tracking.ros.commanding_node import DIAGNOSTICS_PERIOD, GRAPH_PERIOD, WATCHDOG_PERIOD
 from unicycle_tracking.ros.graph import named_more_than_once
 from unicycle_tracking.ros.intra_process import intra_process_setting, LocalTopics
 from unicycle_tracking.ros.parameters import declare

@@ -38,9 +38,11 @@ Feedback at ``controller_frequency``: ``distance_to_goal`` (m, straight
 line from the robot to the goal) and ``speed`` (m/s, the last command's v).
 When a goal ends the controller sends ``idle_zeros`` zero commands and
 then nothing: cmd_vel is free for teleop, a mux or another controller.
-Every safety rule of ``tracking_controller`` holds (the same
-:class:`~unicycle_tracking.core.loop.gate.CommandGate`: watchdog, limits,
-plausibility, SIGINT a zero); its parameters are this node's too, with
+Every safety rule of docs/safety.md holds: the command path
+(odometry, watchdog, limits, plausibility, SIGINT a zero, live parameters,
+``/diagnostics``, ``tracking_error``) is
+:class:`~unicycle_tracking.ros.commanding_node.CommandingNode`'s, the same
+as ``tracking_controller``'s; its parameters are this node's too, with
 defaults for a robot (the RAMSETE law, measured the closest on planner paths;
 no reversing; limits on).
 """
@@ -49,25 +51,23 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, replace
-import functools
 import math
 import sys
 import threading
 import time
 from typing import Any, Mapping, NamedTuple
 
-from geometry_msgs.msg import Twist, TwistStamped
-from nav_msgs.msg import Odometry
 from rclpy.action import CancelResponse, GoalResponse
-from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import TransitionCallbackReturn
 
 from unicycle_tracking.core.config import validation
 from unicycle_tracking.core.config.settings import from_values, setting, settings_of
 from unicycle_tracking.core.geometry import se2
-from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
-from unicycle_tracking.core.loop.gate import CommandGate, Notice, Publish
+from unicycle_tracking.core.geometry.se2 import Pose
 from unicycle_tracking.core.loop.goal_checks import GoalChecker, ProgressChecker
+from unicycle_tracking.core.loop.health import GraphFacts
+from unicycle_tracking.core.loop.loop_config import (
+    build_loop, tracking_config, TRACKING_SETTINGS, TrackingConfig)
 from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
 from unicycle_tracking.core.loop.tracking import TrackingLoop
 from unicycle_tracking.core.loop.transform_watch import TransformWatch
@@ -77,16 +77,11 @@ from unicycle_tracking.core.trajectory.time_scaling import TimeScaling
 from unicycle_tracking.core.trajectory.timeline import (
     PATH_TIMINGS, PlanTiming, ReferenceTimeline, WaitRule)
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
-from unicycle_tracking.nodes.tracking_controller import (
-    build_loop, CONFIGURED, gate_config, tracking_config, TrackingConfig, WATCHDOG_PERIOD)
 from unicycle_tracking.ros.action_thread import ActionThread
-from unicycle_tracking.ros.cdr import encode_twist_fields, stop_fields, TwistFields
 from unicycle_tracking.ros.clock import clock_ns
-from unicycle_tracking.ros.conversions import BadMessage, odometry_for_gate, read_path
-from unicycle_tracking.ros.intra_process import in_process
-from unicycle_tracking.ros.messages import ODOMETRY_QOS
-from unicycle_tracking.ros.parameters import live_update_callback, ParameterError, read_declared
-from unicycle_tracking.ros.runner import AUTOSTART, ManagedLifecycleNode, run
+from unicycle_tracking.ros.commanding_node import CommandingNode
+from unicycle_tracking.ros.conversions import BadMessage, read_path
+from unicycle_tracking.ros.runner import AUTOSTART, run
 
 BOND_TOPIC = 'bond'  # Nav2's lifecycle_manager and servers: bond id = node name
 BOND_HEARTBEAT_PERIOD = 0.1  # s, as nav2_util::LifecycleNode
@@ -146,7 +141,7 @@ ROBOT_DEFAULTS = {'controller': 'ramsete', 'allow_reversing': False, 'idle_zeros
                   'max_linear_acceleration': 1.0, 'max_linear_deceleration': 1.0,
                   'max_angular_acceleration': 2.0, 'wait_for_reference': False}
 TRACKING = tuple(replace(item, default=ROBOT_DEFAULTS[item.name])
-                 if item.name in ROBOT_DEFAULTS else item for item in CONFIGURED)
+                 if item.name in ROBOT_DEFAULTS else item for item in TRACKING_SETTINGS)
 CONFIGURE = TRACKING + settings_of(FollowerConfig)
 SETTINGS = AUTOSTART + CONFIGURE
 LIMITS = ('max_linear_speed', 'max_linear_acceleration', 'max_angular_speed',
@@ -203,59 +198,39 @@ class Goal:
             self.ended.set()
 
 
-class PathFollower(ManagedLifecycleNode):
-    """Serve follow_path: a planner's path tracked by the package's laws."""
+class PathFollower(CommandingNode):
+    """The command path of :class:`CommandingNode`, its reference from the goals' paths."""
 
     def __init__(self, **node_options: Any) -> None:
-        super().__init__('path_follower', **node_options)
-        self.declare_settings(CONFIGURE)
-        self.values: dict[str, Any] = {}
-        self.add_on_set_parameters_callback(
-            live_update_callback(CONFIGURE, self.values, self.apply_parameters))
-        self.gate: CommandGate | None = None
+        super().__init__('path_follower', CONFIGURE, **node_options)
         self.goal: Goal | None = None
         self.inbox: deque[Goal] = deque()  # goals taken in, for the control loop to start
         self.goals: ActionThread | None = None
         self.answering: set[bytes] = set()  # the goal ids of execute callbacks not yet returned
         self.bond = None
+        self.tf_listener = None
         self.closing = False
 
+    def setup(self, values: Mapping[str, Any]) -> Setup:
+        """Return the loop's and the follower's configuration of checked values."""
+        return setup(values)
+
     # --- lifecycle --------------------------------------------------------
-    def configure(self) -> None:
-        """Read and check the parameters; create the action server, topics, TF and timers."""
-        values = read_declared(self, CONFIGURE)
-        try:
-            made = setup(values)
-        except ValueError as error:
-            raise ParameterError(str(error)) from None
+    def configure_source(self, made: Setup) -> None:
+        """Create the action server, TF and the tick; cmd_vel stays free until a goal."""
         import tf2_ros  # where the feature needs it: the paper study runs without tf2
-        self.values.clear()
-        self.values.update(values)
-        self.tracking, self.config, self.plans = made.tracking, made.config, made.plans
-        self.gate = CommandGate(made.loop, gate_config(made.tracking, self.sim_time()),
-                                active=False)
+        self.config, self.plans = made.config, made.plans
         self.gate.release()  # no goal yet: nothing to command, cmd_vel is free
         self.goal_checker = GoalChecker(self.config.xy_goal_tolerance,
                                         self.config.yaw_goal_tolerance)
         self.progress = ProgressChecker(self.config.required_movement_radius,
                                         self.config.movement_time_allowance)
         self.timeline = self.new_timeline()
-        self.watch = TransformWatch(self.config.transform_tolerance, TF_GRACE)
+        self.tf_watch = TransformWatch(self.config.transform_tolerance, TF_GRACE)
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer, self)
-        command_type = TwistStamped if made.tracking.stamped_cmd_vel else Twist
-        self.cmd_publisher = self.create_publisher(command_type, 'cmd_vel', 10)
-        self.commands = in_process(None, self.cmd_publisher, functools.partial(
-            encode_twist_fields, frame_id=made.tracking.base_frame_id))
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.entities = [
-            self.cmd_publisher,
-            self.create_subscription(Odometry, 'odom', self.on_odometry, ODOMETRY_QOS, raw=True),
-            self.create_timer(1.0 / self.config.controller_frequency, self.tick),
-            self.create_timer(WATCHDOG_PERIOD, self.watchdog, clock=steady)]
-        if made.tracking.rate_hz > 0.0:  # commands at a fixed rate, as tracking_controller's
-            self.entities.append(self.create_timer(1.0 / made.tracking.rate_hz,
-                                                   self.on_rate_timer))
+        self.entities.append(self.create_timer(1.0 / self.config.controller_frequency,
+                                               self.tick))
         from nav2_msgs.action import FollowPath
         self.action = FollowPath
         self.closing = False
@@ -265,15 +240,10 @@ class PathFollower(ManagedLifecycleNode):
         self.get_logger().info(f'controller {made.tracking.controller}, path timing '
                                f'{self.config.path_timing}')
 
-    def apply_parameters(self, values: dict[str, Any]) -> None:
-        """Take a live parameter change, checked as at configure (raises ValueError to refuse)."""
-        if self.gate is None:
-            return  # checked one by one; configure reads them all
-        made = setup(values)
-        self.gate.loop.reconfigure(made.loop)
-        self.gate.config = gate_config(made.tracking, self.sim_time())
-        self.tracking, self.plans = made.tracking, made.plans
-        self.timeline.plans = made.plans  # the next plan (a replan) is timed within them
+    def reconfigure_source(self, made: Setup) -> None:
+        """Time the next plan (a replan) within the new limits."""
+        self.plans = made.plans
+        self.timeline.plans = made.plans
 
     def new_timeline(self) -> ReferenceTimeline:
         """Return an empty reference timeline for plans (in their own frame)."""
@@ -284,7 +254,6 @@ class PathFollower(ManagedLifecycleNode):
 
     def on_activate(self, state: object) -> TransitionCallbackReturn:
         """Start commanding; form the bond with a lifecycle manager."""
-        self.gate.activate()
         from bondpy.bondpy import Bond
         self.bond = Bond(self, BOND_TOPIC, self.get_name())
         self.bond.set_heartbeat_period(BOND_HEARTBEAT_PERIOD)
@@ -295,20 +264,9 @@ class PathFollower(ManagedLifecycleNode):
     def on_deactivate(self, state: object) -> TransitionCallbackReturn:
         """End every goal (aborted), the zeros, then silence; break the bond."""
         self.end_all(self.action.Result.UNKNOWN, 'the controller was deactivated')
-        self.perform(self.gate.deactivate(clock_ns(self.get_clock())))
+        done = super().on_deactivate(state)
         self.break_bond()
-        return super().on_deactivate(state)
-
-    def on_cleanup(self, state: object) -> TransitionCallbackReturn:
-        """Destroy the action server, topics and timers."""
-        self.forget()
-        return super().on_cleanup(state)
-
-    def on_shutdown(self, state: object) -> TransitionCallbackReturn:
-        """Leave the robot stopped and end the process."""
-        self.on_exit()
-        self.forget()
-        return super().on_shutdown(state)
+        return done
 
     def forget(self) -> None:
         """Answer the goals, destroy the action server and what configure made."""
@@ -317,8 +275,10 @@ class PathFollower(ManagedLifecycleNode):
             self.closing = True
             self.goals.close(lambda: not self.answering, ANSWER_TIMEOUT)
             self.goals = None
-        self.tf_listener = None
-        self.gate = None
+        if self.tf_listener is not None:
+            self.tf_listener.unregister()
+            self.tf_listener = None
+        super().forget()
 
     def break_bond(self) -> None:
         """
@@ -336,10 +296,6 @@ class PathFollower(ManagedLifecycleNode):
         self.destroy_subscription(bond.sub)
         bond.shutdown()
         self.destroy_publisher(bond.pub)
-
-    def sim_time(self) -> bool:
-        """Return True when the node runs on /clock (use_sim_time)."""
-        return bool(self.get_parameter('use_sim_time').value)
 
     # --- the action (its own thread: ros.action_thread) --------------------
     def on_goal(self, _: Any) -> GoalResponse:
@@ -404,7 +360,7 @@ class PathFollower(ManagedLifecycleNode):
             running.finish('abort', result.NONE, 'replaced by a new goal')
         new.start_ns = clock_ns(self.get_clock())
         self.goal = new
-        self.watch = TransformWatch(self.config.transform_tolerance, TF_GRACE)
+        self.tf_watch = TransformWatch(self.config.transform_tolerance, TF_GRACE)
         self.progress.reset()
         self.get_logger().info(line)
 
@@ -438,7 +394,7 @@ class PathFollower(ManagedLifecycleNode):
             return
         goal.finish(how, code, message)
         self.timeline = self.new_timeline()
-        self.perform(self.gate.end_reference(clock_ns(self.get_clock())))
+        self.carry_out(self.gate.end_reference(clock_ns(self.get_clock())))
 
     def end_all(self, code: int, message: str) -> None:
         """End the running goal and those waiting to start (aborted)."""
@@ -468,7 +424,7 @@ class PathFollower(ManagedLifecycleNode):
         known = self.transform(frame)
         if isinstance(known, str):
             return known
-        stale = self.watch.age_error(known[1], clock_ns(self.get_clock()))
+        stale = self.tf_watch.age_error(known[1], clock_ns(self.get_clock()))
         if stale is not None:
             return f'the transform from {frame} to {self.tracking.odom_frame_id} is {stale}'
         return known[0]
@@ -507,7 +463,7 @@ class PathFollower(ManagedLifecycleNode):
             self.timeline.on_odometry(latest.stamp_ns, robot)
         wall = time.monotonic()
         for sample in self.timeline.window(now_ns, wall):  # re-sent: the latest transform wins
-            self.perform(self.gate.on_reference(ReferenceSample(
+            self.carry_out(self.gate.on_reference(ReferenceSample(
                 sample.stamp_ns * 1e-9, se2.compose_poses(into_odom, sample.pose),
                 sample.control_input), wall))
         if latest is not None:
@@ -538,56 +494,18 @@ class PathFollower(ManagedLifecycleNode):
             return
         feedback = self.action.Feedback()
         feedback.distance_to_goal = math.hypot(goal.end.x - robot.x, goal.end.y - robot.y)
-        feedback.speed = self.last_v
+        feedback.speed = float(self.last_command.v)
         goal.handle.publish_feedback(feedback)
 
-    last_v = 0.0
-
-    def on_odometry(self, data: bytes) -> None:
-        """Hand an odometry message to the gate."""
-        if self.gate is None:
-            return
-        odometry = odometry_for_gate(self, data, self.tracking.odom_frame_id,
-                                     self.tracking.base_frame_id)
-        if odometry is not None:
-            self.perform(self.gate.on_odometry(*odometry, time.monotonic(),
-                                               clock_ns(self.get_clock())))
-
-    def on_rate_timer(self) -> None:
-        """Fixed-rate mode (``rate_hz``): command from the latest odometry."""
-        if self.gate is not None:
-            self.perform(self.gate.on_rate_tick(time.monotonic(), clock_ns(self.get_clock())))
-
-    def watchdog(self) -> None:
-        """Stop the robot on stale odometry: the gate's watchdog tick."""
-        if self.gate is not None:
-            self.perform(self.gate.on_watchdog(time.monotonic(), clock_ns(self.get_clock())))
-
-    def perform(self, events: list) -> None:
-        """Carry out the gate's events: log notices, publish commands."""
-        for event in events:
-            if isinstance(event, Notice):
-                self.get_logger().warn(event.text)
-            elif isinstance(event, Publish):
-                self.publish_command(event.command, event.stamp_ns)
-
-    def publish_command(self, command: UnicycleInput, stamp_ns: int) -> None:
-        """Publish a command on cmd_vel (its CDR bytes, as tracking_controller does)."""
-        self.last_v = float(command.v)
-        self.commands.publish(TwistFields.of(
-            command, stamp_ns if self.tracking.stamped_cmd_vel else None))
-
-    def emergency_stop(self) -> None:
-        """Publish a zero command from the signal's thread: the process ends at once."""
-        if self.gate is not None and self.gate.active:
-            self.commands.publish_on_dds(stop_fields(self.tracking.stamped_cmd_vel))
+    def graph_facts(self) -> GraphFacts:
+        """Return the publishers on cmd_vel (the reference is the node's own)."""
+        return GraphFacts(None, self.gate.cmd_vel_publishers)
 
     def on_exit(self) -> None:
         """Leave the robot stopped; answer every goal (aborted); break the bond."""
         if self.gate is not None:
             self.end_all(self.action.Result.UNKNOWN, 'the controller is shutting down')
-            if self.gate.active:
-                self.perform(self.gate.stop(clock_ns(self.get_clock())))
+        super().on_exit()
         self.forget()
         self.break_bond()
 

@@ -103,8 +103,8 @@ def run(controller: str, base: Base, reference: CurveReference | None = None,
                           limits=base.limits, noise_std=base.pose_noise, seed=seed,
                           impairments=base.impairments)
     delay = base.impairments.latency + base.impairments.lag
-    loop = TrackingLoop(make_controller(controller), 'discrete', REAL_ROBOT_LIMITS,
-                        origin=FollowingOrigin(),
+    loop = TrackingLoop(make_controller(controller), feedforward='discrete',
+                        limits=REAL_ROBOT_LIMITS, origin=FollowingOrigin(),
                         mismatch=BaseCompensation(delay=delay) if compensate else None)
     return judge(run_node_loop(loop, model, reference, duration, dt), steady)
 

@@ -103,8 +103,8 @@ class BaseCompensation:
         self._asked = UnicycleInput(scaled.omega + z.omega, scaled.v + z.v)
         return self._asked
 
-    def sent(self, t: float, command: UnicycleInput,
-             limits: CommandLimits = CommandLimits()) -> None:
+    def note_sent(self, t: float, command: UnicycleInput,
+                  limits: CommandLimits = CommandLimits()) -> None:
         """
         Note the command sent at t (after ``limits``).
 
@@ -112,11 +112,11 @@ class BaseCompensation:
         clamp; the rate limits' share is not (it is transient, and on noisy
         odometry it comes and goes every step: a clamp on it would ratchet z).
         """
-        self.estimator.sent(t, command)
+        self.estimator.note_sent(t, command)
         if self.integral is not None:
             k, z = self.scale, self.correction
             asked = self._asked if self._asked is not None else command
             allowed = saturate(asked, limits)
-            self.integral.intend(t, UnicycleInput((command.omega - z.omega) * k.omega,
-                                                  (command.v - z.v) * k.v),
-                                 UnicycleInput(asked.omega - allowed.omega, asked.v - allowed.v))
+            self.integral.note_intended(
+                t, UnicycleInput((command.omega - z.omega) * k.omega, (command.v - z.v) * k.v),
+                UnicycleInput(asked.omega - allowed.omega, asked.v - allowed.v))

@@ -98,7 +98,7 @@ class ScaleEstimator:
         """Forget the windows so far: a stop was sent, they do not describe tracking."""
         self.reset()
 
-    def sent(self, t: float, command: UnicycleInput) -> None:
+    def note_sent(self, t: float, command: UnicycleInput) -> None:
         """Note the command sent at t (held until the next one)."""
         self.history.add(t, command)
 

@@ -80,8 +80,8 @@ class RateIntegral:
         self._last = None
         self._step = math.nan
 
-    def intend(self, t: float, twist: UnicycleInput,
-               clipped: UnicycleInput = UnicycleInput(0.0, 0.0)) -> None:
+    def note_intended(self, t: float, twist: UnicycleInput,
+                      clipped: UnicycleInput = UnicycleInput(0.0, 0.0)) -> None:
         """
         Note the twist the command sent at t was meant to realise.
 

@@ -59,7 +59,7 @@ from unicycle_tracking.core.loop.tracking import Status, TrackingLoop, TrackingO
 THROTTLE = 2.0  # s between repeats of the same notice
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class GateConfig:
     """The timing parameters of the controller (s of wall time unless said)."""
 
@@ -79,7 +79,7 @@ class Publish(NamedTuple):
     output: TrackingOutput | None = None
 
 
-class AnswerHold:
+class HoldUntilSubscribed:
     """
     Hold the answers until the command topic is subscribed (``wait_for_cmd_vel_subscribers``).
 
@@ -322,7 +322,7 @@ class CommandGate:
         odometry = self.latest
         if self.reference_publishers > 1:
             output = TrackingOutput(Status.REFERENCE_PUBLISHERS, ZERO)
-            self.loop.sent(ZERO)
+            self.loop.note_stop(ZERO)
         else:
             output = self.loop.step(odometry.t, odometry.pose, held)
         events = []
@@ -344,7 +344,7 @@ class CommandGate:
                  output: TrackingOutput | None = None) -> Publish:
         """Return the event; tell the loop of a stop it did not compute (limits ramp from it)."""
         if output is None:
-            self.loop.sent(command)
+            self.loop.note_stop(command)
         self.moving = command != ZERO
         return Publish(command, stamp_ns, output)
 

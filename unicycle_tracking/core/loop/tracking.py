@@ -21,7 +21,7 @@ cannot act safely:
   (:mod:`plausibility`'s bounds on a twist, limits configured or not: the
   loop has diverged, e.g. on odometry that runs backwards).
 
-The rate limits ramp from the command last *sent* (:meth:`TrackingLoop.sent`:
+The rate limits ramp from the command last *sent* (:meth:`TrackingLoop.note_stop`:
 the gate's own zeros -- a watchdog stop, a deactivation -- included) over the
 time the previous command was held: the step since the last odometry, at
 most the control step (the median of the recent steps:
@@ -104,7 +104,7 @@ class TrackingOutput(NamedTuple):
 class TrackingLoop:
     """Controller, feed-forward, limits and reference buffer of one robot."""
 
-    def __init__(self, controller: Controller, feedforward: str = 'continuous',
+    def __init__(self, controller: Controller, *, feedforward: str = 'continuous',
                  limits: CommandLimits = CommandLimits(), reference_timeout: float = 0.5,
                  continuity: Continuity = Continuity(),
                  origin: FollowingOrigin | None = None,
@@ -141,7 +141,7 @@ class TrackingLoop:
         else:
             self.origin = new.origin
 
-    def sent(self, command: UnicycleInput) -> None:
+    def note_stop(self, command: UnicycleInput) -> None:
         """Note a command sent that :meth:`step` did not return (a stop): limits ramp from it."""
         self._previous = command
         if self.mismatch is not None:
@@ -242,7 +242,7 @@ class TrackingLoop:
         if not (math.isfinite(t) and all(map(math.isfinite, state))):
             # nothing to compute from (the nodes drop such odometry before it gets here)
             output = TrackingOutput(Status.NON_FINITE_ODOMETRY, ZERO)
-            self.sent(ZERO)
+            self.note_stop(ZERO)
             return output
         if self.odometry_goes_back(t):
             # the gate resets first (and drops a message merely out of order); on its
@@ -255,7 +255,7 @@ class TrackingLoop:
         self._previous = output.command
         if self.mismatch is not None:
             if output.status is Status.OK:
-                self.mismatch.sent(t, output.command, self.limits)
+                self.mismatch.note_sent(t, output.command, self.limits)
             else:
                 self.mismatch.interrupted()
         return output
@@ -290,19 +290,21 @@ class TrackingLoop:
         if self.origin is not None and self.controller.has_error_frame:
             self.controller = self.controller.with_frame_origin(
                 self.origin.update(reference.pose))
-        acting, at = reference, state  # the reference and the pose when the command acts
+        # the reference and the robot's pose when the command acts
+        reference_then, pose_then = reference, state
         if self.mismatch is not None and self.mismatch.delay > 0.0:
             # no further than the reference reaches (with the discrete feed-forward's step
             # after it): it is not extrapolated for the prediction
             reach = references.latest.t - t - (dt if self.feedforward == 'discrete' else 0.0)
             horizon = min(self.mismatch.delay, max(0.0, reach))
-            acting = references.at(t + horizon)
-            at = self.mismatch.predict(t, state, horizon)
-        u_d = acting.control_input
+            reference_then = references.at(t + horizon)
+            pose_then = self.mismatch.predict(t, state, horizon)
+        u_d = reference_then.control_input
         if self.feedforward == 'discrete' and dt > 0.0:
-            u_d = discrete_input_from_poses(acting.pose, references.at(acting.t + dt).pose, dt)
+            u_d = discrete_input_from_poses(reference_then.pose,
+                                            references.at(reference_then.t + dt).pose, dt)
             u_d = UnicycleInput(float(u_d.omega), float(u_d.v))
-        wanted = self.controller.command(at, acting.pose, u_d)
+        wanted = self.controller.command(pose_then, reference_then.pose, u_d)
         if self.mismatch is not None:
             wanted = self.mismatch.compensate(wanted, u_d)
         if not is_finite(wanted):

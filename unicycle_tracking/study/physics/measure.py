@@ -29,13 +29,10 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from unicycle_tracking.core.control.base_compensation import BaseCompensation
-from unicycle_tracking.core.control.controllers import make_controller
-from unicycle_tracking.core.control.error_origin import DEFAULT_RADIUS, FollowingOrigin
-from unicycle_tracking.core.control.limits import CommandLimits, from_optional, from_parameter
 from unicycle_tracking.core.geometry.group_error import heading_error, position_error
 from unicycle_tracking.core.geometry.se2 import FloatArray, Pose, UnicycleInput
-from unicycle_tracking.core.loop.reference_buffer import Continuity, ReferenceSample
+from unicycle_tracking.core.loop.loop_config import loop_of
+from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
 from unicycle_tracking.core.loop.tracking import Status, TrackingLoop
 from unicycle_tracking.core.sim.physics import PhysicsBase, ROBOTS
 from unicycle_tracking.core.sim.simulation import LOOKAHEAD
@@ -54,9 +51,6 @@ REAL_ROBOT_TRACKING: dict[str, Any] = {
 }
 #: ...and its reference_publisher's ellipse (started at the robot).
 REAL_ROBOT_ELLIPSE = Ellipse(semi_axes=(1.0, 1.5), angular_frequency=0.3)
-JUMP_TOLERANCE = (0.5, 0.5)  # m, rad: tracking_controller's default reference_jump_tolerance
-#: tracking_controller's defaults of the compensation settings the file leaves out
-MISMATCH_WINDOW, MISMATCH_TIME_CONSTANT, MISMATCH_INTEGRAL_GAIN = 1.0, 10.0, 1.0
 PROBE_COMMAND = (0.4, 0.3)  # v (m/s), Omega (rad/s)
 PROBE_DURATION = 10.0  # s
 LAWS = ('spatial', 'kanayama')
@@ -64,21 +58,8 @@ LAWS = ('spatial', 'kanayama')
 
 def real_robot_loop(controller: str, compensate: bool = False,
                     settings: Mapping[str, Any] = REAL_ROBOT_TRACKING) -> TrackingLoop:
-    """Return the loop tracking_controller builds from these settings (its build_loop)."""
-    limits = CommandLimits(
-        max_angular_speed=from_parameter(settings['max_angular_speed']),
-        max_linear_speed=from_parameter(settings['max_linear_speed']),
-        max_angular_acceleration=from_optional(settings['max_angular_acceleration']),
-        max_linear_acceleration=from_optional(settings['max_linear_acceleration']),
-        max_linear_deceleration=from_optional(settings['max_linear_deceleration']),
-        allow_reversing=settings['allow_reversing'])
-    timeout = settings['reference_timeout']
-    mismatch = (BaseCompensation(MISMATCH_WINDOW, MISMATCH_TIME_CONSTANT, settings['base_delay'],
-                                 MISMATCH_INTEGRAL_GAIN)
-                if compensate else None)
-    return TrackingLoop(make_controller(controller), 'discrete', limits, timeout,
-                        Continuity(*JUMP_TOLERANCE, timeout), FollowingOrigin(DEFAULT_RADIUS),
-                        mismatch)
+    """Return the loop tracking_controller builds of these settings (its defaults for the rest)."""
+    return loop_of({**settings, 'controller': controller, 'compensate_mismatch': compensate})
 
 
 @dataclass(frozen=True)
