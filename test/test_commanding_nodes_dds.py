@@ -20,6 +20,7 @@ from nav_msgs.msg import Odometry
 import pytest
 from ros_harness import NodeProcess, Probe
 from test_path_follower_dds import Navigator, path_msg
+from test_path_follower_endings_dds import started
 from test_ros_tools_dds import ros2
 
 pytestmark = pytest.mark.dds
@@ -71,8 +72,7 @@ class Commanding:
         for process in self.processes:
             process.__enter__()
         if self.node == 'path_follower':
-            self.navigator = Navigator(self.probe, offset=(0.0, 0.0))
-            self.probe.wait_for(lambda: self.relay.relayed, 30, 'odometry')
+            self.navigator = started(self.probe, Navigator(self.probe, offset=(0.0, 0.0)))
             straight = [(0.05 * k, 0.0) for k in range(201)]  # 10 m: longer than any case
             self.goal = self.navigator.send(path_msg(straight, frame='odom'))
         self.probe.wait_for(self.moving, 60, f'{self.node} commanding the robot')

@@ -136,3 +136,77 @@ def test_a_restart_drives_from_rest_at_the_robot_and_an_impossible_one_keeps_the
     with pytest.raises(ValueError):
         line.restart(Waypoints(np.array([[1.0, 0.0], [1.0, 0.0]])))
     assert line.reference is not old  # the restarted one stays
+
+
+def test_a_speed_limit_slows_the_rest_of_the_reference_and_lifted_it_ramps_back():
+    from unicycle_tracking.core.trajectory.path_timing import MotionLimits, Waypoints
+    from unicycle_tracking.core.trajectory.reference_grid import SampleGrid
+    from unicycle_tracking.core.trajectory.timeline import PlanTiming, ReferenceTimeline
+    limits = MotionLimits(0.5, 0.5, 1.0, 1.0)
+    line = ReferenceTimeline(None, SampleGrid(10 * MS, 100 * MS), TimeScaling(0.5),
+                             plans=PlanTiming(limits))
+    line.resume(0)
+    line.new_plan(Waypoints(np.array([[0.0, 0.0], [20.0, 0.0]])))
+    sent = {}
+    for k in range(1500):  # 15 s of 10 ms ticks; the limit from 4 s to 10 s
+        if k == 400:
+            line.limit_speed(0.2)
+        if k == 1000:
+            line.limit_speed(None)
+        for sample in line.due(k * 10 * MS, k * 0.01):
+            sent[sample.stamp_ns] = sample
+    stamps = sorted(sent)
+    v = np.array([sent[t].control_input.v for t in stamps])
+    t = np.array(stamps) * 1e-9
+    assert v[(t > 3.0) & (t < 4.0)].min() == pytest.approx(0.5, abs=1e-9)  # cruising
+    # within the ramp (0.5 s) and the samples sent ahead (0.1 s) the limit holds
+    limited = (t > 4.0 + 0.5 + 0.1) & (t < 10.0)
+    assert v[limited].max() <= 0.2 + 1e-9 and v[limited].min() == pytest.approx(0.2, abs=1e-6)
+    # lifted: back to 0.5 no faster than the ramp (1 / 0.5 s of the rate) allows
+    assert v[t > 11.0].max() == pytest.approx(0.5, abs=1e-9)
+    assert np.diff(v[t > 10.0]).max() <= 0.5 / 0.5 * 0.01 + 1e-9
+    y = np.array([sent[s].pose.y for s in stamps])
+    assert np.abs(y).max() < 1e-9  # the same path, driven slower
+    with pytest.raises(ValueError):
+        line.limit_speed(0.0)
+
+
+def test_a_speed_limit_is_nav2s_percentage_or_absolute_never_above_the_maximum():
+    from unicycle_tracking.core.loop.speed_limit import allowed_speed
+    assert allowed_speed(0.0, True, 0.5) is None and allowed_speed(0.0, False, 0.5) is None
+    assert allowed_speed(40.0, True, 0.5) == pytest.approx(0.2, abs=1e-12)
+    assert allowed_speed(0.3, False, 0.5) == 0.3
+    assert allowed_speed(150.0, True, 0.5) == 0.5 and allowed_speed(2.0, False, 0.5) == 0.5
+    for bad in (math.nan, math.inf, -1.0):
+        with pytest.raises(ValueError):
+            allowed_speed(bad, False, 0.5)
+
+
+def test_the_distance_to_goal_is_the_path_length_left_from_the_robot():
+    from unicycle_tracking.core.loop.goal_checks import PathLength
+    # an L: 2 m along x, then 1 m along y; the robot beside the first leg, then the second
+    points = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [2.0, 1.0]])
+    length = PathLength(points)
+    assert length.left(0.5, 0.2) == pytest.approx(2.5, abs=1e-12)
+    assert length.left(2.1, 0.4) == pytest.approx(0.6, abs=1e-12)
+    assert length.left(2.0, 1.5) == pytest.approx(0.0, abs=1e-12)  # past the end
+    # out 30 m and back 10 cm beside: a robot on the way out, nearer the way back (4 cm
+    # against 6), is on the way out: the projection goes on from where it was
+    out = [[0.05 * k, 0.0] for k in range(601)]
+    length = PathLength(np.array(out + [[x, 0.1] for x, _ in reversed(out)]))
+    total = 30.0 + 0.1 + 30.0
+    assert length.left(0.0, 0.0) == pytest.approx(total, abs=1e-9)
+    assert length.left(1.0, 0.06) == pytest.approx(total - 1.0, abs=1e-9)
+
+
+@pytest.mark.parametrize('tolerance, ends_at', [(0.0, 1.0), (0.3, 1.3), (-1.0, None)])
+def test_failures_in_a_row_are_tolerated_as_nav2s_failure_tolerance(tolerance, ends_at):
+    from unicycle_tracking.core.loop.goal_checks import FailureTolerance
+    failures = FailureTolerance(tolerance)
+    assert not failures.exceeded(0.5, True) or tolerance == 0.0
+    assert not failures.exceeded(0.9, False)  # a success starts the count again
+    ended = [t for t in np.arange(1.0, 3.0, 0.05) if failures.exceeded(t, True)]
+    assert (ended[0] if ended else None) == (None if ends_at is None
+                                             else pytest.approx(ends_at, abs=1e-9))
+    with pytest.raises(ValueError):
+        FailureTolerance(-0.5)

@@ -113,13 +113,34 @@ class TrackingController(CommandingNode):
             self.local.subscribe(self.reference_subscription, self.on_reference)
         self.entities.append(self.reference_subscription)
         self.origin_search = OriginSearch(decode_lap, MAX_LAP_POSES * LAP_POSE_BYTES)
-        if made.tracking.error_origin_mode == 'auto':
-            latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
-                                 reliability=ReliabilityPolicy.RELIABLE)
-            self.entities.append(self.create_subscription(
-                Path, 'reference_path', self.on_reference_path, latched, raw=True))
+        self.lap: bytes | None = None  # the last lap heard on reference_path
+        self.lap_subscription = None
+        self.follow_laps(made.tracking)
         self.get_logger().info(f'controller {made.tracking.controller} ({made.loop.controller}), '
                                f'feedforward {made.tracking.feedforward}')
+
+    def reconfigure_source(self, made: Setup) -> None:
+        """Take a live change of error_origin_mode to auto (:meth:`follow_laps`)."""
+        self.follow_laps(made.tracking)
+
+    def follow_laps(self, tracking: TrackingConfig) -> None:
+        """
+        With error_origin_mode auto, take reference_path's laps: subscribe, or search again.
+
+        The topic is latched: a subscription made live gets the last lap at
+        once. A rule made anew (auto set live) searches the last lap heard.
+        """
+        if tracking.error_origin_mode != 'auto':
+            return
+        if self.lap_subscription is None:
+            latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                                 reliability=ReliabilityPolicy.RELIABLE)
+            self.lap_subscription = self.create_subscription(
+                Path, 'reference_path', self.on_reference_path, latched, raw=True)
+            self.entities.append(self.lap_subscription)
+        elif self.lap is not None and self.gate.loop.origin.chosen is None \
+                and not self.origin_search.running():
+            self.offer_lap(self.lap, again=True)
 
     def forget(self) -> None:
         """Stop a running origin search; forget the configuration."""
@@ -144,8 +165,14 @@ class TrackingController(CommandingNode):
         self.carry_out(self.gate.on_reference(sample, time.monotonic()))
 
     def on_reference_path(self, data: bytes) -> None:
-        """Offer the lap ``data`` describes to the origin search (error_origin_mode auto)."""
-        refused = self.origin_search.offer(data)
+        """Keep the lap ``data`` describes; search it while error_origin_mode is auto."""
+        self.lap = data
+        if self.tracking.error_origin_mode == 'auto':
+            self.offer_lap(data)
+
+    def offer_lap(self, data: bytes, again: bool = False) -> None:
+        """Offer a lap to the origin search; say why one is refused."""
+        refused = self.origin_search.offer(data, again)
         if refused is not None:
             self.log_origin(keep_following(self.gate.loop, refused))
 

@@ -88,6 +88,7 @@ class CommandingNode(ManagedLifecycleNode):
         self.values: dict[str, Any] = {}
         self.gate: CommandGate | None = None
         self.last_command: UnicycleInput = ZERO
+        self.last_output: TrackingOutput | None = None  # of the last command (None: a stop)
         self.add_on_set_parameters_callback(
             live_update_callback(self.settings, self.values, self.apply_parameters))
         self.health = TrackingHealth('', time.monotonic())
@@ -123,7 +124,7 @@ class CommandingNode(ManagedLifecycleNode):
         self.gate = CommandGate(made.loop, gate_config(made.tracking, self.sim_time()),
                                 active=False)
         self.health = TrackingHealth(made.tracking.controller, time.monotonic())
-        self.last_command = ZERO
+        self.last_command, self.last_output = ZERO, None
         self.create_command_path(made.tracking)
         self.configure_source(made)
 
@@ -242,7 +243,7 @@ class CommandingNode(ManagedLifecycleNode):
 
     def send(self, event: Publish) -> None:
         """Publish a command and its tracking errors; record it for the diagnostics."""
-        self.last_command = event.command
+        self.last_command, self.last_output = event.command, event.output
         self.commands.publish(TwistFields.of(
             event.command, event.stamp_ns if self.tracking.stamped_cmd_vel else None))
         self.health.record(event.output)

@@ -57,6 +57,19 @@ def optional_bounded(high: float, low: float = 0.0) -> Check:
     return check
 
 
+def duration_or_forever(high: float) -> Check:
+    """Accept -1 (for ever) or a duration in [0, high] (s), as Nav2's failure_tolerance."""
+    inner = bounded(0.0, high)
+    message = f'allowed: -1 (for ever) or a number in [0, {high:g}]'
+
+    def check(value: Any) -> float:
+        try:
+            return -1.0 if _number(value) == -1.0 else inner(value)
+        except ValueError:
+            raise ValueError(message) from None
+    return check
+
+
 def bounded_array(length: int, low: float, high: float, *, low_open: bool = False) -> Check:
     """Accept an array of ``length`` numbers, each in [low, high] (or (low, high])."""
     item = bounded(low, high, low_open=low_open)

@@ -16,6 +16,12 @@ person in the way), and once the reference has arrived with the robot
 short of the goal -- and stops only while the plan itself keeps the robot
 where it is (a turn in place), so a robot that turns as asked is not
 blamed.
+
+:class:`PathLength` is the feedback's ``distance_to_goal`` as Nav2 reports
+it: the length of the path left from the robot (its projection on the
+path) to the end, not the straight line. :class:`FailureTolerance` is the
+controller server's ``failure_tolerance``: how long (s) the controller may
+fail in a row (-1: for ever; 0: not at all) before the goal is aborted.
 """
 
 from __future__ import annotations
@@ -23,7 +29,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 
-from unicycle_tracking.core.geometry.se2 import Pose, wrap_angle
+import numpy as np
+
+from unicycle_tracking.core.geometry.se2 import FloatArray, Pose, wrap_angle
+
+SEARCH_BEHIND = 20  # segments behind the last projection searched (a localisation step back)
+SEARCH_AHEAD = 400  # segments ahead searched: 20 m at 5 cm, far more than a tick moves
 
 
 @dataclass(frozen=True)
@@ -70,3 +81,55 @@ class ProgressChecker:
             self.waited += t - self.last_t
         self.last_t = t
         return self.waited <= self.allowance
+
+
+class PathLength:
+    """The length (m) of a polyline path left from a robot's position to its end."""
+
+    def __init__(self, points: FloatArray) -> None:
+        self.points = np.asarray(points, dtype=float)
+        steps = np.hypot(*np.diff(self.points, axis=0).T)
+        self.after = np.concatenate((np.cumsum(steps[::-1])[::-1], [0.0]))  # from each vertex
+        self.segment: int | None = None  # the segment the robot was projected on last
+
+    def left(self, x: float, y: float) -> float:
+        """
+        Return the path length from the robot's projection on the path to its end.
+
+        The projection is searched on every segment the first time, then
+        from a few segments behind the last one to SEARCH_AHEAD segments
+        ahead (a path that comes back near itself is not cut short).
+        """
+        count = len(self.points) - 1
+        if count < 1:
+            return math.hypot(x - self.points[0][0], y - self.points[0][1])
+        first, last = (0, count) if self.segment is None else (
+            max(0, self.segment - SEARCH_BEHIND), min(count, self.segment + SEARCH_AHEAD))
+        a, b = self.points[first:last], self.points[first + 1:last + 1]
+        d = b - a
+        length2 = np.einsum('ij,ij->i', d, d)
+        share = np.clip(np.einsum('ij,ij->i', np.array([x, y]) - a, d)
+                        / np.where(length2 > 0.0, length2, 1.0), 0.0, 1.0)
+        nearest = a + share[:, None] * d
+        k = int(np.argmin(np.hypot(*(nearest - [x, y]).T)))
+        self.segment = first + k
+        return float(self.after[self.segment + 1] + (1.0 - share[k]) * math.sqrt(length2[k]))
+
+
+class FailureTolerance:
+    """Failures in a row are tolerated for ``tolerance`` s (-1: for ever; 0: none)."""
+
+    def __init__(self, tolerance: float) -> None:
+        if not (tolerance == -1.0 or tolerance >= 0.0):
+            raise ValueError(f'failure tolerance: got {tolerance!r}, allowed: -1 or >= 0 (s)')
+        self.tolerance = tolerance
+        self.since: float | None = None  # when the failures in a row began
+
+    def exceeded(self, t: float, failed: bool) -> bool:
+        """Note whether the controller failed at t; return True once beyond the tolerance."""
+        if not failed:
+            self.since = None
+            return False
+        if self.since is None:
+            self.since = t
+        return self.tolerance != -1.0 and t - self.since >= self.tolerance

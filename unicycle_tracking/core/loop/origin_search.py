@@ -56,12 +56,17 @@ class OriginSearch:
         self._cancel = threading.Event()
         self._result: dict = {}
 
-    def offer(self, data: bytes) -> str | None:
-        """Queue a lap for the search; return why it cannot be searched (too large), or None."""
+    def offer(self, data: bytes, again: bool = False) -> str | None:
+        """
+        Queue a lap for the search; return why it cannot be searched (too large), or None.
+
+        ``again``: search it even if it is the lap searched last (the rule
+        that took that result was replaced).
+        """
         if len(data) > self.max_bytes:
             return f'reference_path of {len(data)} bytes: the search takes at most ' \
                 f'{self.max_bytes} bytes'
-        if data != self.searched:
+        if again or data != self.searched:
             self.searched = self.pending = data
             if self.running():
                 self._cancel.set()  # the pending lap starts when it has ended

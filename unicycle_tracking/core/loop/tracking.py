@@ -87,6 +87,10 @@ class Status(enum.Enum):
     IMPLAUSIBLE_COMMAND = 'the law asked for more than any wheeled robot can do'
 
 
+#: the statuses of a step whose law gave no valid command (the rest are the reference's)
+LAW_FAILURES = frozenset({Status.NON_FINITE, Status.IMPLAUSIBLE_COMMAND})
+
+
 class TrackingOutput(NamedTuple):
     """A command and what it was computed from (diagnostics are NaN unless OK)."""
 
