@@ -54,30 +54,16 @@ from dataclasses import dataclass
 import sys
 import time
 
-from geometry_msgs.msg import Twist, TwistStamped
-from nav_msgs.msg import Odometry
-from rclpy.duration import Duration
-from rosgraph_msgs.msg import Clock as ClockMsg
-
 from unicycle_tracking.core.config import validation
 from unicycle_tracking.core.config.settings import setting, settings_of
-from unicycle_tracking.core.geometry.se2 import Pose
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 from unicycle_tracking.core.sim.physics import (
     check_initial_pose, ODOMETRY_SOURCES, PhysicsBase, ROBOTS)
 from unicycle_tracking.core.sim.sim_clock import RealTimePace
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
-from unicycle_tracking.ros.cdr import (
-    encode_clock, encode_odometry_fields, OdometryFields, TwistFields)
-from unicycle_tracking.ros.clock import clock_ns
-from unicycle_tracking.ros.conversions import BadMessage, command_from, report_dropped
-from unicycle_tracking.ros.graph import matched_subscriptions, SubscriberWait
-from unicycle_tracking.ros.intra_process import in_process
-from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
-from unicycle_tracking.ros.parameters import declare, ParameterError
-from unicycle_tracking.ros.runner import ManagedNode, run, StartupError
-from unicycle_tracking.ros.simulated_time import SimulatedBaseConfig, start_clock
-
-ACK_TIMEOUT = 2.0  # s to wait at exit for subscribers to acknowledge the last messages
+from unicycle_tracking.ros.parameters import ParameterError
+from unicycle_tracking.ros.runner import run, StartupError
+from unicycle_tracking.ros.simulated_time import SimulatedBaseConfig, SimulatedBaseNode
 
 
 @dataclass(frozen=True)
@@ -128,76 +114,44 @@ class PhysicsBaseConfig(SimulatedBaseConfig):
 SETTINGS = settings_of(PhysicsBaseConfig)
 
 
-class PhysicsBaseNode(ManagedNode):
-    """Wire a physics base to cmd_vel, odom, ground_truth and /clock."""
+class PhysicsBaseNode(SimulatedBaseNode):
+    """
+    Wire a physics base to cmd_vel, odom, ground_truth and /clock.
+
+    One clock step is one odometry instant of the bench; real time steps
+    the physics as the wall clock asks and ends the run once it falls 1 s
+    behind, and a base that leaves the bench's range ends it in every mode.
+    """
+
+    config: PhysicsBaseConfig
 
     def __init__(self) -> None:
         """Declare the parameters, build the world and the topics."""
-        super().__init__('physics_base')
-        p = self.config = declare(self, PhysicsBaseConfig)
-        if p.lockstep and not p.publish_clock:
-            raise ParameterError("parameter 'lockstep': got True, allowed: only with "
-                                 'publish_clock: true')
-        if self.get_parameter('use_sim_time').value:
-            raise ParameterError("parameter 'use_sim_time': got True, allowed: false (the "
-                                 'physics base is the clock; set publish_clock instead)')
-        overrides = {name: value for name, value in (
-            ('wheel_friction', p.wheel_friction), ('max_wheel_torque', p.max_wheel_torque),
-            ('max_wheel_speed', p.max_wheel_speed)) if value > 0.0}
-        try:
-            self.bench = PhysicsBase(
-                p.robot, 1.0 / p.physics_rate_hz, p.odom_rate_hz, Pose(*p.initial_pose),
-                p.cmd_timeout, odom_delay=p.odom_delay, cmd_delay=p.cmd_delay,
-                odometry_source=p.odometry_source, ground_friction=p.ground_friction,
-                cone_friction=p.cone_friction, body_friction_axes=p.body_friction_axes,
-                **overrides)
-        except ValueError as error:
-            raise ParameterError(f"parameter 'odom_rate_hz': {error}") from None
-        except ImportError as error:
-            raise StartupError(f'pybullet is not installed ({error})') from None
-        step_ns = round(self.bench.odometry_period * 1e9)
-        depth = per_step_depth(p.publish_clock)
-        odom_publisher = self.create_publisher(
-            Odometry, 'odom', ODOMETRY_QOS if p.best_effort_odometry else depth)
-        self.odom_publisher = in_process(None, odom_publisher, encode_odometry_fields)
-        self.truth_publisher = in_process(None, self.create_publisher(
-            Odometry, 'ground_truth', depth), encode_odometry_fields)
-        self.subscribers = SubscriberWait(odom_publisher, p.wait_for_subscribers)
-        command_type = TwistStamped if p.stamped_cmd_vel else Twist
-        self.create_subscription(command_type, 'cmd_vel', self.on_command, 10, raw=True)
+        super().__init__('physics_base', PhysicsBaseConfig, 'physics base')
+        self.bench = build_bench(self.config)
+        self.create_base_topics(None)
         self.pace = RealTimePace(self.bench.dt, time.monotonic())  # real time
-        # the odometry is stamped with the time it describes, as a ROS driver stamps it; a
-        # simulated clock starts that much late, so that the first stamp is 0
-        self.odometry_delay_ns = round(self.bench.odometry_delay * 1e9)
-        self.clock = start_clock(self, p, step_ns, self.bench.odometry_period, self.advance,
-                                 self.resend_if_unanswered, self.tick_real_time,
-                                 self.odometry_delay_ns)
-        if p.publish_clock:
-            self.clock_publisher = self.create_publisher(ClockMsg, '/clock', depth)
-            if self.subscribers.check():
-                self.publish_state()
+        period = self.bench.odometry_period  # one clock step per odometry instant
+        self.start_time(round(period * 1e9), period, round(self.bench.odometry_delay * 1e9))
+
+    # --- the physics ------------------------------------------------------
+    def odometry(self) -> tuple[Pose, UnicycleInput]:
+        """Return what the base reports: the pose and twist ``odom_delay`` ago."""
+        return self.bench.odometry()
+
+    def ground_truth(self) -> tuple[Pose, UnicycleInput]:
+        """Return the chassis pose and body twist now."""
+        return self.bench.ground_truth()
+
+    def hold_command(self, command: UnicycleInput) -> None:
+        """Hold ``command`` as wheel speeds (from ``cmd_delay`` on)."""
+        self.bench.set_command(command.v, command.omega)
+
+    def step_to_next_odometry(self) -> None:
+        """Lockstep: step the physics to the next odometry instant and publish it."""
+        self.advance()
 
     # --- time -------------------------------------------------------------
-    def now_ns(self) -> int:
-        """Return the simulated time, or the wall-clock ROS time in real-time mode."""
-        return self.clock.now_ns if self.clock.simulated else clock_ns(self.get_clock())
-
-    def publish_state(self) -> None:
-        """Publish /clock (simulated time) and the odometry and ground truth of this instant."""
-        stamp = self.now_ns()
-        if self.clock.simulated:
-            self.clock_publisher.publish(encode_clock(stamp))
-            self.finished = self.clock.ends_run  # lockstep: once answered (on_command)
-        self.clock.sent(time.monotonic())
-        frame, child = self.config.frame_id, self.config.child_frame_id
-        pose, twist = self.bench.odometry()
-        self.odom_publisher.publish(OdometryFields.from_planar(
-            stamp - self.odometry_delay_ns, frame, child, pose, twist))
-        if matched_subscriptions(self.truth_publisher.publisher):  # volatile: unheard, not missed
-            pose, twist = self.bench.ground_truth()
-            self.truth_publisher.publish(
-                OdometryFields.from_planar(stamp, frame, child, pose, twist))
-
     def advance(self) -> None:
         """Step the physics to the next odometry instant and publish it (simulated time)."""
         if not self.subscribers.check() or self.clock.finished or self.finished:
@@ -234,44 +188,33 @@ class PhysicsBaseNode(ManagedNode):
             self.finished = True
         return problem is not None
 
-    # --- commands ---------------------------------------------------------
-    def on_command(self, data: bytes | TwistFields) -> None:
-        """Hold a new command; in lockstep, step when it answers the current instant."""
-        try:
-            command, stamp = command_from(data, self.config.stamped_cmd_vel)
-        except BadMessage as error:
-            report_dropped(self, 'cmd_vel', error)
-            return
-        if self.clock.lockstep:
-            answered = None if stamp is None else stamp + self.odometry_delay_ns
-            if not self.subscribers.ready or not self.clock.answers(answered):
-                return  # nothing sent yet, or it answers another instant
-            if self.clock.finished:  # the answer to the last instant: done
-                self.finished = True
-                return
-            self.bench.set_command(command.v, command.omega)
-            self.advance()
-        else:
-            self.bench.set_command(command.v, command.omega)
-
-    def resend_if_unanswered(self) -> None:
-        """Lockstep: re-send the current instant when nobody answered it (or send it first)."""
-        if self.finished:
-            return  # the run ended (its last instant, or a problem): nothing more to send
-        if self.subscribers.check() and self.clock.resend_due(time.monotonic()):
-            if self.clock.finished:
-                self.finished = True  # the last instant went unanswered: end anyway
-            else:
-                self.publish_state()
-
     def on_exit(self) -> None:
         """Let reliable subscribers acknowledge the last odometry and clock; close the world."""
-        publishers = [self.odom_publisher.publisher]
-        if self.config.publish_clock:
-            publishers.append(self.clock_publisher)
-        for publisher in publishers:
-            publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))
+        super().on_exit()
         self.bench.close()
+
+
+def build_bench(p: PhysicsBaseConfig) -> PhysicsBase:
+    """
+    Return the world of ``p``: the robot on its ground, its motors' limits.
+
+    A motor limit or wheel friction of 0 is the robot's own. A bad odometry
+    rate is a ParameterError; pybullet missing, a StartupError.
+    """
+    overrides = {name: value for name, value in (
+        ('wheel_friction', p.wheel_friction), ('max_wheel_torque', p.max_wheel_torque),
+        ('max_wheel_speed', p.max_wheel_speed)) if value > 0.0}
+    try:
+        return PhysicsBase(
+            p.robot, 1.0 / p.physics_rate_hz, p.odom_rate_hz, Pose(*p.initial_pose),
+            p.cmd_timeout, odom_delay=p.odom_delay, cmd_delay=p.cmd_delay,
+            odometry_source=p.odometry_source, ground_friction=p.ground_friction,
+            cone_friction=p.cone_friction, body_friction_axes=p.body_friction_axes,
+            **overrides)
+    except ValueError as error:
+        raise ParameterError(f"parameter 'odom_rate_hz': {error}") from None
+    except ImportError as error:
+        raise StartupError(f'pybullet is not installed ({error})') from None
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -77,7 +77,7 @@ from unicycle_tracking.core.trajectory.references import (
 from unicycle_tracking.core.trajectory.time_scaling import TimeScaling
 from unicycle_tracking.core.trajectory.timed_poses import load_timed_poses
 from unicycle_tracking.core.trajectory.timeline import (
-    check_plausible, LagRule, PATH_TIMINGS, PlanTiming, ReferenceTimeline, Sample)
+    check_plausible, LagRule, PATH_TIMINGS, PlanTiming, Reference, ReferenceTimeline, Sample)
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.cdr import encode_odometry_fields, OdometryFields
 from unicycle_tracking.ros.clock import clock_ns
@@ -206,40 +206,18 @@ class ReferencePublisher(ManagedLifecycleNode):
         if p.trajectory == 'path' and p.start_at_robot:
             raise ParameterError("parameter 'start_at_robot': got True, allowed: false with "
                                  "trajectory 'path' (a plan is already where it is to be driven)")
-        plans = PlanTiming(MotionLimits(*p.path_limits), p.path_lateral_acceleration,
-                           p.path_tolerance, p.path_timing)
-        reference = None  # trajectory path: until the first plan
-        try:
-            if p.trajectory in FILE_TRAJECTORIES:
-                file = pathlib.Path(p.trajectory_file)
-                if p.trajectory == 'file':
-                    reference = load_timed_poses(file)
-                elif p.trajectory == 'bag':
-                    reference = timed_poses_from_bag(file, p.bag_topic)
-                else:
-                    reference = plans.timed(load_waypoints(file))
-            elif p.trajectory != 'path':
-                reference = make_reference(
-                    p.trajectory, semi_axes=tuple(p.semi_axes),
-                    angular_frequency=p.angular_frequency, origin=tuple(p.origin),
-                    phase=p.phase, direction=p.direction)
-            if reference is not None:
-                check_plausible(reference)
-        except (ValueError, BagError) as error:
-            name = 'trajectory_file' if p.trajectory in FILE_TRAJECTORIES else 'trajectory'
-            raise ParameterError(f"parameter '{name}': {error}") from None
-        grid = SampleGrid(round(1e9 / p.rate_hz), round(p.lookahead * 1e9), MAX_CATCH_UP_NS,
-                          None if p.start_time < 0.0 else round(p.start_time * 1e9))
-        lag = None if math.isnan(p.max_lag) else LagRule(p.max_lag, p.odom_timeout)
-        self.timeline = ReferenceTimeline(
-            reference, grid, TimeScaling(p.pause_ramp, 0.0 if p.wait_for_start else 1.0), lag,
-            plans if p.trajectory == 'path' else None, p.start_at_robot, RESEND_AFTER)
-        if p.wait_for_start:
-            self.timeline.stop()
+        self.timeline = build_timeline(p)
+        sim_time = bool(self.get_parameter('use_sim_time').value)
+        self.create_outputs(p, sim_time)
+        if not self.polled:
+            self.create_timers(p)
+        self.create_inputs(p, sim_time)
+
+    def create_outputs(self, p: ReferenceConfig, sim_time: bool) -> None:
+        """Create ``reference`` (its samples) and the latched ``reference_path`` (the lap)."""
         # keep a whole lookahead burst (11 samples by default) until acknowledged: with the
         # default depth of 10 a fast burst overwrote its own first sample
         burst = int(p.lookahead * p.rate_hz) + 1
-        sim_time = bool(self.get_parameter('use_sim_time').value)
         depth = per_step_depth(sim_time)
         self.publisher = self.create_publisher(Odometry, 'reference', max(depth, 2 * burst))
         self.samples = in_process(self.local, self.publisher, encode_odometry_fields)
@@ -248,11 +226,16 @@ class ReferencePublisher(ManagedLifecycleNode):
                              reliability=ReliabilityPolicy.RELIABLE)
         self.path_publisher = self.create_publisher(Path, 'reference_path', latched)
         self.entities = [self.publisher, self.path_publisher]
-        if not self.polled:
-            self.entities += [self.create_timer(1.0 / p.rate_hz, self.publish_due),
-                              self.create_timer(RESEND_AFTER, self.resend_if_quiet,
-                                                clock=Clock(clock_type=ClockType.STEADY_TIME))]
-        if p.start_at_robot or lag is not None:
+
+    def create_timers(self, p: ReferenceConfig) -> None:
+        """Publish what is due every 1 / rate_hz; re-send every RESEND_AFTER of wall time."""
+        self.entities += [self.create_timer(1.0 / p.rate_hz, self.publish_due),
+                          self.create_timer(RESEND_AFTER, self.resend_if_quiet,
+                                            clock=Clock(clock_type=ClockType.STEADY_TIME))]
+
+    def create_inputs(self, p: ReferenceConfig, sim_time: bool) -> None:
+        """Subscribe what the reference listens to (odom, /clock, plan); serve start and stop."""
+        if p.start_at_robot or self.timeline.lag is not None:
             self.entities.append(self.create_subscription(
                 Odometry, 'odom', self.on_odometry, ODOMETRY_QOS))
         self.clock_heard = not sim_time
@@ -381,6 +364,56 @@ class ReferencePublisher(ManagedLifecycleNode):
                       for t_i, x, y, theta in zip(t.tolist(), *(f.tolist() for f in poses))]
         self.path_publisher.publish(path)
         self.timeline.path_changed = False
+
+
+def build_timeline(p: ReferenceConfig) -> ReferenceTimeline:
+    """
+    Return the timeline of ``p``: its reference, grid, time-scaling, lag rule and plans.
+
+    With ``wait_for_start`` it starts held.
+    """
+    plans = PlanTiming(MotionLimits(*p.path_limits), p.path_lateral_acceleration,
+                       p.path_tolerance, p.path_timing)
+    reference = load_reference(p, plans)
+    grid = SampleGrid(round(1e9 / p.rate_hz), round(p.lookahead * 1e9), MAX_CATCH_UP_NS,
+                      None if p.start_time < 0.0 else round(p.start_time * 1e9))
+    lag = None if math.isnan(p.max_lag) else LagRule(p.max_lag, p.odom_timeout)
+    timeline = ReferenceTimeline(
+        reference, grid, TimeScaling(p.pause_ramp, 0.0 if p.wait_for_start else 1.0), lag,
+        plans if p.trajectory == 'path' else None, p.start_at_robot, RESEND_AFTER)
+    if p.wait_for_start:
+        timeline.stop()
+    return timeline
+
+
+def load_reference(p: ReferenceConfig, plans: PlanTiming) -> Reference | None:
+    """
+    Return the reference ``p`` names, checked plausible; None for ``path`` (until a plan).
+
+    A file's timed poses, a bag's recorded run, waypoints timed by ``plans``,
+    or a curve; one that cannot be read or is implausible is a ParameterError.
+    """
+    reference = None
+    try:
+        if p.trajectory in FILE_TRAJECTORIES:
+            file = pathlib.Path(p.trajectory_file)
+            if p.trajectory == 'file':
+                reference = load_timed_poses(file)
+            elif p.trajectory == 'bag':
+                reference = timed_poses_from_bag(file, p.bag_topic)
+            else:
+                reference = plans.timed(load_waypoints(file))
+        elif p.trajectory != 'path':
+            reference = make_reference(
+                p.trajectory, semi_axes=tuple(p.semi_axes),
+                angular_frequency=p.angular_frequency, origin=tuple(p.origin),
+                phase=p.phase, direction=p.direction)
+        if reference is not None:
+            check_plausible(reference)
+    except (ValueError, BagError) as error:
+        name = 'trajectory_file' if p.trajectory in FILE_TRAJECTORIES else 'trajectory'
+        raise ParameterError(f"parameter '{name}': {error}") from None
+    return reference
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -57,31 +57,18 @@ from dataclasses import dataclass
 import sys
 import time
 
-from geometry_msgs.msg import Twist, TwistStamped
-from nav_msgs.msg import Odometry
-from rclpy.duration import Duration
-from rosgraph_msgs.msg import Clock as ClockMsg
-
 from unicycle_tracking.core.config import validation
 from unicycle_tracking.core.config.settings import setting, settings_of
 from unicycle_tracking.core.control.limits import CommandLimits, from_parameter
 from unicycle_tracking.core.geometry.plausibility import (
     MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION)
-from unicycle_tracking.core.geometry.se2 import Pose
+from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 from unicycle_tracking.core.sim.unicycle_model import Impairments, UnicycleModel
 from unicycle_tracking.nodes.parameter_names import package_parameter_names
-from unicycle_tracking.ros.cdr import (
-    encode_clock, encode_odometry_fields, OdometryFields, TwistFields)
-from unicycle_tracking.ros.clock import clock_ns
-from unicycle_tracking.ros.conversions import BadMessage, command_from, report_dropped
-from unicycle_tracking.ros.graph import matched_subscriptions, SubscriberWait
-from unicycle_tracking.ros.intra_process import in_process, LocalTopics, TaskDelivery
-from unicycle_tracking.ros.messages import ODOMETRY_QOS, per_step_depth
-from unicycle_tracking.ros.parameters import declare, ParameterError
-from unicycle_tracking.ros.runner import ManagedNode, run
-from unicycle_tracking.ros.simulated_time import SimulatedBaseConfig, start_clock
-
-ACK_TIMEOUT = 2.0  # s to wait at exit for subscribers to acknowledge the last messages
+from unicycle_tracking.ros.cdr import encode_clock, OdometryFields
+from unicycle_tracking.ros.intra_process import EncodingPublisher, LocalTopics, TaskDelivery
+from unicycle_tracking.ros.runner import run
+from unicycle_tracking.ros.simulated_time import SimulatedBaseConfig, SimulatedBaseNode
 
 
 @dataclass(frozen=True)
@@ -140,8 +127,10 @@ class SimulatorConfig(SimulatedBaseConfig):
 SETTINGS = settings_of(SimulatorConfig)
 
 
-class UnicycleSimulator(ManagedNode):
+class UnicycleSimulator(SimulatedBaseNode):
     """Wire the unicycle model to cmd_vel, odom and /clock."""
+
+    config: SimulatorConfig
 
     def __init__(self, local: LocalTopics | None = None) -> None:
         """
@@ -153,69 +142,48 @@ class UnicycleSimulator(ManagedNode):
         odometry is handed over as a task of the executor's, after what this
         step published on DDS (/clock), never inside the answer that stepped it.
         """
-        super().__init__('unicycle_simulator')
-        p = self.config = declare(self, SimulatorConfig)
-        if p.lockstep and not p.publish_clock:
-            raise ParameterError("parameter 'lockstep': got True, allowed: only with "
-                                 'publish_clock: true')
-        if self.get_parameter('use_sim_time').value:
-            raise ParameterError("parameter 'use_sim_time': got True, allowed: false (the "
-                                 'simulator is the clock; set publish_clock instead)')
-        limits = CommandLimits(*(from_parameter(value) for value in (
-            p.max_angular_speed, p.max_linear_speed, p.max_angular_acceleration,
-            p.max_linear_acceleration)))
-        impairments = Impairments(
-            p.latency, p.actuator_lag, p.wheel_radius, p.track,
-            from_parameter(p.max_wheel_speed), from_parameter(p.max_wheel_acceleration),
-            p.track_scale, p.speed_scale, tuple(p.twist_noise_std), p.odometry_drift)
-        self.model = UnicycleModel(Pose(*p.initial_pose), p.cmd_timeout, limits,
-                                   tuple(p.odom_noise_std), p.noise_seed, impairments)
-        step_ns = round(1e9 / p.rate_hz)
+        super().__init__('unicycle_simulator', SimulatorConfig, 'simulator')
+        p = self.config
+        self.model = build_model(p)
         self.steps_per_odometry = (1 if p.odom_rate_hz == 0.0
                                    else max(1, round(p.rate_hz / p.odom_rate_hz)))
         self.steps_since_odometry = 0
-        depth = per_step_depth(p.publish_clock)
-        odom_publisher = self.create_publisher(
-            Odometry, 'odom', ODOMETRY_QOS if p.best_effort_odometry else depth)
-        self.odom_publisher = in_process(local, odom_publisher, encode_odometry_fields)
-        self.truth_publisher = in_process(local, self.create_publisher(
-            Odometry, 'ground_truth', depth), encode_odometry_fields)
         self.delivery = TaskDelivery()  # the odometry, after this step's /clock
-        self.subscribers = SubscriberWait(odom_publisher, p.wait_for_subscribers)
-        command_type = TwistStamped if p.stamped_cmd_vel else Twist
         self.local = local
-        command_subscription = self.create_subscription(command_type, 'cmd_vel',
-                                                        self.on_command, 10, raw=True)
+        command_subscription = self.create_base_topics(local)
         if local is not None:
             local.subscribe(command_subscription, self.on_command)
-        self.clock = start_clock(self, p, step_ns, 1.0 / p.rate_hz, self.advance,
-                                 self.resend_if_unanswered, self.tick_real_time)
-        if p.publish_clock:
-            self.clock_publisher = self.create_publisher(ClockMsg, '/clock', depth)
-            if self.subscribers.check():
-                self.publish_state()
+        self.start_time(round(1e9 / p.rate_hz), 1.0 / p.rate_hz)
+
+    # --- the model --------------------------------------------------------
+    def odometry(self) -> tuple[Pose, UnicycleInput]:
+        """Return the reported pose (noise, drift) and twist."""
+        return self.model.measured_pose(), self.model.reported
+
+    def ground_truth(self) -> tuple[Pose, UnicycleInput]:
+        """Return the true pose and the twist applied."""
+        return self.model.pose, self.model.applied
+
+    def hold_command(self, command: UnicycleInput) -> None:
+        """Hold ``command`` from now on (from now + latency with a latency)."""
+        self.model.set_command(command, self.now_ns() * 1e-9)
+
+    def step_to_next_odometry(self) -> None:
+        """Lockstep: integrate the steps to the next odometry instant, publishing what is due."""
+        for _ in range(self.steps_per_odometry):
+            self.advance()
 
     # --- time -------------------------------------------------------------
-    def now_ns(self) -> int:
-        """Return the simulated time, or the wall-clock ROS time in real-time mode."""
-        return self.clock.now_ns if self.clock.simulated else clock_ns(self.get_clock())
-
     def publish_state(self) -> None:
-        """Publish /clock (simulated time) and the odometry and ground truth of this instant."""
-        stamp = self.now_ns()
-        if self.clock.simulated:
-            self.clock_publisher.publish(encode_clock(stamp))  # raw: no message objects
-            self.finished = self.clock.ends_run  # lockstep: once answered (on_command)
-        self.clock.sent(time.monotonic())
-        frame, child = self.config.frame_id, self.config.child_frame_id
+        """Publish /clock (simulated time), then hand over the odometry and ground truth."""
         self.steps_since_odometry = 0
-        self.delivery.publish(self.odom_publisher, OdometryFields.from_planar(
-            stamp, frame, child, self.model.measured_pose(), self.model.reported))
-        if matched_subscriptions(self.truth_publisher.publisher):  # volatile: unheard, not missed
-            self.delivery.publish(self.truth_publisher, OdometryFields.from_planar(
-                stamp, frame, child, self.model.pose, self.model.applied))
+        super().publish_state()
         if self.executor is not None:  # in process: kept until the executor spins
             self.delivery.post(self.executor)
+
+    def send(self, publisher: EncodingPublisher, fields: OdometryFields) -> None:
+        """Keep ``fields`` for the process's own subscribers, or publish them on DDS now."""
+        self.delivery.publish(publisher, fields)
 
     def step_and_publish(self, t: float, dt: float) -> None:
         """Integrate one step; publish the odometry when its rate says so (/clock always)."""
@@ -243,45 +211,24 @@ class UnicycleSimulator(ManagedNode):
             return
         self.step_and_publish(self.now_ns() * 1e-9, self.clock.tick(time.monotonic()))
 
-    # --- commands ---------------------------------------------------------
-    def on_command(self, data: bytes | TwistFields) -> None:
-        """Hold a new command (raw or in process); in lockstep, step when it answers the step."""
-        try:
-            command, stamp = command_from(data, self.config.stamped_cmd_vel)
-        except BadMessage as error:
-            report_dropped(self, 'cmd_vel', error)
-            return
-        if self.clock.lockstep:
-            if not self.subscribers.ready:
-                return  # nothing sent yet, so nothing to answer
-            if not self.clock.answers(stamp):
-                return  # answers another step
-            if self.clock.finished:  # the answer to the last instant: done
-                self.finished = True
-                return
-            self.model.set_command(command, self.clock.now_ns * 1e-9)
-            for _ in range(self.steps_per_odometry):  # to the next odometry instant
-                self.advance()
-        else:
-            self.model.set_command(command, self.now_ns() * 1e-9)
-
     def on_exit(self) -> None:
-        """Let reliable subscribers (a recorder) acknowledge the last odometry and clock."""
+        """Leave the process's own topics; let reliable subscribers acknowledge the last ones."""
         if self.local is not None:  # as a node that left the executor: no more commands
             self.local.leave(self)
-        publishers = [self.odom_publisher.publisher]
-        if self.config.publish_clock:
-            publishers.append(self.clock_publisher)
-        for publisher in publishers:
-            publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))
+        super().on_exit()
 
-    def resend_if_unanswered(self) -> None:
-        """Lockstep: re-send the current instant when nobody answered it (or send it first)."""
-        if self.subscribers.check() and self.clock.resend_due(time.monotonic()):
-            if self.clock.finished:
-                self.finished = True  # the last instant went unanswered: end anyway
-            else:
-                self.publish_state()
+
+def build_model(p: SimulatorConfig) -> UnicycleModel:
+    """Return the unicycle of ``p``: its start, command limits, impairments and noise."""
+    limits = CommandLimits(*(from_parameter(value) for value in (
+        p.max_angular_speed, p.max_linear_speed, p.max_angular_acceleration,
+        p.max_linear_acceleration)))
+    impairments = Impairments(
+        p.latency, p.actuator_lag, p.wheel_radius, p.track,
+        from_parameter(p.max_wheel_speed), from_parameter(p.max_wheel_acceleration),
+        p.track_scale, p.speed_scale, tuple(p.twist_noise_std), p.odometry_drift)
+    return UnicycleModel(Pose(*p.initial_pose), p.cmd_timeout, limits,
+                         tuple(p.odom_noise_std), p.noise_seed, impairments)
 
 
 def main(argv: list[str] | None = None) -> int:
