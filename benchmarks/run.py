@@ -4,16 +4,19 @@
 Run the benchmarks and print one markdown table (``tools/bench``).
 
 Every figure is a ratio against a baseline measured in the same run: these
-machines are noisy. ``--quick`` shortens the latency runs (1,000 cycles).
+machines are noisy. ``--quick`` shortens the latency runs (1,000 cycles);
+``--source DIR`` runs benchmark 9's nodes as modules from that source tree
+(e.g. a git worktree of another commit) instead of the installed executables.
 """
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 import platform
 import sys
 
-from benchmarks import bench_core, bench_ros
+from benchmarks import bench_core, bench_cpu, bench_ros
 from unicycle_tracking.ros.domain import isolate
 from unicycle_tracking.study.report import markdown_table
 
@@ -21,8 +24,10 @@ from unicycle_tracking.study.report import markdown_table
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog='bench', description=__doc__.strip().split('\n')[0])
     parser.add_argument('--quick', action='store_true', help='1,000 latency cycles, not 10,000')
-    parser.add_argument('--only', nargs='+', type=int, choices=range(1, 9), default=range(1, 9),
-                        help='benchmark numbers to run')
+    parser.add_argument('--only', nargs='+', type=int, choices=range(1, 10),
+                        default=range(1, 10), help='benchmark numbers to run')
+    parser.add_argument('--source', type=Path, default=None,
+                        help="benchmark 9: run the nodes from this source tree's modules")
     args = parser.parse_args(argv)
     isolate()
     cycles = 1000 if args.quick else 10000
@@ -33,7 +38,8 @@ def main(argv: list[str] | None = None) -> int:
             + bench_ros.fleet_in_one_process((50, 60), processes=2)
             + bench_ros.fleet_in_one_process((50,), processes=2, intra_process=False)
             + bench_ros.fleet_in_one_process((40,), own_simulator=True),
-            8: bench_core.best_origin}
+            8: bench_core.best_origin,
+            9: lambda: bench_cpu.cpu_at_rest_and_tracking(args.source)}
     rows = []
     for number in args.only:
         print(f'running benchmark {number} ...', file=sys.stderr, flush=True)
