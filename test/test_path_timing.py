@@ -209,8 +209,10 @@ def test_a_path_message_is_read_with_its_end_headings_or_refused():
     read = read_path(message([(0.0, 0.0), (1.0, 0.0)]), 'odom')
     assert read.points.tolist() == [[0.0, 0.0], [1.0, 0.0]] and read.end_heading == 0.0
     assert read_path(message([(0.0, 0.0), (1.0, 0.0)], w=0.0), 'odom').start_heading is None
+    assert read_path(message([(0.0, 0.0)]), 'odom').points.tolist() == [[0.0, 0.0]]  # a turn
     for msg, reason in [(message([(0.0, 0.0), (1.0, 0.0)], 'map'), "frame 'map'"),
-                        (message([(0.0, 0.0)]), 'at least 2 poses, got 1'),
+                        (message([]), 'at least 1 pose, got 0'),
+                        (message([(0.0, 0.0)], w=0.0), 'needs a usable orientation'),
                         (message([(0.0, 0.0), (math.inf, 0.0)]), 'pose 2: non-finite')]:
         with pytest.raises(BadMessage, match=reason):
             read_path(msg, 'odom')

@@ -320,7 +320,15 @@ class PathFollower(CommandingNode):
             self.answering.discard(goal_id)
 
     def take_in(self, handle: Any) -> Goal:
-        """Read a goal's path (off the control loop); a path that cannot be driven says why."""
+        """
+        Read a goal's path (off the control loop); a path that cannot be driven says why.
+
+        Orientations are read as :func:`~unicycle_tracking.ros.conversions.read_path`
+        does: the last pose's is the goal yaw; the others only where the path
+        carries them, a planner's reversing segments driven backing up when
+        ``allow_reversing`` is set (else forward, turning in place at the
+        cusps). A path at one point is a turn in place to its yaw.
+        """
         path, invalid = handle.request.path, self.action.Result.INVALID_PATH
         frame = path.header.frame_id or self.tracking.odom_frame_id
         if len(path.poses) > MAX_PATH_POSES:
@@ -329,7 +337,7 @@ class PathFollower(CommandingNode):
             return Goal(handle, frame, error=(invalid, f'invalid path: {count} poses, at most '
                                               f'{MAX_PATH_POSES} are taken'))
         try:
-            waypoints = read_path(path, frame)
+            waypoints = read_path(path, frame, self.tracking.allow_reversing)
             return Goal(handle, frame, waypoints, _end_pose(waypoints))
         except (BadMessage, ValueError) as error:
             return Goal(handle, frame, error=(invalid, f'invalid path: {error}'))
@@ -519,12 +527,20 @@ def _free_poses(path: Any) -> None:
 
 
 def _end_pose(waypoints: Waypoints) -> Pose:
-    """Return the path's last pose: its position, and its orientation or last direction."""
+    """
+    Return the goal: the path's last position, and its orientation or else the last heading.
+
+    The last heading is the last segment's direction, or against it when
+    that segment is driven backing up (Waypoints.backward); a path at one
+    point always has its orientation (read_path refuses one without).
+    """
     x, y = (float(c) for c in waypoints.points[-1])
     if waypoints.end_heading is not None:
         return Pose(x, y, waypoints.end_heading)
     a, b = waypoints.points[-2], waypoints.points[-1]
-    return Pose(x, y, math.atan2(b[1] - a[1], b[0] - a[0]))
+    direction = math.atan2(b[1] - a[1], b[0] - a[0])
+    backward = waypoints.backward is not None and bool(waypoints.backward[-1])
+    return Pose(x, y, float(se2.wrap_angle(direction + math.pi)) if backward else direction)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,7 +22,8 @@ from unicycle_tracking import Error
 from unicycle_tracking.core.geometry import plausibility, se2
 from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
-from unicycle_tracking.core.trajectory.path_timing import Waypoints
+from unicycle_tracking.core.trajectory.path_timing import MIN_LENGTH, Waypoints
+from unicycle_tracking.core.trajectory.smooth_timing import CUSP
 from unicycle_tracking.ros.cdr import decode_odometry, decode_twist, OdometryFields, TwistFields
 
 
@@ -209,35 +210,106 @@ def pose_stamped_msg(pose: Pose, stamp_ns: int, frame_id: str) -> PoseStamped:
     return msg
 
 
-def read_path(msg: Path, frame_id: str) -> Waypoints:
+def read_path(msg: Path, frame_id: str, reversing: bool = False) -> Waypoints:
     """
-    Return a nav_msgs/Path's points and end headings, or raise BadMessage.
+    Return a nav_msgs/Path as waypoints, or raise BadMessage.
 
     The path must be in ``frame_id`` (no tf here to move it) and every
-    position plausible. The first and last orientations give the start and
-    end headings, when usable (a zero quaternion leaves that heading free).
+    position plausible; a position closer than MIN_LENGTH to the one before
+    it repeats it and is dropped (NavFn may end on two equal poses). Headings
+    come from the positions; an orientation is read only where it carries
+    one, as Nav2's planners fill them:
+
+    * the last pose's orientation is the goal yaw, the identity included
+      (NavFn, Smac and Theta* write the goal's orientation there, and an
+      identity there is a goal facing the frame's x; Nav2's goal checker
+      compares with it too); an unusable quaternion (zero norm, NaN) leaves
+      the end heading free (the last direction);
+    * the others count only when the path carries orientations: some pose
+      before the last has one other than the identity. NavFn, Theta* and
+      Smac 2D with its smoother off leave the identity on all of them; read
+      as headings they would turn the robot toward the frame's x. Such a
+      path has no start heading (``path_follower`` uses the robot's own) and
+      is driven forward;
+    * carried (Smac 2D smoothed: the tangent; Smac Hybrid-A*, State Lattice:
+      the vehicle's heading), the first pose's is the start heading, and with
+      ``reversing`` each part between cusps (a turn of more than
+      :data:`~unicycle_tracking.core.trajectory.smooth_timing.CUSP` at a
+      vertex, Nav2's path inversion) whose orientations face against its
+      travel on average (mean cosine of orientation minus direction below 0,
+      unusable ones not counted) is driven backing up: a planner's reversing
+      segment. Without ``reversing`` every part is driven forward, turning
+      in place at its cusps (what a robot that must not back up can do).
+
+    All poses at one point (one pose: a planner's answer when start and goal
+    share x, y) make a turn in place to the last pose's yaw; without a usable
+    one there is nothing to do, and the path is refused.
     """
     if msg.header.frame_id != frame_id:
         raise BadMessage(f"path in frame '{msg.header.frame_id}', expected '{frame_id}'")
-    if len(msg.poses) < 2:
-        raise BadMessage(f'a path needs at least 2 poses, got {len(msg.poses)}')
-    points = []
+    if not msg.poses:
+        raise BadMessage('a path needs at least 1 pose, got 0')
+    points, quaternions = [], []
     for index, stamped in enumerate(msg.poses):
-        position = stamped.pose.position
+        position, q = stamped.pose.position, stamped.pose.orientation
         try:
             plausibility.check_position(position.x, position.y)
         except ValueError as error:
             raise BadMessage(f'pose {index + 1}: {error}') from None
         points.append((position.x, position.y))
-    return Waypoints(np.asarray(points), *(_heading(msg.poses[i].pose) for i in (0, -1)))
+        quaternions.append((q.x, q.y, q.z, q.w))
+    table, q = np.asarray(points, dtype=float), np.asarray(quaternions, dtype=float)
+    moved = np.hypot(*np.diff(table, axis=0).T) >= MIN_LENGTH
+    keep = np.concatenate(([True], moved))
+    yaw, usable = _yaws(q)
+    end_heading = float(yaw[-1]) if usable[-1] else None
+    if not np.any(moved):
+        if end_heading is None:
+            raise BadMessage('a path at one point needs a usable orientation on its last pose '
+                             'to turn to')
+        return Waypoints(table[:1], None, end_heading)
+    carried = bool(np.any(np.any(q[:-1, :3] != 0.0, axis=1) & usable[:-1]))
+    if not carried:
+        return Waypoints(table[keep], None, end_heading)
+    start_heading = float(yaw[0]) if usable[0] else None
+    if not reversing:
+        return Waypoints(table[keep], start_heading, end_heading)
+    # a distinct point's orientation as the path arrives (its first repeat) and as it
+    # leaves (its last): a turn in place between them (State Lattice) is both
+    arrive = np.flatnonzero(keep)
+    leave = np.concatenate((arrive[1:] - 1, [len(table) - 1]))
+    backward = _backing_up(table[keep], (yaw[arrive], usable[arrive]),
+                           (yaw[leave], usable[leave]))
+    return Waypoints(table[keep], start_heading, end_heading, backward)
 
 
-def _heading(pose: PoseMsg) -> float | None:
-    q = pose.orientation
-    try:
-        return se2.yaw_from_quaternion(q.x, q.y, q.z, q.w)
-    except ValueError:
-        return None
+def _yaws(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return each quaternion's yaw and whether it is usable (as se2.yaw_from_quaternion)."""
+    with np.errstate(invalid='ignore', over='ignore'):
+        norm = np.sum(q * q, axis=1)
+        usable = np.isfinite(norm) & (norm >= 1e-12)
+        yaw = np.arctan2(2.0 * (q[:, 3] * q[:, 2] + q[:, 0] * q[:, 1]),
+                         norm - 2.0 * (q[:, 1] ** 2 + q[:, 2] ** 2))
+    return np.where(usable, yaw, 0.0), usable
+
+
+def _backing_up(points: np.ndarray, arrive: tuple[np.ndarray, np.ndarray],
+                leave: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """Return per segment whether its part (between cusps) faces against its travel."""
+    steps = np.diff(points, axis=0)
+    direction = np.arctan2(steps[:, 1], steps[:, 0])
+    cusps = np.flatnonzero(np.abs(se2.wrap_angle(np.diff(direction))) > CUSP) + 1
+    # each segment votes with the usable orientations at its two ends
+    (arrive_yaw, arrive_usable), (leave_yaw, leave_usable) = arrive, leave
+    votes = (np.where(leave_usable[:-1], np.cos(leave_yaw[:-1] - direction), 0.0)
+             + np.where(arrive_usable[1:], np.cos(arrive_yaw[1:] - direction), 0.0))
+    counted = leave_usable[:-1].astype(int) + arrive_usable[1:].astype(int)
+    backward = np.zeros(len(direction), dtype=bool)
+    bounds = [0, *cusps.tolist(), len(direction)]
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        if np.sum(counted[a:b]):
+            backward[a:b] = np.sum(votes[a:b]) / np.sum(counted[a:b]) < 0.0
+    return backward
 
 
 def read_timed_lap(msg: Path) -> tuple[np.ndarray, Pose]:

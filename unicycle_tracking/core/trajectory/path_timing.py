@@ -29,8 +29,12 @@ so a curve sampled densely is driven as chords with a stop at each (coarser
 ``tolerance``, fewer stops). A new path replacing a moving one first brakes
 along the current heading (:func:`replan_from`).
 
-Every problem is one :class:`ValueError` line: fewer than 2 distinct points,
-a non-finite coordinate, a limit that is not a positive finite number.
+A segment flagged ``backward`` (:class:`Waypoints`, a planner's reversing
+segment) is driven backing up: the heading is its direction + pi and v_d < 0.
+A path of one distinct point is a turn in place to its end heading.
+
+Every problem is one :class:`ValueError` line: no point, one point and no end
+heading, a non-finite coordinate, a limit that is not a positive finite number.
 
 Waypoint files (:func:`load_waypoints`): CSV ``x,y`` or ``x,y,theta`` (an
 optional header), or YAML, a list of ``{x, y[, theta]}`` or of lists. Only
@@ -182,42 +186,84 @@ def simplify(points: np.ndarray, tolerance: float) -> np.ndarray:
     return points[keep]
 
 
-def time_path(points: Sequence[Sequence[float]], limits: MotionLimits,
-              start_heading: float | None = None, end_heading: float | None = None,
-              tolerance: float = 0.01) -> TimedPath:
+def distinct(points: Sequence[Sequence[float]], backward: Sequence[bool] | None = None
+             ) -> tuple[np.ndarray, np.ndarray]:
     """
-    Return the reference driving the polyline ``points`` (N x 2) under ``limits``.
+    Return the (N x 2) points without repeats and each segment's backward flag; ValueError.
 
-    ``start_heading``: turn from it to the first segment before moving (the
-    robot's or the path's first orientation); ``end_heading``: turn to it at
-    the end. ValueError (one line) on a path that cannot be driven.
+    A point closer than MIN_LENGTH to the one kept before it is a repeat; a
+    segment kept is flagged as the last of those it stands for (the one that
+    reaches its end). ``backward`` None: every segment is driven forward.
     """
     table = np.asarray(points, dtype=float)
     if table.ndim != 2 or table.shape[1] != 2:
         raise ValueError('a path is a list of [x, y] points')
     require_finite(table, 'point')
+    if len(table) == 0:
+        raise ValueError('a path needs at least 1 point, got 0')
+    flags = (np.zeros(len(table) - 1, dtype=bool) if backward is None
+             else np.asarray(backward, dtype=bool).reshape(-1))
+    if len(flags) != len(table) - 1:
+        raise ValueError(f'{len(flags)} backward flags for {len(table) - 1} segments')
+    moved = np.hypot(*np.diff(table, axis=0).T) >= MIN_LENGTH
+    return table[np.concatenate(([True], moved))], flags[moved]
+
+
+def runs(flags: np.ndarray) -> list[tuple[int, int]]:
+    """Return the (first, last) vertex indices of each run of segments driven one way."""
+    changes = np.flatnonzero(np.diff(flags.astype(int))) + 1
+    bounds = [0, *changes.tolist(), len(flags)]
+    return list(zip(bounds[:-1], bounds[1:])) if len(flags) else []
+
+
+def heading_of(direction: float, backward: bool) -> float:
+    """Return the heading of a segment of ``direction``: against it when driven backward."""
+    return float(wrap_angle(direction + math.pi)) if backward else direction
+
+
+def time_path(points: Sequence[Sequence[float]], limits: MotionLimits,
+              start_heading: float | None = None, end_heading: float | None = None,
+              tolerance: float = 0.01, backward: Sequence[bool] | None = None) -> TimedPath:
+    """
+    Return the reference driving the polyline ``points`` (N x 2) under ``limits``.
+
+    ``start_heading``: turn from it to the first segment before moving (the
+    robot's or the path's first orientation); ``end_heading``: turn to it at
+    the end; ``backward``: per segment, driven backing up. Each run of
+    segments driven one way is simplified on its own. One distinct point is a
+    turn in place from ``start_heading`` to ``end_heading``. ValueError (one
+    line) on a path that cannot be driven.
+    """
     if not (math.isfinite(tolerance) and tolerance >= 0.0):
         raise ValueError(f'tolerance: got {tolerance!r}, allowed: a finite number >= 0')
     for heading in (start_heading, end_heading):
         if heading is not None and not math.isfinite(heading):
             raise ValueError(f'heading: got {heading!r}, allowed: a finite angle')
-    steps = np.hypot(*np.diff(table, axis=0).T) if len(table) > 1 else np.zeros(0)
-    distinct = table[np.concatenate(([True], steps >= MIN_LENGTH))] if len(table) else table
-    if len(distinct) < 2:
-        raise ValueError(f'a path needs at least 2 distinct points, got {len(distinct)}')
-    vertices = simplify(distinct, tolerance)
+    table, flags = distinct(points, backward)
+    if len(table) < 2 and end_heading is None:
+        raise ValueError(f'a path needs at least 2 distinct points, got {len(table)} (and no '
+                         'end heading to turn to)')
+    vertices, kept = [table[:1]], []
+    for first, last in runs(flags):
+        part = simplify(table[first:last + 1], tolerance)
+        vertices.append(part[1:])
+        kept.extend([bool(flags[first])] * (len(part) - 1))
+    vertices = np.vstack(vertices)
     moves = []  # (kind, x, y, theta, signed length)
-    heading = start_heading
-    for a, b in zip(vertices[:-1], vertices[1:]):
-        direction = math.atan2(b[1] - a[1], b[0] - a[0])
+    heading = start_heading if start_heading is not None or len(vertices) > 1 else end_heading
+    for a, b, back in zip(vertices[:-1], vertices[1:], kept):
+        direction = heading_of(math.atan2(b[1] - a[1], b[0] - a[0]), back)
         if heading is not None and abs(wrap_angle(direction - heading)) > MIN_TURN:
             moves.append((TURN, a[0], a[1], heading, float(wrap_angle(direction - heading))))
-        moves.append((LINE, a[0], a[1], direction, math.hypot(*(b - a))))
+        length = math.hypot(*(b - a))
+        moves.append((LINE, a[0], a[1], direction, -length if back else length))
         heading = direction
     x_end, y_end = vertices[-1]
     if end_heading is not None and abs(wrap_angle(end_heading - heading)) > MIN_TURN:
         moves.append((TURN, x_end, y_end, heading, float(wrap_angle(end_heading - heading))))
         heading = end_heading
+    if not moves:  # one point, facing its end heading already: stand there
+        moves.append((TURN, x_end, y_end, heading, MIN_TURN))
     return _timed(moves, limits, Pose(float(x_end), float(y_end), float(wrap_angle(heading))))
 
 
@@ -237,14 +283,15 @@ def _timed(moves: list[tuple[int, float, float, float, float]], limits: MotionLi
 
 def replan_from(current: Pose, speed: float, points: Sequence[Sequence[float]],
                 limits: MotionLimits, end_heading: float | None = None,
-                tolerance: float = 0.01) -> TimedPath:
+                tolerance: float = 0.01, backward: Sequence[bool] | None = None) -> TimedPath:
     """
     Return the reference that takes over from one moving at ``speed`` along ``current``.
 
     It first brakes along the current heading at max_linear_acceleration
     (v^2 / 2a of road; a speed beyond the limit counts as the limit), so the
     reference's v is continuous, then drives from where it stops to the new
-    path's first point and along the path.
+    path's first point (driven as the path's first segment, forward or
+    backward) and along the path.
     """
     speed = max(-limits.max_linear_speed, min(limits.max_linear_speed, speed))
     accel = limits.max_linear_acceleration
@@ -252,8 +299,12 @@ def replan_from(current: Pose, speed: float, points: Sequence[Sequence[float]],
     rest = Pose(current.x + distance * math.cos(current.theta),
                 current.y + distance * math.sin(current.theta), current.theta)
     table = np.asarray(points, dtype=float).reshape(-1, 2)
+    flags = None
+    if backward is not None:  # the stretch to the path's first point: as its first segment
+        flags = np.asarray(backward, dtype=bool).reshape(-1)
+        flags = np.concatenate((flags[:1] if len(flags) else [False], flags))
     ahead = time_path(np.vstack(([[rest.x, rest.y]], table)), limits, rest.theta,
-                      end_heading, tolerance)
+                      end_heading, tolerance, flags)
     if speed == 0.0:
         return ahead
     duration = abs(speed) / accel
@@ -270,29 +321,45 @@ def replan_from(current: Pose, speed: float, points: Sequence[Sequence[float]],
 
 @dataclass(frozen=True)
 class Waypoints:
-    """A path's points and, when given, its start and end headings."""
+    """
+    A path's points and, when given, its start and end headings and its reversing segments.
+
+    ``backward``: one flag per segment (None: all forward); a flagged segment
+    is driven backing up, the robot facing against its travel (a planner's
+    reversing segment: :func:`unicycle_tracking.ros.conversions.read_path`).
+    One point (or all at one place) is a turn in place to ``end_heading``.
+    """
 
     points: np.ndarray
     start_heading: float | None = None
     end_heading: float | None = None
+    backward: np.ndarray | None = None
 
     def timed(self, limits: MotionLimits, tolerance: float = 0.01) -> TimedPath:
         """Return the reference driving these waypoints (:func:`time_path`)."""
-        return time_path(self.points, limits, self.start_heading, self.end_heading, tolerance)
+        return time_path(self.points, limits, self.start_heading, self.end_heading, tolerance,
+                         self.backward)
 
     def rest_from(self, pose: Pose) -> Waypoints:
         """
         Return what is left of these waypoints for a robot at ``pose``: from it to the same end.
 
         The path goes on from the vertex nearest the robot (the one after it
-        when that one lies behind), starting at the robot's own heading.
+        when that one lies behind), starting at the robot's own heading; the
+        stretch from the robot to it is driven as the segment it replaces.
         """
         here = np.array([pose.x, pose.y])
         nearest = int(np.argmin(np.hypot(*(self.points - here).T)))
-        ahead = self.points[nearest:]
-        if len(ahead) > 1 and float(np.dot(ahead[0] - here, ahead[1] - ahead[0])) < 0.0:
-            ahead = ahead[1:]  # the nearest vertex is behind the robot
-        return Waypoints(np.vstack(([here], ahead)), pose.theta, self.end_heading)
+        if nearest + 1 < len(self.points):
+            travel = self.points[nearest + 1] - self.points[nearest]
+            if float(np.dot(self.points[nearest] - here, travel)) < 0.0:
+                nearest += 1  # the nearest vertex is behind the robot
+        backward = None
+        if self.backward is not None and len(self.backward):
+            into = self.backward[max(nearest - 1, 0)]
+            backward = np.concatenate(([into], self.backward[nearest:]))
+        return Waypoints(np.vstack(([here], self.points[nearest:])), pose.theta,
+                         self.end_heading, backward)
 
 
 def load_waypoints(path: Any) -> Waypoints:

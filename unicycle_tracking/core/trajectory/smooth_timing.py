@@ -18,7 +18,10 @@ that slows only where the curvature or the goal asks for it:
   densely sampled curve becomes arcs of (nearly) its own radius. A turn of
   more than ``CUSP`` at a vertex (the path reverses) is a cusp: the robot
   stops there and turns in place, as at a start or goal heading that needs
-  it.
+  it. A stretch flagged ``backward`` (:class:`~path_timing.Waypoints`, a
+  planner's reversing segment) is driven backing up: heading along the
+  tangent + pi, v_d = -v, Omega_d = kappa v (its own part, stops at both
+  ends). One distinct point is a turn in place to the end heading.
 * **Speed.** Along the arc length s, on a grid of ``SPACING``, v(s) is the
   largest profile with v <= max_linear_speed, |Omega| = v |kappa| <=
   max_angular_speed, the lateral acceleration v^2 |kappa| <=
@@ -35,9 +38,12 @@ that slows only where the curvature or the goal asks for it:
   unicycle motion (:class:`SmoothReference`).
 
 :func:`takeover` replaces a moving reference by a new plan at its current
-speed (a replan): the new plan is joined at the point nearest the current
-reference, the join rounded like any vertex, so pose, heading and speed
-continue; only a new plan that turns back (a cusp at the join) brakes first.
+speed (a replan), backing up too: the new plan is joined at the point
+nearest the current reference, the join rounded like any vertex, so pose,
+heading and speed continue; only a new plan that turns back (a cusp at the
+join) or drives the join the other way brakes first. A plan from rest at the
+robot's heading is joined the same way, turning in place first only when
+that heading is more than ``ALIGNED`` off the join.
 """
 
 from __future__ import annotations
@@ -48,37 +54,27 @@ from typing import Sequence
 import numpy as np
 
 from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput, wrap_angle
-from unicycle_tracking.core.trajectory.path_timing import MotionLimits
-from unicycle_tracking.core.trajectory.timed_poses import require_finite
+from unicycle_tracking.core.trajectory.path_timing import (
+    distinct, heading_of, MIN_LENGTH, MotionLimits)
 
 CUSP = math.pi / 2  # rad: a sharper turn at a vertex is a stop and a turn in place
 SPACING = 0.01  # m between rows of the reference (the speed profile's grid)
 MAX_ROWS = 400_000  # grid points of one drive: 4 km of path on the SPACING grid
 MAX_CUSPS = 1_000  # stops and turns in place in one path
-MIN_LENGTH = 1e-9  # m: closer points are one
 MIN_TURN = 1e-9  # rad: a smaller heading change needs no turn
 JOIN_DISTANCE = 0.05  # m: a takeover joins the new plan no closer than this ...
 JOIN_TIME = 0.5  # s: ... nor than this long at the current speed
+# rad: a start heading this close to the direction of the join (a takeover at rest) needs no
+# turn in place first; a larger difference is turned in place first: the join's
+# tight rounded corner is then tracked worse (offline, RAMSETE, the 10.5 m plan of
+# test_smooth_timing, max distance to it: 9.0 mm joined / 10.6 mm turned at 0.05 rad,
+# 11.4 / 10.9 mm at 0.1 rad)
+ALIGNED = 0.05
 
 
 def _directions(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     steps = np.diff(points, axis=0)
     return np.arctan2(steps[:, 1], steps[:, 0]), np.hypot(steps[:, 0], steps[:, 1])
-
-
-def distinct_points(points: Sequence[Sequence[float]]) -> np.ndarray:
-    """Return the (N x 2) points with repeats (closer than MIN_LENGTH) dropped; ValueError."""
-    table = np.asarray(points, dtype=float)
-    if table.ndim != 2 or table.shape[1] != 2:
-        raise ValueError('a path is a list of [x, y] points')
-    require_finite(table, 'point')
-    if len(table) == 0:
-        raise ValueError('a path needs at least 2 distinct points, got 0')
-    keep = np.concatenate(([True], np.hypot(*np.diff(table, axis=0).T) >= MIN_LENGTH))
-    distinct = table[keep]
-    if len(distinct) < 2:
-        raise ValueError(f'a path needs at least 2 distinct points, got {len(distinct)}')
-    return distinct
 
 
 class RoundedPath:
@@ -165,10 +161,12 @@ def _speed_profile(path: RoundedPath, s: np.ndarray, limits: MotionLimits, later
 
 
 class _Drive:
-    """A drive along a rounded path: v piecewise linear in t between the grid's arc lengths."""
+    """A drive along a rounded path, v piecewise linear in t; ``backward``: backing up it."""
 
-    def __init__(self, path: RoundedPath, s: np.ndarray, v: np.ndarray) -> None:
+    def __init__(self, path: RoundedPath, s: np.ndarray, v: np.ndarray,
+                 backward: bool = False) -> None:
         self.path, self.s, self.v = path, s, v
+        self.backward = backward
         ds = np.diff(s)
         self.accel = (v[1:] ** 2 - v[:-1] ** 2) / (2.0 * ds)  # constant on each step
         mean = v[:-1] + v[1:]
@@ -185,11 +183,12 @@ class _Drive:
                           self.s[k + 1]), v
 
     def pose(self, t: np.ndarray) -> Pose:
-        return self.path.pose(self._state(t)[0])
+        pose = self.path.pose(self._state(t)[0])
+        return Pose(pose.x, pose.y, pose.theta + math.pi) if self.backward else pose
 
     def control_input(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        s, v = self._state(t)
-        return self.path.signed_curvature_at(s) * v, v
+        s, v = self._state(t)  # backing up: the heading turns as the tangent does
+        return self.path.signed_curvature_at(s) * v, -v if self.backward else v
 
 
 class _Turn:
@@ -272,16 +271,19 @@ class SmoothReference:
 
 
 def _drive_leg(path: RoundedPath, limits: MotionLimits, lateral: float, start_speed: float,
-               begin: float = 0.0) -> _Drive:
-    """Return the drive along ``path`` from arc length ``begin`` to its end, at rest there."""
-    steps = max(1, math.ceil((path.total - begin) / SPACING))
-    s = np.linspace(begin, path.total, steps + 1)
-    return _Drive(path, s, _speed_profile(path, s, limits, lateral, start_speed))
+               backward: bool = False) -> _Drive:
+    """Return the drive along ``path`` to its end, at rest there (``backward``: backing up)."""
+    steps = max(1, math.ceil(path.total / SPACING))
+    s = np.linspace(0.0, path.total, steps + 1)
+    return _Drive(path, s, _speed_profile(path, s, limits, lateral, start_speed), backward)
 
 
-def _parts(points: np.ndarray) -> list[np.ndarray]:
+Part = tuple[np.ndarray, bool]  # a polyline without cusps, and whether it is driven backward
+
+
+def _parts(points: np.ndarray, backward: np.ndarray) -> list[Part]:
     """
-    Split a polyline at its cusps (turns sharper than CUSP): each part is driven forward.
+    Split a polyline at its cusps (turns sharper than CUSP) and where ``backward`` changes.
 
     ValueError (one line) for a path longer than MAX_ROWS rows of SPACING or
     with more than MAX_CUSPS cusps: its timing would take minutes and its
@@ -294,11 +296,12 @@ def _parts(points: np.ndarray) -> list[np.ndarray]:
                          f'{MAX_ROWS * SPACING:g} m (path_timing stop takes any)')
     turn = np.abs(wrap_angle(np.diff(theta))) if len(theta) > 1 else np.zeros(0)
     cusps = np.flatnonzero(turn > CUSP) + 1  # vertex indices
-    if len(cusps) > MAX_CUSPS:
-        raise ValueError(f'the path turns back {len(cusps)} times: path_timing smooth takes up '
-                         f'to {MAX_CUSPS} cusps (path_timing stop takes any)')
-    bounds = [0, *cusps.tolist(), len(points) - 1]
-    return [points[a:b + 1] for a, b in zip(bounds[:-1], bounds[1:])]
+    changes = np.flatnonzero(np.diff(backward.astype(int))) + 1
+    bounds = sorted({0, *cusps.tolist(), *changes.tolist(), len(points) - 1})
+    if len(bounds) - 2 > MAX_CUSPS:
+        raise ValueError(f'the path turns back {len(bounds) - 2} times: path_timing smooth takes '
+                         f'up to {MAX_CUSPS} cusps (path_timing stop takes any)')
+    return [(points[a:b + 1], bool(backward[a])) for a, b in zip(bounds[:-1], bounds[1:])]
 
 
 class _Legs:
@@ -330,34 +333,64 @@ def _check(limits: MotionLimits, lateral: float, tolerance: float) -> None:
         raise ValueError(f'tolerance: got {tolerance!r}, allowed: a finite number > 0')
 
 
-def _drive(legs: _Legs, points: np.ndarray, lateral: float, tolerance: float,
-           start_speed: float = 0.0, begin: float = 0.0) -> None:
-    """Append the legs driving ``points``, stopping and turning in place at each cusp."""
-    for index, part in enumerate(_parts(points)):
+def _drive(legs: _Legs, parts: list[Part], lateral: float, tolerance: float,
+           start_speed: float = 0.0) -> None:
+    """Append the legs driving ``parts`` (:func:`_parts`), a stop and a turn in place between."""
+    for index, (part, backward) in enumerate(parts):
         path = RoundedPath(part, tolerance)
         if index > 0:
-            legs.turn_to(float(path.theta0[0]))
+            legs.turn_to(heading_of(float(path.theta0[0]), backward))
         legs.add(_drive_leg(path, legs.limits, lateral, start_speed if index == 0 else 0.0,
-                            begin if index == 0 else 0.0))
+                            backward))
+
+
+def _first_heading(parts: list[Part]) -> float:
+    """Return the heading the first part starts at (against its travel when backward)."""
+    points, backward = parts[0]
+    return heading_of(math.atan2(*(points[1] - points[0])[::-1]), backward)
 
 
 def time_smooth(points: Sequence[Sequence[float]], limits: MotionLimits, lateral: float,
                 start_heading: float | None = None, end_heading: float | None = None,
-                tolerance: float = 0.01) -> SmoothReference:
+                tolerance: float = 0.01, backward: Sequence[bool] | None = None
+                ) -> SmoothReference:
     """
     Return the reference driving the polyline ``points`` along its tangent, from rest to rest.
 
-    ``start_heading``: turn from it in place before moving when the path
-    starts elsewhere; ``end_heading``: turn to it at the end. ValueError (one
-    line) on a path that cannot be driven.
+    ``start_heading`` (the robot's): the path is joined from it as a
+    :func:`takeover` at rest joins it, at its first vertex JOIN_DISTANCE or
+    more ahead (a planner's first point is the robot's cell, its first step
+    a kink), after a turn in place to that vertex unless the heading is
+    within ALIGNED of it; without one the reference starts along the first
+    segment;
+    ``end_heading``: turn to it at the end; ``backward``: per segment, backing
+    up. One distinct point: a turn in place from ``start_heading`` to
+    ``end_heading``. ValueError (one line) on a path that cannot be driven.
     """
     _check(limits, lateral, tolerance)
-    distinct = distinct_points(points)
-    first = math.atan2(*(distinct[1] - distinct[0])[::-1])
-    legs = _Legs(limits, Pose(float(distinct[0, 0]), float(distinct[0, 1]),
+    table, flags = distinct(points, backward)
+    if len(table) < 2:
+        if end_heading is None:
+            raise ValueError('a path needs at least 2 distinct points, got 1 (and no end '
+                             'heading to turn to)')
+        legs = _Legs(limits, Pose(float(table[0, 0]), float(table[0, 1]),
+                                  end_heading if start_heading is None else start_heading))
+        legs.turn_to(end_heading)
+        return legs.timed()
+    parts = _parts(table, flags)
+    first = _first_heading(parts)
+    legs = _Legs(limits, Pose(float(table[0, 0]), float(table[0, 1]),
                               first if start_heading is None else start_heading))
-    legs.turn_to(first)
-    _drive(legs, distinct, lateral, tolerance)
+    head, backward = parts[0]
+    reach = np.flatnonzero(np.hypot(*(head[1:] - head[0]).T) >= JOIN_DISTANCE)
+    if start_heading is None or not len(reach):
+        legs.turn_to(first)
+        _drive(legs, parts, lateral, tolerance)
+    else:  # from the robot's heading: join the path as a takeover at rest does
+        join = heading_of(math.atan2(*(head[reach[0] + 1] - head[0])[::-1]), backward)
+        if abs(wrap_angle(join - start_heading)) > ALIGNED:
+            legs.turn_to(join)
+        _join(legs, table, flags, backward, 0.0, lateral, tolerance)
     if end_heading is not None:
         legs.turn_to(end_heading)
     return legs.timed()
@@ -395,46 +428,68 @@ def _lead_in(here: np.ndarray, heading: np.ndarray, speed: float, target: np.nda
 
 def takeover(current: Pose, speed: float, points: Sequence[Sequence[float]],
              limits: MotionLimits, lateral: float, end_heading: float | None = None,
-             tolerance: float = 0.01) -> SmoothReference:
+             tolerance: float = 0.01, backward: Sequence[bool] | None = None
+             ) -> SmoothReference:
     """
-    Return the reference that takes over from one at ``current`` moving at ``speed`` (>= 0).
+    Return the reference that takes over from one at ``current`` moving at ``speed``.
 
-    The new plan is joined at its vertex nearest ``current`` (after it,
-    when that vertex is already behind): the reference goes on along its
-    heading for the lead-in (:func:`_lead_in`), then turns onto the plan,
-    rounded as every vertex; pose, heading and speed continue. A join sharper than CUSP (the plan
-    turns back) brakes along the current heading first and turns in place.
+    ``speed`` < 0: the reference is backing up (travelling against its
+    heading). The new plan is joined at its vertex nearest ``current``
+    (after it, when that vertex is already behind): the reference goes on
+    along its travel for the lead-in (:func:`_lead_in`), then turns onto the
+    plan, rounded as every vertex; pose, heading and speed continue. A join
+    sharper than CUSP (the plan turns back), or one the plan drives the other
+    way (forward against backing up), brakes along the travel first and turns
+    in place. ``backward``: the plan's segments driven backing up.
     """
     _check(limits, lateral, tolerance)
-    plan = distinct_points(points) if len(points) >= 2 else np.asarray(points, dtype=float)
-    here = np.array([current.x, current.y])
-    heading = np.array([math.cos(current.theta), math.sin(current.theta)])
-    speed = min(max(speed, 0.0), limits.max_linear_speed)
-    nearest = int(np.argmin(np.hypot(*(plan - here).T)))
-    # the nearest vertex is joined unless it is already behind (or at) the reference
-    behind = float(np.dot(plan[nearest] - here, heading)) <= tolerance
-    ahead = plan[nearest + 1:] if behind else plan[nearest:]
-    # join no closer than JOIN_TIME at the current speed: a vertex millimetres ahead and
-    # beside the reference would make a tight turn of the join (and a stop)
-    reach = max(JOIN_DISTANCE, JOIN_TIME * speed)
-    far = np.flatnonzero(np.hypot(*(ahead - here).T) >= reach) if len(ahead) else ahead
-    ahead = ahead[far[0]:] if len(far) else ahead[-1:]
+    plan, flags = distinct(points, backward)
     legs = _Legs(limits, current)
-    if len(ahead) == 0:  # at the plan's end already: brake where it goes
-        ahead = (here + heading * (speed * speed / (2.0 * limits.max_linear_acceleration)
-                                   + 1e-6))[None]
-    join = math.atan2(*(ahead[0] - here)[::-1])
-    if abs(wrap_angle(join - current.theta)) > CUSP:
-        stop = speed * speed / (2.0 * limits.max_linear_acceleration)
-        if stop > MIN_LENGTH:
-            _drive(legs, np.array([here, here + heading * stop]), lateral, tolerance, speed)
-            here = here + heading * stop
-        legs.turn_to(math.atan2(*(ahead[0] - here)[::-1]))
-        _drive(legs, np.vstack(([here], ahead)), lateral, tolerance)
-    else:
-        lead = _lead_in(here, heading, speed, ahead[0], limits, lateral, tolerance)
-        _drive(legs, np.vstack(([here, here + heading * lead], ahead)), lateral, tolerance,
-               speed)
+    _join(legs, plan, flags, speed < 0.0, min(abs(speed), limits.max_linear_speed), lateral,
+          tolerance)
     if end_heading is not None:
         legs.turn_to(end_heading)
     return legs.timed()
+
+
+def _join(legs: _Legs, plan: np.ndarray, flags: np.ndarray, reversing: bool, speed: float,
+          lateral: float, tolerance: float) -> None:
+    """Append the legs from ``legs.end`` at ``speed`` (>= 0) onto ``plan`` (:func:`takeover`)."""
+    current = legs.end
+    travel = current.theta + (math.pi if reversing else 0.0)
+    here = np.array([current.x, current.y])
+    heading = np.array([math.cos(travel), math.sin(travel)])
+    nearest = int(np.argmin(np.hypot(*(plan - here).T)))
+    # the nearest vertex is joined unless it is already behind (or at) the reference
+    behind = float(np.dot(plan[nearest] - here, heading)) <= tolerance
+    first = nearest + 1 if behind else nearest
+    # join no closer than JOIN_TIME at the current speed: a vertex millimetres ahead and
+    # beside the reference would make a tight turn of the join (and a stop)
+    reach = max(JOIN_DISTANCE, JOIN_TIME * speed)
+    if first < len(plan):
+        far = np.flatnonzero(np.hypot(*(plan[first:] - here).T) >= reach)
+        first = first + int(far[0]) if len(far) else len(plan) - 1
+    ahead, ahead_flags = plan[first:], flags[first:]
+    # the join is driven as the plan's segment into its first vertex is (a plan of one
+    # point: the way the reference travels now)
+    into = bool(flags[max(first - 1, 0)]) if len(flags) else reversing
+    stop = speed * speed / (2.0 * legs.limits.max_linear_acceleration)
+    if len(ahead) == 0:  # at the plan's end already: brake where it goes
+        ahead, ahead_flags, into = (here + heading * (stop + 1e-6))[None], flags[:0], reversing
+    join = math.atan2(*(ahead[0] - here)[::-1])
+    if abs(wrap_angle(join - travel)) > CUSP or into != reversing:
+        if stop > MIN_LENGTH:
+            _drive(legs, [(np.array([here, here + heading * stop]), reversing)], lateral,
+                   tolerance, speed)
+            here = here + heading * stop
+        table, table_flags = distinct(np.vstack(([here], ahead)),
+                                      np.concatenate(([into], ahead_flags)))
+        if len(table) > 1:
+            parts = _parts(table, table_flags)
+            legs.turn_to(_first_heading(parts))
+            _drive(legs, parts, lateral, tolerance)
+    else:
+        lead = _lead_in(here, heading, speed, ahead[0], legs.limits, lateral, tolerance)
+        joined = np.vstack(([here, here + heading * lead], ahead))
+        parts = _parts(joined, np.concatenate(([into, into], ahead_flags)))
+        _drive(legs, parts, lateral, tolerance, speed)

@@ -86,19 +86,21 @@ class PlanTiming:
     mode: str = 'smooth'
 
     def timed(self, waypoints: Waypoints) -> Reference:
-        """Return the reference driving ``waypoints`` from rest to rest."""
+        """Return the reference driving ``waypoints`` from rest to rest (one point: a turn)."""
         if self.mode == 'stop':
             return waypoints.timed(self.limits, self.tolerance)
         return time_smooth(waypoints.points, self.limits, self.lateral_acceleration,
-                           waypoints.start_heading, waypoints.end_heading, self.tolerance)
+                           waypoints.start_heading, waypoints.end_heading, self.tolerance,
+                           waypoints.backward)
 
     def takeover(self, current: Pose, speed: float, waypoints: Waypoints) -> Reference:
         """Return the reference that drives ``waypoints`` on from ``current`` at ``speed``."""
         if self.mode == 'stop':
             return replan_from(current, speed, waypoints.points, self.limits,
-                               waypoints.end_heading, self.tolerance)
-        return takeover(current, max(speed, 0.0), waypoints.points, self.limits,
-                        self.lateral_acceleration, waypoints.end_heading, self.tolerance)
+                               waypoints.end_heading, self.tolerance, waypoints.backward)
+        return takeover(current, speed, waypoints.points, self.limits,
+                        self.lateral_acceleration, waypoints.end_heading, self.tolerance,
+                        waypoints.backward)
 
 
 def check_plausible(reference: Reference) -> None:
