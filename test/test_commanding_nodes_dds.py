@@ -71,11 +71,15 @@ class Commanding:
     def __enter__(self):
         for process in self.processes:
             process.__enter__()
-        if self.node == 'path_follower':
-            self.navigator = started(self.probe, Navigator(self.probe, offset=(0.0, 0.0)))
-            straight = [(0.05 * k, 0.0) for k in range(201)]  # 10 m: longer than any case
-            self.goal = self.navigator.send(path_msg(straight, frame='odom'))
-        self.probe.wait_for(self.moving, 60, f'{self.node} commanding the robot')
+        try:
+            if self.node == 'path_follower':
+                self.navigator = started(self.probe, Navigator(self.probe, offset=(0.0, 0.0)))
+                straight = [(0.05 * k, 0.0) for k in range(201)]  # 10 m: longer than any case
+                self.goal = self.navigator.send(path_msg(straight, frame='odom'))
+            self.probe.wait_for(self.moving, 60, f'{self.node} commanding the robot')
+        except BaseException:
+            self.__exit__(None, None, None)  # no process outlives a failed start
+            raise
         return self
 
     def __exit__(self, *exc):

@@ -27,6 +27,7 @@ pytestmark = pytest.mark.dds
 
 NODES = {'tracking_controller': TrackingController, 'path_follower': PathFollower}
 CANDIDATES = (0.3, 0.7, 1.5, 2.0, 4.0, 0.05, 0.15)  # numbers tried for a new value
+POLYGON = '[[0.3, 0.2], [0.3, -0.2], [-0.3, -0.2], [-0.3, 0.2]]'  # a string a footprint takes
 
 
 @pytest.fixture
@@ -55,6 +56,7 @@ def alternatives(item, current):
             choices = str(error).removeprefix('allowed: ').split(', ')
         yield from (True, False) if current == 'auto' else (
             c for c in choices if c != current)
+        yield from ('another', POLYGON)
     elif isinstance(current, list) and all(isinstance(v, str) for v in current):
         yield current + ['another']
     elif isinstance(current, list):

@@ -7,8 +7,9 @@ Started instead of Nav2's ``controller_server``, under its lifecycle
 manager (a lifecycle node with a bond heartbeat, as Nav2's servers have),
 it serves the ``follow_path`` action (nav2_msgs/action/FollowPath) that
 ``bt_navigator`` sends a planner's path to, reads ``odom`` (nav_msgs/Odometry,
-sensor-data QoS) and TF (``/tf``, ``/tf_static``), and publishes ``cmd_vel``
-(Twist, or TwistStamped with ``stamped_cmd_vel``).
+sensor-data QoS), TF (``/tf``, ``/tf_static``) and ``speed_limit``
+(nav2_msgs/SpeedLimit, as Nav2's speed filter publishes it), and publishes
+``cmd_vel`` (Twist, or TwistStamped with ``stamped_cmd_vel``).
 
 A goal's path (any frame TF knows, e.g. ``map``) becomes a reference in its
 own frame -- timed along its tangent (``path_timing`` smooth: vertices
@@ -18,24 +19,34 @@ into ``odom_frame_id`` with the *latest* transform each time it is used, so
 an AMCL correction of ``map -> odom`` moves the reference with it. A new goal
 while one runs (Nav2 replans about once a second) takes over at the
 reference's pose, heading and speed, without braking; the goal it replaces
-ends aborted with error code NONE.
+ends aborted with error code NONE. A speed limit (m/s, or percent of
+``max_linear_speed``; 0 lifts it) bounds the commands and drives the rest
+of the reference within it (:meth:`ReferenceTimeline.limit_speed`); lifted,
+the speed comes back within the acceleration limits.
 
 Results, with Nav2's error codes (FollowPath.Result):
 
 * NONE: the robot is within ``xy_goal_tolerance`` / ``yaw_goal_tolerance``
   of the path's last pose, with the reference there too;
-* INVALID_PATH: an empty path, fewer than 2 distinct points, a non-finite
+* INVALID_PATH: an empty path, one pose without a usable orientation, a non-finite
   or implausible pose;
-* TF_ERROR: no transform from the path's frame to ``odom_frame_id`` (for
-  longer than ``TF_GRACE`` after the goal came), or one older than
-  ``transform_tolerance``;
+* INVALID_CONTROLLER: a ``controller_id``, ``goal_checker_id`` or
+  ``progress_checker_id`` that is neither empty nor one of
+  ``controller_plugins`` / ``goal_checker_plugins`` /
+  ``progress_checker_plugins``;
+* TF_ERROR: no transform from the path's frame to ``odom_frame_id``, or
+  one older than ``transform_tolerance``, for longer than
+  ``failure_tolerance`` (a new goal waits ``TF_GRACE`` for its first);
+* NO_VALID_CONTROL: no valid command from the law (non-finite, beyond any
+  wheeled robot) for longer than ``failure_tolerance``;
 * FAILED_TO_MAKE_PROGRESS: the robot moved less than
   ``required_movement_radius`` in ``movement_time_allowance`` of moving
   reference (Nav2's SimpleProgressChecker);
 * a cancel: the robot is sent a zero command.
 
-Feedback at ``controller_frequency``: ``distance_to_goal`` (m, straight
-line from the robot to the goal) and ``speed`` (m/s, the last command's v).
+Feedback at ``controller_frequency``: ``distance_to_goal`` (m, the length
+of the path left from the robot's projection on it, as Nav2's) and
+``speed`` (m/s, the last command's v).
 When a goal ends the controller sends ``idle_zeros`` zero commands and
 then nothing: cmd_vel is free for teleop, a mux or another controller.
 Every safety rule of docs/safety.md holds: the command path
@@ -57,19 +68,26 @@ import threading
 import time
 from typing import Any, Mapping, NamedTuple
 
+from geometry_msgs.msg import PolygonStamped
+from nav_msgs.msg import OccupancyGrid
 from rclpy.action import CancelResponse, GoalResponse
 from rclpy.lifecycle import TransitionCallbackReturn
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from unicycle_tracking.core.config import validation
 from unicycle_tracking.core.config.settings import from_values, setting, settings_of
 from unicycle_tracking.core.geometry import se2
 from unicycle_tracking.core.geometry.se2 import Pose
-from unicycle_tracking.core.loop.goal_checks import GoalChecker, ProgressChecker
+from unicycle_tracking.core.loop.collision import (
+    CollisionConfig, CollisionWatch, committed_tau)
+from unicycle_tracking.core.loop.goal_checks import (
+    FailureTolerance, GoalChecker, PathLength, ProgressChecker)
 from unicycle_tracking.core.loop.health import GraphFacts
 from unicycle_tracking.core.loop.loop_config import (
     build_loop, tracking_config, TRACKING_SETTINGS, TrackingConfig)
 from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
-from unicycle_tracking.core.loop.tracking import TrackingLoop
+from unicycle_tracking.core.loop.speed_limit import allowed_speed, NO_SPEED_LIMIT
+from unicycle_tracking.core.loop.tracking import LAW_FAILURES, TrackingLoop
 from unicycle_tracking.core.loop.transform_watch import TransformWatch
 from unicycle_tracking.core.trajectory.path_timing import MotionLimits, Waypoints
 from unicycle_tracking.core.trajectory.reference_grid import SampleGrid
@@ -80,7 +98,9 @@ from unicycle_tracking.nodes.parameter_names import package_parameter_names
 from unicycle_tracking.ros.action_thread import ActionThread
 from unicycle_tracking.ros.clock import clock_ns
 from unicycle_tracking.ros.commanding_node import CommandingNode
-from unicycle_tracking.ros.conversions import BadMessage, read_path
+from unicycle_tracking.ros.conversions import BadMessage, read_path, report_dropped
+from unicycle_tracking.ros.costmap import footprint_msg, read_grid, read_update
+from unicycle_tracking.ros.graph import matched_subscriptions
 from unicycle_tracking.ros.runner import AUTOSTART, run
 
 BOND_TOPIC = 'bond'  # Nav2's lifecycle_manager and servers: bond id = node name
@@ -96,6 +116,7 @@ FREE_CHUNK = 10_000  # poses of a refused path freed at a time (each a short pau
 ANSWER_TIMEOUT = 1.0  # s the goals may take to be answered when the node stops
 WAIT_SLICE = 0.2  # s between two looks of a waiting goal at the node's state
 WAIT = WaitRule()
+RAMP = 0.5  # s: the reference's rate ramps from full speed to a stand in this time
 
 
 @dataclass(frozen=True)
@@ -133,6 +154,21 @@ class FollowerConfig:
     path_speed_fraction: float = setting(
         0.9, 'the path is timed at this fraction of each speed and acceleration limit (the '
         'law keeps the rest to correct errors)', validation.bounded(0.1, 1.0))
+    failure_tolerance: float = setting(
+        0.0, 'how long (s) the controller may fail in a row -- no usable transform, or no '
+        'valid command from the law -- before the goal ends TF_ERROR or NO_VALID_CONTROL '
+        '(Nav2: -1 for ever, 0 at the first failure); a new goal waits up to 1 s for its '
+        'first transform either way', validation.duration_or_forever(3600.0))
+    controller_plugins: list[str] = setting(
+        ['FollowPath'], "the controller ids a goal may ask for (Nav2's controller_plugins): "
+        "each is this node's law; an empty id is accepted, another is INVALID_CONTROLLER",
+        validation.text_array)
+    goal_checker_plugins: list[str] = setting(
+        ['general_goal_checker'], 'the goal checker ids a goal may ask for (as '
+        'controller_plugins)', validation.text_array)
+    progress_checker_plugins: list[str] = setting(
+        ['progress_checker'], 'the progress checker ids a goal may ask for (as '
+        'controller_plugins)', validation.text_array)
 
 
 # the tracking controller's settings, with defaults for a robot that follows plans
@@ -142,7 +178,7 @@ ROBOT_DEFAULTS = {'controller': 'ramsete', 'allow_reversing': False, 'idle_zeros
                   'max_angular_acceleration': 2.0, 'wait_for_reference': False}
 TRACKING = tuple(replace(item, default=ROBOT_DEFAULTS[item.name])
                  if item.name in ROBOT_DEFAULTS else item for item in TRACKING_SETTINGS)
-CONFIGURE = TRACKING + settings_of(FollowerConfig)
+CONFIGURE = TRACKING + settings_of(FollowerConfig) + settings_of(CollisionConfig)
 SETTINGS = AUTOSTART + CONFIGURE
 LIMITS = ('max_linear_speed', 'max_linear_acceleration', 'max_angular_speed',
           'max_angular_acceleration')
@@ -155,11 +191,15 @@ class Setup(NamedTuple):
     config: FollowerConfig
     loop: TrackingLoop
     plans: PlanTiming
+    collision: CollisionConfig
 
 
 def setup(values: Mapping[str, Any]) -> Setup:
     """Return what checked parameter values make; ValueError (one line) for what cannot run."""
     tracking = tracking_config(values)
+    if tracking.error_origin_mode == 'auto':
+        raise ValueError("parameter 'error_origin_mode': auto needs a lap on reference_path, "
+                         'which a followed plan has not: follow or fixed')
     config = from_values(FollowerConfig, values)
     limits = [getattr(tracking, name) for name in LIMITS]
     if not all(math.isfinite(v) and v > 0.0 for v in limits):
@@ -169,7 +209,8 @@ def setup(values: Mapping[str, Any]) -> Setup:
     plans = PlanTiming(MotionLimits(*(fraction * v for v in limits)),
                        fraction * config.max_lateral_acceleration, config.path_tolerance,
                        config.path_timing)
-    return Setup(tracking, config, build_loop(tracking), plans)
+    return Setup(tracking, config, build_loop(tracking), plans,
+                 from_values(CollisionConfig, values))
 
 
 class Ending(NamedTuple):
@@ -187,6 +228,8 @@ class Goal:
                  end: Pose | None = None, error: tuple[int, str] | None = None) -> None:
         self.handle, self.frame, self.waypoints, self.end = handle, frame, waypoints, end
         self.error = error
+        # the path length left, for the feedback (made here: off the control loop)
+        self.length = PathLength(waypoints.points) if waypoints is not None else None
         self.start_ns = 0
         self.ending: Ending | None = None
         self.ended = threading.Event()
@@ -225,6 +268,8 @@ class PathFollower(CommandingNode):
                                         self.config.yaw_goal_tolerance)
         self.progress = ProgressChecker(self.config.required_movement_radius,
                                         self.config.movement_time_allowance)
+        self.limits, self.speed_request = made.loop.limits, (NO_SPEED_LIMIT, False)
+        self.failures = FailureTolerance(self.config.failure_tolerance)
         self.timeline = self.new_timeline()
         self.tf_watch = TransformWatch(self.config.transform_tolerance, TF_GRACE)
         self.tf_buffer = tf2_ros.Buffer()
@@ -232,6 +277,10 @@ class PathFollower(CommandingNode):
         self.entities.append(self.create_timer(1.0 / self.config.controller_frequency,
                                                self.tick))
         from nav2_msgs.action import FollowPath
+        from nav2_msgs.msg import SpeedLimit
+        self.entities.append(self.create_subscription(SpeedLimit, 'speed_limit',
+                                                      self.on_speed_limit, 10))
+        self.watch_costmap(made)
         self.action = FollowPath
         self.closing = False
         self.goals = ActionThread(self, FollowPath, 'follow_path', execute_callback=self.execute,
@@ -240,16 +289,78 @@ class PathFollower(CommandingNode):
         self.get_logger().info(f'controller {made.tracking.controller}, path timing '
                                f'{self.config.path_timing}')
 
+    def watch_costmap(self, made: Setup) -> None:
+        """Take local_costmap/costmap and its updates (latched, as Nav2's); the footprint out."""
+        from nav2_msgs.msg import CostmapUpdate
+        self.collisions = CollisionWatch(
+            made.collision, ramp=RAMP, tick=1.0 / self.config.controller_frequency,
+            deceleration=made.plans.limits.max_linear_acceleration,
+            max_speed=made.plans.limits.max_linear_speed)
+        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                             reliability=ReliabilityPolicy.RELIABLE)
+        self.footprint_publisher = self.create_publisher(PolygonStamped, 'published_footprint',
+                                                         10)
+        self.entities += [
+            self.create_subscription(OccupancyGrid, 'local_costmap/costmap', self.on_costmap,
+                                     latched),
+            self.create_subscription(CostmapUpdate, 'local_costmap/costmap_raw_updates',
+                                     self.on_costmap_update, 10),
+            self.footprint_publisher]
+
+    def on_costmap(self, msg: Any) -> None:
+        """Take a whole local costmap (nav_msgs/OccupancyGrid)."""
+        try:
+            grid = read_grid(msg)
+        except BadMessage as error:
+            report_dropped(self, 'local_costmap/costmap', error)
+            return
+        for line in self.collisions.on_grid(grid):
+            self.get_logger().info(line)
+
+    def on_costmap_update(self, msg: Any) -> None:
+        """Write a costmap update (nav2_msgs/CostmapUpdate) into the costmap."""
+        try:
+            self.collisions.on_update(read_update(msg))
+        except (BadMessage, ValueError) as error:
+            report_dropped(self, 'local_costmap/costmap_raw_updates', BadMessage(str(error)))
+
     def reconfigure_source(self, made: Setup) -> None:
-        """Time the next plan (a replan) within the new limits."""
+        """Time the next plan (a replan) within the new limits; keep the speed limit in force."""
         self.plans = made.plans
         self.timeline.plans = made.plans
+        self.limits = made.loop.limits
+        self.apply_speed_limit()
+
+    def on_speed_limit(self, msg: Any) -> None:
+        """Take a Nav2 speed limit (m/s, or percent of max_linear_speed; 0: none)."""
+        if self.gate is None:
+            return
+        try:
+            allowed_speed(msg.speed_limit, msg.percentage, self.tracking.max_linear_speed)
+        except ValueError as error:
+            self.get_logger().warn(f'speed_limit: {error}')
+            return
+        self.speed_request = (msg.speed_limit, msg.percentage)
+        self.apply_speed_limit()
+
+    def apply_speed_limit(self) -> None:
+        """Bound the commands by the speed limit, and drive the rest of the reference within it."""
+        speed = allowed_speed(*self.speed_request, self.tracking.max_linear_speed)
+        self.gate.loop.limits = self.limits if speed is None else replace(
+            self.limits, max_linear_speed=min(self.limits.max_linear_speed, speed))
+        self.timeline.limit_speed(self.reference_speed_limit())
+
+    def reference_speed_limit(self) -> float | None:
+        """Return the speed (m/s) the reference may drive at under the speed limit, or None."""
+        speed = allowed_speed(*self.speed_request, self.tracking.max_linear_speed)
+        return None if speed is None else self.config.path_speed_fraction * speed
 
     def new_timeline(self) -> ReferenceTimeline:
         """Return an empty reference timeline for plans (in their own frame)."""
-        line = ReferenceTimeline(None, SampleGrid(PERIOD_NS, LOOKAHEAD_NS), TimeScaling(0.5),
+        line = ReferenceTimeline(None, SampleGrid(PERIOD_NS, LOOKAHEAD_NS), TimeScaling(RAMP),
                                  plans=self.plans, wait=WAIT)
         line.resume(0)
+        line.limit_speed(self.reference_speed_limit())
         return line
 
     def on_activate(self, state: object) -> TransitionCallbackReturn:
@@ -309,6 +420,8 @@ class PathFollower(CommandingNode):
         self.answering.add(goal_id)
         try:
             goal = self.take_in(handle)
+            if goal.error is None:
+                goal.error = self.unknown_plugin(handle.request)
             self.inbox.append(goal)
             while not goal.ended.wait(WAIT_SLICE):
                 if self.closing:
@@ -318,6 +431,19 @@ class PathFollower(CommandingNode):
             return self.action.Result(error_code=code, error_msg=message)
         finally:
             self.answering.discard(goal_id)
+
+    def unknown_plugin(self, request: Any) -> tuple[int, str] | None:
+        """Return INVALID_CONTROLLER and why for a goal naming a plugin this node does not have."""
+        config = self.config
+        for kind, asked, known in (
+                ('controller', request.controller_id, config.controller_plugins),
+                ('goal checker', request.goal_checker_id, config.goal_checker_plugins),
+                ('progress checker', request.progress_checker_id,
+                 config.progress_checker_plugins)):
+            if asked and asked not in known:
+                return (self.action.Result.INVALID_CONTROLLER,
+                        f"no {kind} '{asked}' (this node has: {', '.join(known)})")
+        return None
 
     def take_in(self, handle: Any) -> Goal:
         """
@@ -369,6 +495,7 @@ class PathFollower(CommandingNode):
         new.start_ns = clock_ns(self.get_clock())
         self.goal = new
         self.tf_watch = TransformWatch(self.config.transform_tolerance, TF_GRACE)
+        self.failures = FailureTolerance(self.config.failure_tolerance)
         self.progress.reset()
         self.get_logger().info(line)
 
@@ -376,9 +503,9 @@ class PathFollower(CommandingNode):
         """
         Return a plan from rest that starts at the robot's own heading, when it is known.
 
-        The reference then turns in place from where the robot faces (not
-        from the first pose's orientation, which a planner may leave as the
-        identity) and drives on.
+        The reference then joins the path from where the robot faces,
+        turning in place first only beyond ``ALIGNED`` (not from the first
+        pose's orientation, which a planner may leave as the identity).
         """
         known = self.transform(goal.frame) if self.gate.latest is not None else None
         if known is None or isinstance(known, str):
@@ -401,6 +528,7 @@ class PathFollower(CommandingNode):
         if goal is None:
             return
         goal.finish(how, code, message)
+        self.collisions.reset()
         self.timeline = self.new_timeline()
         self.carry_out(self.gate.end_reference(clock_ns(self.get_clock())))
 
@@ -453,6 +581,7 @@ class PathFollower(CommandingNode):
         while self.inbox:
             self.start_goal(self.inbox.popleft())
         goal = self.goal
+        self.publish_footprint()
         if goal is None:
             return
         if goal.handle.is_cancel_requested:
@@ -462,8 +591,15 @@ class PathFollower(CommandingNode):
         now_ns = clock_ns(self.get_clock())
         if isinstance(into_odom, str):
             # a listener that just started may not have heard the transform yet
-            if (now_ns - goal.start_ns) * 1e-9 > max(TF_GRACE, self.config.transform_tolerance):
+            if (now_ns - goal.start_ns) * 1e-9 > max(TF_GRACE, self.config.transform_tolerance) \
+                    and self.failures.exceeded(now_ns * 1e-9, True):
                 self.end_goal('abort', self.action.Result.TF_ERROR, into_odom)
+            return
+        output = self.last_output
+        if self.failures.exceeded(now_ns * 1e-9,
+                                  output is not None and output.status in LAW_FAILURES):
+            self.end_goal('abort', self.action.Result.NO_VALID_CONTROL,
+                          f'no valid command: {output.status.value}')
             return
         latest = self.gate.latest
         if latest is not None:  # the reference waits for a robot that falls behind
@@ -474,8 +610,44 @@ class PathFollower(CommandingNode):
             self.carry_out(self.gate.on_reference(ReferenceSample(
                 sample.stamp_ns * 1e-9, se2.compose_poses(into_odom, sample.pose),
                 sample.control_input), wall))
+        if self.guard_obstacles(into_odom, now_ns):
+            return
         if latest is not None:
             self.check_goal(goal, robot, now_ns)
+
+    def guard_obstacles(self, into_odom: Pose, now_ns: int) -> bool:
+        """Slow the reference to stop short of an obstacle ahead; return True if the goal ended."""
+        tau = committed_tau(self.timeline)
+        into = self.into_costmap(into_odom)
+        if tau is None or into is None:
+            return False
+        decision = self.collisions.check(now_ns, self.timeline.reference, tau, into)
+        decision.apply(self.timeline.scaling)
+        for line in decision.lines:
+            self.get_logger().warn(line)
+        if decision.abort is not None:
+            self.end_goal('abort', decision.abort.code, decision.abort.message)
+            return True
+        return False
+
+    def into_costmap(self, into_odom: Pose) -> Pose | None:
+        """Return the path frame's pose in the costmap's frame (None: that frame is unknown)."""
+        grid = self.collisions.grid
+        if grid is None or grid.frame_id == self.tracking.odom_frame_id:
+            return into_odom
+        known = self.transform(grid.frame_id)
+        if isinstance(known, str):
+            self.get_logger().warn(f'costmap not used: {known}', throttle_duration_sec=2.0)
+            return None
+        return se2.compose_poses(se2.invert_pose(known[0]), into_odom)
+
+    def publish_footprint(self) -> None:
+        """Publish the footprint at the robot's latest pose (odom) to whoever listens."""
+        latest = self.gate.latest
+        if latest is not None and matched_subscriptions(self.footprint_publisher):
+            self.footprint_publisher.publish(footprint_msg(
+                self.collisions.footprint.at(latest.pose), self.tracking.odom_frame_id,
+                latest.stamp_ns))
 
     def check_goal(self, goal: Goal, robot: Pose, now_ns: int) -> None:
         """
@@ -501,7 +673,7 @@ class PathFollower(CommandingNode):
                           f'{self.progress.allowance:g} s')
             return
         feedback = self.action.Feedback()
-        feedback.distance_to_goal = math.hypot(goal.end.x - robot.x, goal.end.y - robot.y)
+        feedback.distance_to_goal = goal.length.left(robot.x, robot.y)
         feedback.speed = float(self.last_command.v)
         goal.handle.publish_feedback(feedback)
 
@@ -544,7 +716,7 @@ def _end_pose(waypoints: Waypoints) -> Pose:
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run('path_follower', PathFollower, __doc__, SETTINGS, argv,
+    return run('path_follower', PathFollower, __doc__, SETTINGS, argv, executor='events',
                package_parameters=package_parameter_names)
 
 

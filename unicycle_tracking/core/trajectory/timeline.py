@@ -26,6 +26,11 @@ topics, services and timers to it. Its parts:
   for on the path and never chases a reference across its curves; the
   floor keeps the reference creeping, because laws whose gains scale with
   the reference's speed (RAMSETE) command nothing at a standing one;
+* a speed limit (:meth:`ReferenceTimeline.limit_speed`, Nav2's
+  ``speed_limit``): the rest of the reference is driven at no more than it,
+  by a rate cap of the limit over the fastest reference speed within the
+  ramp and the look-ahead ahead (u_r = s u_d: the path is the same, every
+  speed on it scaled down, curvature kept); lifted, s ramps back to 1;
 * ``start_at_robot``: the first odometry moves the curve rigidly to the
   robot and sets t = 0 there;
 * plans (:class:`PlanTiming`): the first one starts from rest (held if
@@ -54,6 +59,9 @@ from unicycle_tracking.core.trajectory.time_scaling import TimeScaling
 PATH_TIMINGS = ('smooth', 'stop')
 CHECKED_SAMPLES = 2000  # poses of a new reference checked against the plausible range
 WAITING = 'waiting for the robot'  # the wait rule's reason to slow the reference
+SPEED_LIMIT = 'speed limit'  # the speed limit's reason to slow the reference
+SPEED_LOOKS = 9  # reference speeds looked at over the horizon of the speed limit
+REMEMBERED_SAMPLES = 256  # samples kept for re-sending (2.5 s at 100 Hz: many windows)
 
 
 class Reference(Protocol):
@@ -157,6 +165,9 @@ class ReferenceTimeline:
         self.last_odometry_ns: int | None = None
         self.last_publication = -math.inf  # wall time (s)
         self.path_changed = True  # the lap to publish on reference_path is new
+        self.speed_limit: float | None = None  # m/s the reference may drive at most
+        self._remembered: dict[int, Sample] = {}  # the samples computed, by stamp
+        self._remembered_for: tuple[Reference, int | None] | None = None  # (reference, start)
 
     # --- lifecycle --------------------------------------------------------
     def resume(self, now_ns: int) -> None:
@@ -184,6 +195,26 @@ class ReferenceTimeline:
         """Return 'running' or what holds the reference."""
         holds = self.scaling.holds
         return 'running' if not holds else 'holding: ' + ', '.join(sorted(holds))
+
+    def limit_speed(self, speed: float | None) -> None:
+        """Drive the rest of the reference at no more than ``speed`` (m/s); None lifts it."""
+        if speed is not None and not speed > 0.0:
+            raise ValueError(f'speed limit: got {speed!r}, allowed: a number > 0 (m/s) or none')
+        self.speed_limit = speed
+        if speed is None:
+            self.scaling.release(SPEED_LIMIT)
+
+    def _cap_speed(self, now_ns: int) -> None:
+        """Cap the rate so that no speed due within the ramp and look-ahead exceeds the limit."""
+        if self.speed_limit is None or self.reference is None:
+            return
+        t = self.grid.time_of(now_ns) if self.grid.start_ns is not None else 0.0
+        tau, _ = self.scaling.peek(t)
+        horizon = self.scaling.ramp + self.grid.lookahead_ns * 1e-9
+        ahead = np.linspace(tau, min(tau + horizon, self.reference.period), SPEED_LOOKS)
+        fastest = max(abs(float(self.reference.control_input(float(k)).v)) for k in ahead)
+        self.scaling.cap(SPEED_LIMIT, min(1.0, self.speed_limit / fastest) if fastest > 0.0
+                         else 1.0)
 
     # --- input ------------------------------------------------------------
     def on_odometry(self, stamp_ns: int, pose: Pose) -> list[str]:
@@ -290,6 +321,7 @@ class ReferenceTimeline:
                 self.scaling.hold('odometry lost')
             else:
                 self.scaling.release('odometry lost')
+        self._cap_speed(now_ns)
         return self._samples(self.grid.due(now_ns), wall)
 
     def resend(self, now_ns: int, wall: float) -> list[Sample]:
@@ -307,12 +339,33 @@ class ReferenceTimeline:
         return due + self._samples([k for k in self.grid.repeat(now_ns) if k >= start], wall)
 
     def _samples(self, stamps: list[int], wall: float) -> list[Sample]:
-        samples = []
-        for stamp_ns in stamps:
-            tau, rate = self.scaling.at(self.grid.time_of(stamp_ns))
+        """
+        Return the samples at ``stamps``; a stamp computed before gives the same sample again.
+
+        The new stamps are looked up on the reference at once (one look-up
+        of a timed path costs about 0.15 ms, whatever its length); a sample
+        is remembered by its stamp for the reference and start it was
+        computed for, so a re-sent window costs no look-up at all (the
+        newest REMEMBERED_SAMPLES are kept).
+        """
+        made_for = self._remembered_for
+        if made_for is None or made_for[0] is not self.reference \
+                or made_for[1] != self.grid.start_ns:
+            self._remembered_for, self._remembered = (self.reference, self.grid.start_ns), {}
+        new = [k for k in stamps if k not in self._remembered]
+        if new:  # one look-up of the reference for all of them
+            tau, rate = np.array([self.scaling.at(self.grid.time_of(k)) for k in new]).T
             pose, u = self.reference.pose(tau), self.reference.control_input(tau)
-            samples.append(Sample(stamp_ns, pose,
-                                  UnicycleInput(rate * float(u.omega), rate * float(u.v))))
+            x, y, theta, omega, v = (np.broadcast_to(np.asarray(c, dtype=float), tau.shape)
+                                     for c in (*pose, u.omega * rate, u.v * rate))
+            for j, stamp_ns in enumerate(new):
+                self._remembered[stamp_ns] = Sample(
+                    stamp_ns, Pose(float(x[j]), float(y[j]), float(theta[j])),
+                    UnicycleInput(float(omega[j]), float(v[j])))
+        samples = [self._remembered[k] for k in stamps]
+        if len(self._remembered) > 2 * REMEMBERED_SAMPLES:
+            for stamp_ns in sorted(self._remembered)[:REMEMBERED_SAMPLES]:
+                del self._remembered[stamp_ns]
         if samples:
             self.last_publication = wall
         return samples
