@@ -13,6 +13,7 @@ a fixed sleep.
 
 import math
 
+from bond.msg import Status
 from geometry_msgs.msg import PoseStamped, TransformStamped, Twist
 from nav2_msgs.action import FollowPath
 from nav_msgs.msg import Odometry, Path
@@ -71,6 +72,7 @@ class Navigator:
         self.broadcaster = tf2_ros.TransformBroadcaster(probe.node)
         self.commands = probe.record(Twist, 'cmd_vel')
         self.odometry = probe.record(Odometry, 'odom')
+        self.heartbeats = probe.record(Status, 'bond')  # the follower's start when active
         self.feedback = []
         self.drift = 0.0
         probe.node.create_timer(0.05, self.publish_tf)
@@ -88,8 +90,14 @@ class Navigator:
         msg.transform.rotation.w = 1.0
         self.broadcaster.sendTransform(msg)
 
+    def active(self):
+        """Return True once the follower's bond heartbeats have been seen (it is active)."""
+        return any(h.id == 'path_follower' for h in list(self.heartbeats))
+
     def send(self, path):
+        """Send a goal once the follower is active (an inactive one rejects goals, as Nav2's)."""
         assert self.client.wait_for_server(timeout_sec=30.0), 'follow_path'
+        self.probe.wait_for(self.active, 30, 'an active follower')
         goal = FollowPath.Goal(path=path, controller_id='FollowPath')
         sent = self.client.send_goal_async(goal, feedback_callback=self.feedback.append)
         self.probe.wait_for(sent.done, 30, 'the goal response')

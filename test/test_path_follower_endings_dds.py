@@ -18,7 +18,6 @@ import subprocess
 import sys
 import time
 
-from bond.msg import Status
 from geometry_msgs.msg import Twist
 from nav2_msgs.action import FollowPath
 import pytest
@@ -59,9 +58,8 @@ class Relay:
 
 def started(probe, navigator):
     """Wait for odometry and for the follower to be active (its bond heartbeats start then)."""
-    heartbeats = probe.record(Status, 'bond')
-    probe.wait_for(lambda: navigator.odometry and any(
-        h.id == 'path_follower' for h in list(heartbeats)), 30, 'odometry, an active follower')
+    probe.wait_for(lambda: navigator.odometry and navigator.active(), 30,
+                   'odometry, an active follower')
     return navigator
 
 
