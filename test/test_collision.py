@@ -281,9 +281,9 @@ class Follower:
         now = self.k * self.tick
         self.k += 1
         while self.next_stamp * 0.01 <= now + 0.1 + 1e-9:  # the window
-            self.sent.append(self.scaling.at(self.next_stamp * 0.01)[0])
+            self.sent.append(self.scaling.at(self.next_stamp * 0.01).tau)
             self.next_stamp += 1
-        tau = self.scaling.peek((self.next_stamp - 1) * 0.01)[0]  # the last one sent
+        tau = self.scaling.peek((self.next_stamp - 1) * 0.01).tau  # the last one sent
         decision = self.guard.check(round(now * 1e9), self.reference, tau)
         decision.apply(self.scaling)
         self.decisions.append((now, decision))

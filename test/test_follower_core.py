@@ -21,17 +21,17 @@ from unicycle_tracking.core.trajectory.timeline import WaitRule
 MS = 1_000_000
 
 
-def test_the_wait_rule_is_full_rate_near_the_reference_and_the_floor_far_from_it():
-    rule = WaitRule(near=0.1, far=0.3, floor=0.25)
-    assert rule.rate(0.0) == rule.rate(0.1) == 1.0
-    assert rule.rate(0.2) == pytest.approx(0.625, abs=1e-12)  # half way: (1 + 0.25) / 2
-    assert rule.rate(0.3) == rule.rate(5.0) == 0.25
+def test_the_wait_rule_is_full_rate_near_the_reference_and_the_floor_far_behind_it():
+    rule = WaitRule(near=0.03, far=0.06, floor=0.05)
+    assert rule.rate(-1.0) == rule.rate(0.0) == rule.rate(0.03) == 1.0  # ahead, near
+    assert rule.rate(0.045) == pytest.approx(0.525, abs=1e-12)  # half way: (1 + 0.05) / 2
+    assert rule.rate(0.06) == rule.rate(5.0) == 0.05
 
 
 def test_a_cap_ramps_the_rate_to_it_and_a_hold_wins_over_it():
     scaling = TimeScaling(ramp=0.5)
     scaling.cap('robot behind', 0.4)
-    tau, rate = scaling.at(0.3)  # 1 -> 0.4 takes 0.6 * 0.5 = 0.3 s, s linear: tau = 0.3 * 0.7
+    tau, rate, _ = scaling.at(0.3)  # 1 -> 0.4 takes 0.6 * 0.5 = 0.3 s, s linear: tau = 0.3 * 0.7
     assert rate == pytest.approx(0.4, abs=1e-12) and tau == pytest.approx(0.21, abs=1e-12)
     scaling.hold('stop service')
     assert scaling.target == 0.0 and scaling.holds == {'stop service'}
@@ -100,12 +100,20 @@ def test_the_timeline_slows_its_reference_for_a_robot_held_back_and_runs_on_when
             line.on_odometry(now, samples[0].pose)
         now += 10 * MS
     assert line.scaling.rate == 1.0
-    for _ in range(300):  # 3 s held where it stands: the reference slows to the floor
+    for _ in range(300):  # 3 s held where it stands: the pose creeps, the input is the plan's
         line.on_odometry(now, Pose(2.0, 0.0, 0.0))
         samples = line.due(now, now * 1e-9)
         now += 10 * MS
-    assert line.scaling.rate == WaitRule().floor
-    assert samples[-1].control_input.v == pytest.approx(WaitRule().floor * 0.5, abs=1e-9)
+    assert line.scaling.rate == WaitRule().floor and line.scaling.input_rate == 1.0
+    standing = samples[-1]
+    assert standing.waiting and standing.control_input.v == pytest.approx(0.5, abs=1e-12)
+    for _ in range(200):  # 2 s: the robot back with the reference, where it is at each stamp
+        line.due(now, now * 1e-9)
+        tau = line.scaling.peek(line.grid.time_of(now)).tau
+        line.on_odometry(now, Pose(*map(float, line.reference.pose(tau))))
+        now += 10 * MS
+    assert line.scaling.rate == 1.0 and line.scaling.input_rate == 1.0
+    assert not line.due(now, now * 1e-9)[-1].waiting
 
 
 def test_what_is_left_of_a_path_starts_at_the_robot_and_goes_on_from_the_vertex_ahead():
@@ -131,7 +139,7 @@ def test_a_restart_drives_from_rest_at_the_robot_and_an_impossible_one_keeps_the
     old = line.reference
     line.restart(Waypoints(np.array([[0.8, 0.0], [1.0, 0.0]]), 0.0))
     first = line.due(5000 * MS, 5.0)[0]
-    assert line.reference is not old and WaitRule().floor < 1.0 == line.scaling.target
+    assert line.reference is not old and line.scaling.target == 1.0  # the wait is over
     assert abs(first.pose.x - 0.8) < 1e-3 and first.control_input.v < 0.05  # at rest there
     with pytest.raises(ValueError):
         line.restart(Waypoints(np.array([[1.0, 0.0], [1.0, 0.0]])))

@@ -65,9 +65,10 @@ def path_msg(points, frame='map'):
 class Navigator:
     """The probe as bt_navigator: TF map -> odom, the follow_path client, what comes back."""
 
-    def __init__(self, probe, offset=(-0.5, 0.0)):
+    def __init__(self, probe, offset=(-0.5, 0.0), drift_step=0.0005):
         self.probe = probe
         self.offset = offset  # map -> odom: map's origin in odom, drifting slowly (AMCL)
+        self.drift_step = drift_step  # m per transform (20 Hz): 1 cm/s of AMCL correction
         self.client = ActionClient(probe.node, FollowPath, 'follow_path')
         self.broadcaster = tf2_ros.TransformBroadcaster(probe.node)
         self.commands = probe.record(Twist, 'cmd_vel')
@@ -78,7 +79,7 @@ class Navigator:
         probe.node.create_timer(0.05, self.publish_tf)
 
     def publish_tf(self):
-        self.drift += 0.0005  # 1 cm/s of AMCL correction
+        self.drift += self.drift_step
         msg = TransformStamped()
         # post-dated by AMCL's default transform_tolerance (1 s), as AMCL stamps it: a
         # loaded machine has delivered this probe's transform 0.35 s late

@@ -52,12 +52,11 @@ class MapNavigator(Navigator):
 
     def __init__(self, probe):
         self.published = 0
-        super().__init__(probe)
+        super().__init__(probe, drift_step=0.0)
         self.poses = []  # (x, y, yaw, v)
         probe.node.create_subscription(Odometry, 'odom', self.keep, 50)
 
     def publish_tf(self):
-        self.drift -= 0.0005  # what Navigator adds each time: no drift
         super().publish_tf()
         self.published += 1
 

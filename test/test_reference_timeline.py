@@ -91,7 +91,7 @@ def test_the_lag_is_measured_against_the_reference_at_the_odometry_stamp():
         clock.run(0.01)
         if k % 2 == 0:
             stamp = clock.now - 3 * MS  # odometry 3 ms old, off the 10 ms grid
-            tau, _ = line.scaling.peek(line.grid.time_of(stamp))
+            tau = line.scaling.peek(line.grid.time_of(stamp)).tau
             pose = reference.pose(tau)
             line.on_odometry(stamp, Pose(float(pose.x) + 1e-3, float(pose.y), float(pose.theta)))
         assert 'robot behind' not in line.scaling.holds, k

@@ -121,6 +121,18 @@ def test_discrete_feedforward_in_the_loop_uses_the_next_sample():
     assert math.hypot(moved.x - target.x, moved.y - target.y) < 1e-5
 
 
+@pytest.mark.parametrize('waiting', [False, True])
+def test_a_waiting_reference_is_fed_forward_as_sent_in_the_discrete_mode(waiting):
+    """A pose that stands for the robot, its input the plan's: the input, not the motion."""
+    loop = TrackingLoop(make_controller('ramsete'), feedforward='discrete')
+    standing = Pose(1.0, 0.0, 0.0)
+    for t in (0.0, 0.02, 0.04, 0.06):
+        loop.add_reference(ReferenceSample(t, standing, UnicycleInput(0.0, 0.4), waiting))
+    loop.step(0.0, standing)
+    out = loop.step(0.02, standing)  # on the pose: the law returns its feed-forward
+    assert out.command.v == (pytest.approx(0.4, abs=1e-12) if waiting else 0.0)
+
+
 def test_limits():
     limits = CommandLimits(1.0, 2.0, 10.0, 100.0)
     assert saturate(UnicycleInput(5.0, -9.0), limits) == (1.0, -2.0)

@@ -609,7 +609,7 @@ class PathFollower(CommandingNode):
         for sample in self.timeline.window(now_ns, wall):  # re-sent: the latest transform wins
             self.carry_out(self.gate.on_reference(ReferenceSample(
                 sample.stamp_ns * 1e-9, se2.compose_poses(into_odom, sample.pose),
-                sample.control_input), wall))
+                sample.control_input, sample.waiting), wall))
         if self.guard_obstacles(into_odom, now_ns):
             return
         if latest is not None:
@@ -658,7 +658,7 @@ class PathFollower(CommandingNode):
         reference), is driven on by a reference that starts again from it.
         """
         reference = self.timeline.reference
-        tau, _ = self.timeline.scaling.peek(self.timeline.grid.time_of(now_ns))
+        tau = self.timeline.scaling.peek(self.timeline.grid.time_of(now_ns)).tau
         done = tau >= reference.period
         if self.goal_checker.reached(robot, goal.end, done):
             self.end_goal('succeed', self.action.Result.NONE, '')

@@ -426,7 +426,7 @@ def committed_tau(timeline: Any) -> float | None:
     grid = timeline.grid
     if timeline.reference is None or grid.start_ns is None or grid.next_ns is None:
         return None
-    return float(timeline.scaling.peek(grid.time_of(grid.next_ns - grid.period_ns))[0])
+    return float(timeline.scaling.peek(grid.time_of(grid.next_ns - grid.period_ns)).tau)
 
 
 # --- the check -------------------------------------------------------------------------------

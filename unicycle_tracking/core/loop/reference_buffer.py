@@ -36,18 +36,27 @@ from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 
 
 class ReferenceSample(NamedTuple):
-    """One reference message: stamp (s), pose X_d and input u_d."""
+    """
+    One reference message: stamp (s), pose X_d and input u_d.
+
+    ``waiting``: the pose waits for the robot while the input stays the
+    plan's (:meth:`~unicycle_tracking.core.trajectory.time_scaling.TimeScaling.wait`),
+    so u_d is not the pose's motion and is fed forward as it is in either
+    feed-forward mode.
+    """
 
     t: float
     pose: Pose
     control_input: UnicycleInput
+    waiting: bool = False
 
 
 def propagate(sample: ReferenceSample, t: float) -> ReferenceSample:
     """Move a sample to time t along its own (held) twist."""
     dt = t - sample.t
     u = sample.control_input
-    return ReferenceSample(t, se2.plus(sample.pose, (dt * u.omega, dt * u.v, 0.0)), u)
+    return ReferenceSample(t, se2.plus(sample.pose, (dt * u.omega, dt * u.v, 0.0)), u,
+                           sample.waiting)
 
 
 def interpolate(a: ReferenceSample, b: ReferenceSample, t: float) -> ReferenceSample:
@@ -57,7 +66,7 @@ def interpolate(a: ReferenceSample, b: ReferenceSample, t: float) -> ReferenceSa
     pose = se2.plus(a.pose, (s * omega, s * v_x, s * v_y))
     return ReferenceSample(t, pose, UnicycleInput(
         a.control_input.omega + s * (b.control_input.omega - a.control_input.omega),
-        a.control_input.v + s * (b.control_input.v - a.control_input.v)))
+        a.control_input.v + s * (b.control_input.v - a.control_input.v)), a.waiting or b.waiting)
 
 
 @dataclass(frozen=True)

@@ -304,7 +304,7 @@ class TrackingLoop:
             reference_then = references.at(t + horizon)
             pose_then = self.mismatch.predict(t, state, horizon)
         u_d = reference_then.control_input
-        if self.feedforward == 'discrete' and dt > 0.0:
+        if self.feedforward == 'discrete' and dt > 0.0 and not reference_then.waiting:
             u_d = discrete_input_from_poses(reference_then.pose,
                                             references.at(reference_then.t + dt).pose, dt)
             u_d = UnicycleInput(float(u_d.omega), float(u_d.v))

@@ -19,13 +19,13 @@ topics, services and timers to it. Its parts:
   reference *at the odometry's own stamp*, or none within
   ``odom_timeout``, holds it; within half of max_lag releases it;
 * the wait for the robot (:class:`WaitRule`, a followed path): the further
-  the robot is from the reference at its odometry's stamp, the slower the
-  reference runs -- at full rate within ``near``, at ``floor`` from ``far``
-  on, linear between -- so a robot slowed downstream (a collision
-  monitor's slowdown zone, a velocity smoother, a heavy load) is waited
-  for on the path and never chases a reference across its curves; the
-  floor keeps the reference creeping, because laws whose gains scale with
-  the reference's speed (RAMSETE) command nothing at a standing one;
+  the robot is behind the reference along its travel at its odometry's
+  stamp, the slower the reference's pose runs -- at full rate within
+  ``near``, standing from ``far`` on, linear between -- while its input
+  stays the plan's (:meth:`~time_scaling.TimeScaling.wait`), so a robot
+  slowed downstream (a collision monitor's slowdown zone, a velocity
+  smoother, a heavy load) is asked for the plan's speed where it is on the
+  path, and never chases a reference across its curves;
 * a speed limit (:meth:`ReferenceTimeline.limit_speed`, Nav2's
   ``speed_limit``): the rest of the reference is driven at no more than it,
   by a rate cap of the limit over the fastest reference speed within the
@@ -77,11 +77,17 @@ class Reference(Protocol):
 
 
 class Sample(NamedTuple):
-    """One reference sample: its stamp (clock ns), pose and input (already time-scaled)."""
+    """
+    One reference sample: its stamp (clock ns), pose and input (already time-scaled).
+
+    ``waiting``: the pose waits for the robot, the input is the plan's (not
+    the pose's motion).
+    """
 
     stamp_ns: int
     pose: Pose
     control_input: UnicycleInput
+    waiting: bool = False
 
 
 @dataclass(frozen=True)
@@ -134,16 +140,33 @@ class LagRule:
 
 @dataclass(frozen=True)
 class WaitRule:
-    """Slow the reference as the robot falls behind: the rate cap at a lag of d metres."""
+    """
+    Wait for a robot that falls behind: the pose's rate at ``behind`` metres along the travel.
 
-    near: float = 0.1  # m: full rate within this (localisation steps of a few cm pass)
-    far: float = 0.3  # m: the floor from this on
-    floor: float = 0.25  # the lowest rate
+    The input stays the plan's while the pose waits, so the lag a slowed
+    base settles at lies in the band: where the pose's rate equals what the
+    base realises of the law's command. With RAMSETE (k = 2 zeta sqrt(b) v_d
+    on a straight) at v_d = 0.45 m/s and a share a of the command realised,
+    a (1 + k e / v_d) = rate(e) gives e = 0.044 m at a = 0.5 and 0.051 m at
+    a = 0.3. The lag bends the law's path on a curve (the reference's
+    heading is e kappa ahead of the robot's place), so the band is narrow;
+    an unslowed run's lag (1.5 cm at 10 ms of latency, 2.9 cm at 40 ms in
+    the core simulation of test_wait_for_robot) slows the pose little if at
+    all. The floor lets the pose creep on to the plan's end, where the
+    plan's speed, and with it the law's push, vanishes: the robot left
+    short is then started again from where it is (path_follower). A robot
+    that stands (a collision monitor's stop zone) finds the pose a floor's
+    share of the plan ahead: 11 cm after 5 s at 0.45 m/s.
+    """
 
-    def rate(self, lag: float) -> float:
-        """Return the rate cap at lag ``lag`` (m): 1 to ``near``, linear to ``floor`` at far."""
-        share = (lag - self.near) / (self.far - self.near)
-        return min(1.0, max(self.floor, 1.0 - share * (1.0 - self.floor)))
+    near: float = 0.03  # m: full rate within this
+    far: float = 0.06  # m: the floor from this on
+    floor: float = 0.05  # the lowest rate: the pose creeps on to its end
+
+    def rate(self, behind: float) -> float:
+        """Return the rate cap ``behind`` m behind: 1 to ``near``, linear to ``floor`` at far."""
+        share = (self.far - behind) / (self.far - self.near)
+        return min(1.0, max(self.floor, self.floor + share * (1.0 - self.floor)))
 
 
 class ReferenceTimeline:
@@ -209,7 +232,7 @@ class ReferenceTimeline:
         if self.speed_limit is None or self.reference is None:
             return
         t = self.grid.time_of(now_ns) if self.grid.start_ns is not None else 0.0
-        tau, _ = self.scaling.peek(t)
+        tau = self.scaling.peek(t).tau
         horizon = self.scaling.ramp + self.grid.lookahead_ns * 1e-9
         ahead = np.linspace(tau, min(tau + horizon, self.reference.period), SPEED_LOOKS)
         fastest = max(abs(float(self.reference.control_input(float(k)).v)) for k in ahead)
@@ -229,12 +252,12 @@ class ReferenceTimeline:
         if self.lag is None and self.wait is None:
             return lines
         self.last_odometry_ns = stamp_ns
-        lag = self.lag_of(stamp_ns, pose)
-        if lag is None:
-            return lines
         if self.wait is not None:
-            self.scaling.cap(WAITING, self.wait.rate(lag))
-        if self.lag is None:
+            behind = self.behind_of(stamp_ns, pose)
+            if behind is not None:
+                self.scaling.wait(WAITING, self.wait.rate(behind))
+        lag = self.lag_of(stamp_ns, pose) if self.lag is not None else None
+        if lag is None:
             return lines
         if lag > self.lag.max_lag:
             if 'robot behind' not in self.scaling.holds:
@@ -248,9 +271,26 @@ class ReferenceTimeline:
         """Return how far (m) ``pose`` is from the reference at ``stamp_ns``; None before one."""
         if self.reference is None or self.grid.start_ns is None or self.grid.next_ns is None:
             return None
-        tau, _ = self.scaling.peek(self.grid.time_of(stamp_ns))  # the reference at this stamp
+        tau = self.scaling.peek(self.grid.time_of(stamp_ns)).tau  # the reference then
         want = self.reference.pose(tau)
         return math.hypot(pose.x - want.x, pose.y - want.y)
+
+    def behind_of(self, stamp_ns: int, pose: Pose) -> float | None:
+        """
+        Return how far (m) ``pose`` is behind the reference at ``stamp_ns`` along its travel.
+
+        The reference's position minus the robot's, on the reference's heading
+        signed by its speed (a reference backing up travels against it); 0 at a
+        reference that turns in place or stands, negative for a robot ahead;
+        None before a reference.
+        """
+        if self.reference is None or self.grid.start_ns is None or self.grid.next_ns is None:
+            return None
+        tau = self.scaling.peek(self.grid.time_of(stamp_ns)).tau
+        want, speed = self.reference.pose(tau), float(self.reference.control_input(tau).v)
+        along = (math.cos(want.theta) * (want.x - pose.x)
+                 + math.sin(want.theta) * (want.y - pose.y))
+        return float(along * np.sign(speed))
 
     def new_plan(self, waypoints: Waypoints, moved: Pose | None = None) -> str:
         """
@@ -271,18 +311,21 @@ class ReferenceTimeline:
             self.scaling.restart(rate=0.0 if self.scaling.holds else 1.0)
         else:
             switch_ns = self.grid.next_ns
-            tau, rate = self.scaling.at(self.grid.time_of(switch_ns))
-            speed = rate * float(self.reference.control_input(tau).v)
-            here = Pose(*map(float, self.reference.pose(tau)))
+            then = self.scaling.at(self.grid.time_of(switch_ns))
+            speed = then.input_rate * float(self.reference.control_input(then.tau).v)
+            here = Pose(*map(float, self.reference.pose(then.tau)))
             if moved is not None:
                 here = compose_poses(moved, here)
             reference = self.plans.takeover(here, speed, waypoints)
             check_plausible(reference)
             self.reference = reference
             self.grid.start_ns = switch_ns
-            # the new reference starts at the speed sent (rate 1 carries it); at rest
-            # and held it stays at rest until start
-            self.scaling.restart(rate=1.0 if speed != 0.0 or not self.scaling.holds else 0.0)
+            # the new reference starts at the speed asked (input rate 1 carries it), its
+            # pose waiting as the old one's did; at rest and held it stays until start
+            if speed != 0.0:
+                self.scaling.restart(then.rate / then.input_rate, 1.0)
+            else:
+                self.scaling.restart(0.0 if self.scaling.holds else 1.0)
         self.path_changed = True
         return f'new plan: {len(waypoints.points)} poses, {self.reference.period:.1f} s'
 
@@ -354,14 +397,16 @@ class ReferenceTimeline:
             self._remembered_for, self._remembered = (self.reference, self.grid.start_ns), {}
         new = [k for k in stamps if k not in self._remembered]
         if new:  # one look-up of the reference for all of them
-            tau, rate = np.array([self.scaling.at(self.grid.time_of(k)) for k in new]).T
+            tau, rate, input_rate = np.array([self.scaling.at(self.grid.time_of(k))
+                                              for k in new]).T
             pose, u = self.reference.pose(tau), self.reference.control_input(tau)
             x, y, theta, omega, v = (np.broadcast_to(np.asarray(c, dtype=float), tau.shape)
-                                     for c in (*pose, u.omega * rate, u.v * rate))
+                                     for c in (*pose, u.omega * input_rate, u.v * input_rate))
             for j, stamp_ns in enumerate(new):
                 self._remembered[stamp_ns] = Sample(
                     stamp_ns, Pose(float(x[j]), float(y[j]), float(theta[j])),
-                    UnicycleInput(float(omega[j]), float(v[j])))
+                    UnicycleInput(float(omega[j]), float(v[j])),
+                    bool(input_rate[j] != rate[j]))
         samples = [self._remembered[k] for k in stamps]
         if len(self._remembered) > 2 * REMEMBERED_SAMPLES:
             for stamp_ns in sorted(self._remembered)[:REMEMBERED_SAMPLES]:

@@ -1,0 +1,155 @@
+# Copyright 2026 The unicycle_tracking authors
+# Licensed under the Apache License, Version 2.0 (see LICENSE)
+"""
+The reference waits for a robot slowed downstream or by its own base, in the core.
+
+path_follower's decisions without ROS: a :class:`ReferenceTimeline` timing a
+planner-like curve (line, quarter circle of 1.5 m, line) with the wait rule,
+a :class:`CommandGate` with RAMSETE answering 50 Hz odometry, and a unicycle
+that realises the commands 40 ms late, scaled as a collision monitor's
+slowdown zone scales them (0.3 for 5 s from the arc's entry; 0 for a stop
+zone) or as a base whose wheels turn slower than commanded (v and Omega
+alike). The cross-track error -- the robot's distance from the path, until it
+is within the goal tolerance of the end, where the goal checker takes over --
+stays within 1 cm of the unslowed run's, the robot never outruns the plan's
+speed limit, and it arrives within the tolerance.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from unicycle_tracking.core.geometry import se2
+from unicycle_tracking.core.geometry.se2 import Pose
+from unicycle_tracking.core.loop.gate import CommandGate, Publish
+from unicycle_tracking.core.loop.loop_config import (
+    build_loop, default_values, gate_config, tracking_config)
+from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
+from unicycle_tracking.core.trajectory.path_timing import MotionLimits, Waypoints
+from unicycle_tracking.core.trajectory.reference_grid import SampleGrid
+from unicycle_tracking.core.trajectory.time_scaling import TimeScaling
+from unicycle_tracking.core.trajectory.timeline import PlanTiming, ReferenceTimeline, WaitRule
+
+MS = 1_000_000
+STEP_MS = 10  # the simulation's step: commands are held over it, integrated exactly
+ODOMETRY_MS, TICK_MS, LATENCY_MS = 20, 50, 40  # 50 Hz odometry, 20 Hz controller_frequency
+TOLERANCE = 0.05  # xy_goal_tolerance
+MAX_SPEED = 0.5
+# path_follower's: max speeds and accelerations, the plan at 0.9 of them, its sample grid
+LIMITS = {'controller': 'ramsete', 'max_linear_speed': MAX_SPEED, 'max_angular_speed': 1.0,
+          'max_linear_acceleration': 1.0, 'max_linear_deceleration': 1.0,
+          'max_angular_acceleration': 2.0, 'wait_for_reference': False}
+PLANS = PlanTiming(MotionLimits(0.45, 0.9, 0.9, 1.8), 0.9, 0.01)
+PERIOD_NS, LOOKAHEAD_NS, RAMP = 10 * MS, 100 * MS, 0.5
+
+
+def curve(step=0.05):
+    """Return the plan: a point every 5 cm, 1.5 m of line, a quarter circle of 1.5 m, a line."""
+    points, x, y, theta = [(0.0, 0.0)], 0.0, 0.0, 0.0
+    for kind, a, b in (('line', 1.5, 0), ('arc', 1.5, math.pi / 2), ('line', 1.5, 0)):
+        if kind == 'line':
+            for _ in range(round(a / step)):
+                x, y = x + step * math.cos(theta), y + step * math.sin(theta)
+                points.append((x, y))
+        else:
+            cx, cy = x - a * math.sin(theta), y + a * math.cos(theta)
+            n = round(a * b / step)
+            for _ in range(n):
+                theta += b / n
+                x, y = cx + a * math.sin(theta), cy - a * math.cos(theta)
+                points.append((x, y))
+    return np.array(points)
+
+
+def cross_track(points, position):
+    """Return the distance (m) from ``position`` to the polyline ``points``."""
+    a, d = points[:-1], np.diff(points, axis=0)
+    share = np.clip(np.einsum('ij,ij->i', position - a, d) / np.einsum('ij,ij->i', d, d), 0, 1)
+    return float(np.min(np.hypot(*(a + share[:, None] * d - position).T)))
+
+
+def drive(scale=lambda t, x: 1.0, wheels=1.0, wait=WaitRule()):
+    """
+    Drive the curve from rest; return (largest cross-track m, miss m, fastest m/s, time s).
+
+    ``scale(t, x)`` scales each command as it leaves the controller (downstream);
+    ``wheels`` is the share of every command the base realises.
+    """
+    points = curve()
+    gate = CommandGate(build_loop(tracking_config({**default_values(), **LIMITS})),
+                       gate_config(tracking_config({**default_values(), **LIMITS}), False))
+    gate.activate()
+    line = ReferenceTimeline(None, SampleGrid(PERIOD_NS, LOOKAHEAD_NS), TimeScaling(RAMP),
+                             plans=PLANS, wait=wait)
+    line.resume(0)
+    line.new_plan(Waypoints(points, 0.0, None))
+    robot, command, in_flight = Pose(0.0, 0.0, 0.0), (0.0, 0.0), []
+    worst, fastest = 0.0, 0.0
+    for ms in range(0, 120_000, STEP_MS):
+        t, now = ms * 1e-3, ms * MS
+        while in_flight and in_flight[0][0] <= ms:
+            command = in_flight.pop(0)[1]
+        if ms % ODOMETRY_MS == 0:
+            for event in gate.on_odometry(t, now, robot, t, now):
+                if isinstance(event, Publish):
+                    share = scale(t, robot.x)
+                    in_flight.append((ms + LATENCY_MS, (share * event.command.v,
+                                                        share * event.command.omega)))
+                    fastest = max(fastest, abs(event.command.v))
+        if ms % TICK_MS == 0:
+            line.on_odometry(gate.latest.stamp_ns, gate.latest.pose)
+            for sample in line.window(now, t):
+                gate.on_reference(ReferenceSample(sample.stamp_ns * 1e-9, sample.pose,
+                                                  sample.control_input, sample.waiting), t)
+            miss = math.dist((robot.x, robot.y), points[-1])
+            if miss < TOLERANCE:
+                return worst, miss, fastest, t
+            done = line.scaling.peek(line.grid.time_of(now)).tau >= line.reference.period
+            if done and not gate.moving:  # path_follower's start from the robot
+                line.restart(Waypoints(points, 0.0, None).rest_from(robot))
+                gate.loop.references.clear()
+        worst = max(worst, cross_track(points, np.array([robot.x, robot.y])))
+        v, omega = (wheels * c for c in command)
+        robot = se2.plus(robot, (omega * STEP_MS * 1e-3, v * STEP_MS * 1e-3, 0.0))
+    raise AssertionError(f'not arrived in 120 s: {robot}')
+
+
+def zone(share, seconds=5.0, entry=1.5):
+    """Return a downstream scale: ``share`` for ``seconds`` from the robot's x past ``entry``."""
+    since = []
+
+    def scale(t, x):
+        if not since and x > entry:
+            since.append(t)
+        return share if since and t < since[0] + seconds else 1.0
+    return scale
+
+
+@pytest.fixture(scope='module')
+def unslowed():
+    return drive()
+
+
+@pytest.mark.parametrize('case', ['slowdown zone 0.3', 'stop zone', 'wheels 0.5', 'wheels 0.3'])
+def test_a_slowed_robot_keeps_to_the_path_as_an_unslowed_one(case, unslowed):
+    kind, share = case.rsplit(' ', 1) if case != 'stop zone' else ('zone', '0')
+    if kind.endswith('zone'):
+        worst, miss, fastest, t = drive(scale=zone(float(share)))
+    else:
+        worst, miss, fastest, t = drive(wheels=float(share))
+    assert worst <= unslowed[0] + 0.01, (worst, unslowed[0])
+    assert miss < TOLERANCE and fastest <= MAX_SPEED
+    assert t > unslowed[3]  # slowed, it took longer: nothing was made up by a sprint
+
+
+def test_the_wait_asks_the_plans_speed_where_a_reference_scaled_with_it_would_not():
+    """
+    Without the wait, the robot chases the clock's reference across the curve.
+
+    The same slowdown zone with a wait rule that never slows the pose (near
+    and far beyond any lag here) cuts the corner by several times the 1 cm.
+    """
+    never = WaitRule(near=10.0, far=20.0)
+    worst, _, _, _ = drive(scale=zone(0.3), wait=never)
+    assert worst > drive(scale=zone(0.3))[0] + 0.03
