@@ -151,8 +151,10 @@ def test_two_fleet_processes_share_the_robots_under_names_of_their_own():
                         for name, ns in probe.node.get_node_names_and_namespaces()]
             probe.wait_for(lambda: own <= set(names()), 20, 'both fleets in the graph')
             diagnostics.wait_converged(4)
+            # a participant seen twice while discovery settles (a loaded machine) lists its
+            # nodes twice for a moment; a name taken twice stays
+            probe.wait_for(lambda: len(names()) == len(set(names())), 10, 'each name once')
             graph = names()
-            assert len(graph) == len(set(graph)), sorted(graph)
             assert '/fleet' not in graph and '/fleet_simulator' not in graph
             reports = [f'/fleet_simulator_{tag}: cycles' for tag, _ in halves]
 

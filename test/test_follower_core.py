@@ -218,3 +218,24 @@ def test_failures_in_a_row_are_tolerated_as_nav2s_failure_tolerance(tolerance, e
                                              else pytest.approx(ends_at, abs=1e-9))
     with pytest.raises(ValueError):
         FailureTolerance(-0.5)
+
+
+def test_the_timeline_says_when_its_plan_turns_in_place_and_when_it_has_arrived():
+    from unicycle_tracking.core.trajectory.path_timing import MotionLimits, Waypoints
+    from unicycle_tracking.core.trajectory.reference_grid import SampleGrid
+    from unicycle_tracking.core.trajectory.timeline import PlanTiming, ReferenceTimeline
+    line = ReferenceTimeline(None, SampleGrid(10 * MS, 100 * MS), TimeScaling(0.5),
+                             plans=PlanTiming(MotionLimits(0.5, 0.5, 1.0, 1.0), mode='stop'))
+    line.resume(0)
+    line.new_plan(Waypoints(np.array([[0.0, 0.0], [0.0, 1.0]]), 0.0))  # a turn, then 1 m
+    turning, arrived, now = [], [], 0
+    while now < 10_000 * MS:
+        line.due(now, now * 1e-9)
+        turning.append(line.turns_in_place(now))
+        arrived.append(line.arrived(now))
+        now += 10 * MS
+    assert turning[1] and not turning[-1]  # it starts with the turn toward +y
+    first = arrived.index(True)
+    assert not any(arrived[:first]) and all(arrived[first:])
+    assert not any(turning[first:])
+    assert first * 10 * MS * 1e-9 == pytest.approx(line.reference.period, abs=0.011)

@@ -24,6 +24,7 @@ import pytest
 from ros_harness import NodeProcess, Probe
 from test_path_follower_dds import curve, FOLLOWER, Navigator, path_msg, SIMULATOR
 from test_ros_tools_dds import ros2
+from tf2_msgs.msg import TFMessage
 
 pytestmark = pytest.mark.dds
 
@@ -318,7 +319,11 @@ def test_an_on_time_map_to_odom_at_5_hz_is_followed_without_tf_errors():
     try:
         with Probe() as probe, NodeProcess('unicycle_simulator', *SIMULATOR), \
                 NodeProcess('path_follower', *FOLLOWER):
+            transforms = probe.record(TFMessage, 'tf')
             navigator = started(probe, OnTimeNavigator(probe))
+            # the localiser's process may start last on a loaded machine: a goal before
+            # its first transform (and the grace after it) is a TF_ERROR by design
+            probe.wait_for(lambda: len(transforms) >= 2, 60, "the localiser's map -> odom")
             result = navigator.result(navigator.send(path_msg(curve())))
             assert result.error_code == FollowPath.Result.NONE, result.error_msg
     finally:

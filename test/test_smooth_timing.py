@@ -131,3 +131,12 @@ def test_a_replan_at_1_hz_from_the_reference_costs_no_more_than_a_tenth_of_the_s
         start = t
     cruise = [v for s, v in speeds if 2.0 < s < 20.0]
     assert min(cruise) >= 0.9 * LIMITS.max_linear_speed
+
+
+def test_a_takeover_at_the_end_of_a_plan_it_has_reached_brakes_and_turns_to_its_yaw():
+    """Nav2's replan once the reference stands on the goal: a plan of two, ending under it."""
+    goal = se2.Pose(3.0, 3.0, math.pi / 2)
+    reference = takeover(goal, 0.0, [[3.067, 2.957], [3.0, 3.0]], LIMITS, 0.9, math.pi / 2)
+    end = reference.pose(reference.period)
+    assert math.hypot(end.x - goal.x, end.y - goal.y) < 1e-6
+    assert abs(se2.wrap_angle(end.theta - goal.theta)) < 1e-6

@@ -105,8 +105,7 @@ def drive(scale=lambda t, x: 1.0, wheels=1.0, wait=WaitRule()):
             miss = math.dist((robot.x, robot.y), points[-1])
             if miss < TOLERANCE:
                 return worst, miss, fastest, t
-            done = line.scaling.peek(line.grid.time_of(now)).tau >= line.reference.period
-            if done and not gate.moving:  # path_follower's start from the robot
+            if line.arrived(now) and not gate.moving:  # path_follower's start from the robot
                 line.restart(Waypoints(points, 0.0, None).rest_from(robot))
                 gate.loop.references.clear()
         worst = max(worst, cross_track(points, np.array([robot.x, robot.y])))

@@ -486,6 +486,9 @@ class PathFollower(CommandingNode):
                 line = self.timeline.new_plan(new.waypoints, moved)
             except ValueError as error:
                 new.error = (result.INVALID_PATH, f'invalid path: {error}')
+            except Exception as error:  # noqa: B902 - a defect in the timing ends the goal only
+                self.get_logger().error(f'timing the path failed: {error!r}')
+                new.error = (result.INVALID_PATH, f'the path could not be timed: {error!r}')
         if new.error is not None:  # as Nav2: the goal it was to replace ends too
             self.end_goal('abort', *new.error)
             new.finish('abort', *new.error)
@@ -657,16 +660,14 @@ class PathFollower(CommandingNode):
         has arrived, and given a zero (RAMSETE's gains vanish at a standing
         reference), is driven on by a reference that starts again from it.
         """
-        reference = self.timeline.reference
-        tau = self.timeline.scaling.peek(self.timeline.grid.time_of(now_ns)).tau
-        done = tau >= reference.period
+        done = self.timeline.arrived(now_ns)
         if self.goal_checker.reached(robot, goal.end, done):
             self.end_goal('succeed', self.action.Result.NONE, '')
             return
         if done and not self.gate.moving:
             self.start_from_the_robot(goal, robot)
         # only the plan's own turns in place keep the robot where it is on purpose
-        excused = not done and float(reference.control_input(tau).v) == 0.0
+        excused = self.timeline.turns_in_place(now_ns)
         if not self.progress.progressing(now_ns * 1e-9, robot, excused):
             self.end_goal('abort', self.action.Result.FAILED_TO_MAKE_PROGRESS,
                           f'the robot moved less than {self.progress.radius:g} m in '

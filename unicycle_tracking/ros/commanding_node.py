@@ -35,6 +35,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.lifecycle import TransitionCallbackReturn
 
 from unicycle_tracking.core.config.settings import Setting
@@ -60,6 +61,7 @@ from unicycle_tracking.ros.runner import ManagedLifecycleNode
 WATCHDOG_PERIOD = 0.05  # s of wall time
 DIAGNOSTICS_PERIOD = 1.0  # s of wall time
 GRAPH_PERIOD = 5.0  # s of wall time between two counts of cmd_vel's publishers
+ACK_TIMEOUT = 1.0  # s the last zero may wait at exit for the subscribers to acknowledge it
 
 
 class Setup(Protocol):
@@ -301,5 +303,7 @@ class CommandingNode(ManagedLifecycleNode):
         """Leave the robot stopped (when this node was commanding it); hear no more."""
         if self.gate is not None and self.gate.active:
             self.carry_out(self.gate.stop(clock_ns(self.get_clock())))
+            # the zero must reach the base before the process (and its writer) is gone
+            self.cmd_publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))
         if self.local is not None:
             self.local.leave(self)

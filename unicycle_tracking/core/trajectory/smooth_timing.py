@@ -470,12 +470,11 @@ def _join(legs: _Legs, plan: np.ndarray, flags: np.ndarray, reversing: bool, spe
         far = np.flatnonzero(np.hypot(*(plan[first:] - here).T) >= reach)
         first = first + int(far[0]) if len(far) else len(plan) - 1
     ahead, ahead_flags = plan[first:], flags[first:]
-    # the join is driven as the plan's segment into its first vertex is (a plan of one
-    # point: the way the reference travels now)
-    into = bool(flags[max(first - 1, 0)]) if len(flags) else reversing
     stop = speed * speed / (2.0 * legs.limits.max_linear_acceleration)
     if len(ahead) == 0:  # at the plan's end already: brake where it goes
         ahead, ahead_flags, into = (here + heading * (stop + 1e-6))[None], flags[:0], reversing
+    else:  # driven as the plan's segment into its first vertex (one point: as it travels)
+        into = bool(flags[max(first - 1, 0)]) if len(flags) else reversing
     join = math.atan2(*(ahead[0] - here)[::-1])
     if abs(wrap_angle(join - travel)) > CUSP or into != reversing:
         if stop > MIN_LENGTH:

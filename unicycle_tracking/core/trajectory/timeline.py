@@ -271,8 +271,7 @@ class ReferenceTimeline:
         """Return how far (m) ``pose`` is from the reference at ``stamp_ns``; None before one."""
         if self.reference is None or self.grid.start_ns is None or self.grid.next_ns is None:
             return None
-        tau = self.scaling.peek(self.grid.time_of(stamp_ns)).tau  # the reference then
-        want = self.reference.pose(tau)
+        want = self.reference.pose(self._tau_at(stamp_ns))  # the reference then
         return math.hypot(pose.x - want.x, pose.y - want.y)
 
     def behind_of(self, stamp_ns: int, pose: Pose) -> float | None:
@@ -286,7 +285,7 @@ class ReferenceTimeline:
         """
         if self.reference is None or self.grid.start_ns is None or self.grid.next_ns is None:
             return None
-        tau = self.scaling.peek(self.grid.time_of(stamp_ns)).tau
+        tau = self._tau_at(stamp_ns)
         want, speed = self.reference.pose(tau), float(self.reference.control_input(tau).v)
         along = (math.cos(want.theta) * (want.x - pose.x)
                  + math.sin(want.theta) * (want.y - pose.y))
@@ -348,6 +347,19 @@ class ReferenceTimeline:
             raise
         self.scaling.release(WAITING)  # it starts where the robot is
         return line
+
+    def arrived(self, now_ns: int) -> bool:
+        """Return True once the reference's time has reached its end at clock time ``now_ns``."""
+        return self._tau_at(now_ns) >= self.reference.period
+
+    def turns_in_place(self, now_ns: int) -> bool:
+        """Return True while the plan itself turns in place (v = 0 before its end)."""
+        tau = self._tau_at(now_ns)
+        return tau < self.reference.period and float(self.reference.control_input(tau).v) == 0.0
+
+    def _tau_at(self, stamp_ns: int) -> float:
+        """Return the reference's own time at clock time ``stamp_ns`` (computing nothing)."""
+        return self.scaling.peek(self.grid.time_of(stamp_ns)).tau
 
     # --- output -----------------------------------------------------------
     def ready(self) -> bool:
