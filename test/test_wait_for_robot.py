@@ -12,7 +12,9 @@ zone) or as a base whose wheels turn slower than commanded (v and Omega
 alike). The cross-track error -- the robot's distance from the path, until it
 is within the goal tolerance of the end, where the goal checker takes over --
 stays within 1 cm of the unslowed run's, the robot never outruns the plan's
-speed limit, and it arrives within the tolerance.
+speed limit, and it arrives within the tolerance; the wheels at 0.5 also with
+a replan about once a second (Nav2's default), the rest of the path from the
+robot.
 """
 
 import math
@@ -69,12 +71,14 @@ def cross_track(points, position):
     return float(np.min(np.hypot(*(a + share[:, None] * d - position).T)))
 
 
-def drive(scale=lambda t, x: 1.0, wheels=1.0, wait=WaitRule()):
+def drive(scale=lambda t, x: 1.0, wheels=1.0, wait=WaitRule(), replan_ms=None):
     """
     Drive the curve from rest; return (largest cross-track m, miss m, fastest m/s, time s).
 
     ``scale(t, x)`` scales each command as it leaves the controller (downstream);
-    ``wheels`` is the share of every command the base realises.
+    ``wheels`` is the share of every command the base realises; every ``replan_ms``
+    a new plan arrives, the rest of the path from the robot (as a planner plans
+    from the robot's pose: Nav2's default is once a second).
     """
     points = curve()
     gate = CommandGate(build_loop(tracking_config({**default_values(), **LIMITS})),
@@ -97,6 +101,8 @@ def drive(scale=lambda t, x: 1.0, wheels=1.0, wait=WaitRule()):
                     in_flight.append((ms + LATENCY_MS, (share * event.command.v,
                                                         share * event.command.omega)))
                     fastest = max(fastest, abs(event.command.v))
+        if replan_ms and ms % replan_ms == 0 and ms > 0:
+            line.new_plan(Waypoints(points, 0.0, None).rest_from(robot))
         if ms % TICK_MS == 0:
             line.on_odometry(gate.latest.stamp_ns, gate.latest.pose)
             for sample in line.window(now, t):
@@ -125,21 +131,37 @@ def zone(share, seconds=5.0, entry=1.5):
     return scale
 
 
+CASES = {  # what each slowed run drives with (made afresh: a zone remembers its entry)
+    'slowdown zone 0.3': lambda: {'scale': zone(0.3)},
+    'stop zone': lambda: {'scale': zone(0.0)},
+    'wheels 0.5': lambda: {'wheels': 0.5},
+    'wheels 0.3': lambda: {'wheels': 0.3},
+}
+# replans about once a second (Nav2's default), their phase against the curve varied: the
+# wheels at 0.5 keep within 1 cm of the unslowed run replanned alike (0.5-1.0 cm, against
+# 6-17 cm with the far join of JOIN_TIME at every replan); the slowdown zone is not asserted
+# replanned (0.5-3.7 cm with the phase: NOTES.md, round 17), nor the wheels at 0.3
+REPLANS = (None, 950, 1000, 1050)
+
+
 @pytest.fixture(scope='module')
 def unslowed():
-    return drive()
+    return {replan_ms: drive(replan_ms=replan_ms) for replan_ms in REPLANS}
 
 
-@pytest.mark.parametrize('case', ['slowdown zone 0.3', 'stop zone', 'wheels 0.5', 'wheels 0.3'])
-def test_a_slowed_robot_keeps_to_the_path_as_an_unslowed_one(case, unslowed):
-    kind, share = case.rsplit(' ', 1) if case != 'stop zone' else ('zone', '0')
-    if kind.endswith('zone'):
-        worst, miss, fastest, t = drive(scale=zone(float(share)))
-    else:
-        worst, miss, fastest, t = drive(wheels=float(share))
-    assert worst <= unslowed[0] + 0.01, (worst, unslowed[0])
+@pytest.mark.parametrize('case, replan_ms', [(case, None) for case in CASES]
+                         + [('wheels 0.5', replan_ms) for replan_ms in REPLANS[1:]])
+def test_a_slowed_robot_keeps_to_the_path_as_an_unslowed_one(case, replan_ms, unslowed):
+    worst, miss, fastest, t = drive(replan_ms=replan_ms, **CASES[case]())
+    alike = unslowed[replan_ms]
+    assert worst <= alike[0] + 0.01, (worst, alike[0])
     assert miss < TOLERANCE and fastest <= MAX_SPEED
-    assert t > unslowed[3]  # slowed, it took longer: nothing was made up by a sprint
+    assert t > alike[3]  # slowed, it took longer: nothing was made up by a sprint
+
+
+def test_a_replan_of_the_path_followed_joins_it_a_few_cm_on(unslowed):
+    """Replanned about once a second, unslowed: within 1 cm of the path (5-9 cm joining far)."""
+    assert all(unslowed[replan_ms][0] < 0.01 for replan_ms in REPLANS[1:])
 
 
 def test_the_wait_asks_the_plans_speed_where_a_reference_scaled_with_it_would_not():

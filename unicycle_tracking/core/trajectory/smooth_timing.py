@@ -63,7 +63,8 @@ MAX_ROWS = 400_000  # grid points of one drive: 4 km of path on the SPACING grid
 MAX_CUSPS = 1_000  # stops and turns in place in one path
 MIN_TURN = 1e-9  # rad: a smaller heading change needs no turn
 JOIN_DISTANCE = 0.05  # m: a takeover joins the new plan no closer than this ...
-JOIN_TIME = 0.5  # s: ... nor than this long at the current speed
+JOIN_TIME = 0.5  # s: ... nor than this long at the current speed, unless it travels along it:
+JOIN_SLOPE = 0.1  # rad: a vertex within this of the travel, JOIN_DISTANCE on, is joined
 # rad: a start heading this close to the direction of the join (a takeover at rest) needs no
 # turn in place first; a larger difference is turned in place first: the join's
 # tight rounded corner is then tracked worse (offline, RAMSETE, the 10.5 m plan of
@@ -426,6 +427,36 @@ def _lead_in(here: np.ndarray, heading: np.ndarray, speed: float, target: np.nda
     return lead
 
 
+def _joined(ahead: np.ndarray, here: np.ndarray, heading: np.ndarray, speed: float,
+            limits: MotionLimits, lateral: float, tolerance: float, near: bool) -> int:
+    """
+    Return the index in ``ahead`` (the plan from its vertex nearest on) of the vertex joined.
+
+    The first at least JOIN_TIME ahead at the current speed -- a vertex
+    millimetres ahead and beside the reference would make a tight turn of the
+    join (and a stop) -- or, ``near``, before it the first at least
+    JOIN_DISTANCE ahead, within JOIN_SLOPE of the reference's travel and far
+    enough for the lead-in's turn at the current speed (:func:`_lead_in`
+    within half the way): a replan of the path the reference follows (Nav2's,
+    once a second) then joins it a few cm on, not after a lead-in along the
+    tangent at every replan (at JOIN_TIME, one a second cut a 1.5 m arc's
+    curvature by a sixth: 8 cm off the path). :func:`takeover` joins far
+    where the near join would start below the current speed (a curve soon
+    after the join).
+    """
+    offset = ahead - here
+    distance = np.hypot(*offset.T)
+    along = np.einsum('ij,j->i', offset, heading) / np.maximum(distance, 1e-12)
+    far = max(JOIN_DISTANCE, JOIN_TIME * speed)
+    for index, (way, cosine) in enumerate(zip(distance, along)):
+        if way >= far:
+            return index
+        if near and way >= JOIN_DISTANCE and cosine >= math.cos(JOIN_SLOPE) and _lead_in(
+                here, heading, speed, ahead[index], limits, lateral, tolerance) < 0.5 * way:
+            return index
+    return len(ahead) - 1
+
+
 def takeover(current: Pose, speed: float, points: Sequence[Sequence[float]],
              limits: MotionLimits, lateral: float, end_heading: float | None = None,
              tolerance: float = 0.01, backward: Sequence[bool] | None = None
@@ -444,17 +475,25 @@ def takeover(current: Pose, speed: float, points: Sequence[Sequence[float]],
     """
     _check(limits, lateral, tolerance)
     plan, flags = distinct(points, backward)
-    legs = _Legs(limits, current)
-    _join(legs, plan, flags, speed < 0.0, min(abs(speed), limits.max_linear_speed), lateral,
-          tolerance)
-    if end_heading is not None:
-        legs.turn_to(end_heading)
-    return legs.timed()
+    start = min(abs(speed), limits.max_linear_speed)
+    for near in (True, False):  # the near join only where it keeps the speed
+        legs = _Legs(limits, current)
+        _join(legs, plan, flags, speed < 0.0, start, lateral, tolerance, near)
+        if end_heading is not None:
+            legs.turn_to(end_heading)
+        reference = legs.timed()
+        if abs(float(reference.control_input(0.0).v)) >= start * (1.0 - 1e-9):
+            break
+    return reference
 
 
 def _join(legs: _Legs, plan: np.ndarray, flags: np.ndarray, reversing: bool, speed: float,
-          lateral: float, tolerance: float) -> None:
-    """Append the legs from ``legs.end`` at ``speed`` (>= 0) onto ``plan`` (:func:`takeover`)."""
+          lateral: float, tolerance: float, near: bool = False) -> None:
+    """
+    Append the legs from ``legs.end`` at ``speed`` (>= 0) onto ``plan`` (:func:`takeover`).
+
+    ``near``: the join may be a vertex a few cm on (:func:`_joined`).
+    """
     current = legs.end
     travel = current.theta + (math.pi if reversing else 0.0)
     here = np.array([current.x, current.y])
@@ -463,12 +502,9 @@ def _join(legs: _Legs, plan: np.ndarray, flags: np.ndarray, reversing: bool, spe
     # the nearest vertex is joined unless it is already behind (or at) the reference
     behind = float(np.dot(plan[nearest] - here, heading)) <= tolerance
     first = nearest + 1 if behind else nearest
-    # join no closer than JOIN_TIME at the current speed: a vertex millimetres ahead and
-    # beside the reference would make a tight turn of the join (and a stop)
-    reach = max(JOIN_DISTANCE, JOIN_TIME * speed)
     if first < len(plan):
-        far = np.flatnonzero(np.hypot(*(plan[first:] - here).T) >= reach)
-        first = first + int(far[0]) if len(far) else len(plan) - 1
+        first += _joined(plan[first:], here, heading, speed, legs.limits, lateral, tolerance,
+                         near)
     ahead, ahead_flags = plan[first:], flags[first:]
     stop = speed * speed / (2.0 * legs.limits.max_linear_acceleration)
     if len(ahead) == 0:  # at the plan's end already: brake where it goes
