@@ -239,3 +239,31 @@ def test_the_timeline_says_when_its_plan_turns_in_place_and_when_it_has_arrived(
     assert not any(arrived[:first]) and all(arrived[first:])
     assert not any(turning[first:])
     assert first * 10 * MS * 1e-9 == pytest.approx(line.reference.period, abs=0.011)
+
+
+def test_a_plan_is_the_path_followed_only_when_it_keeps_to_the_rest_of_the_reference():
+    from unicycle_tracking.core.trajectory.path_timing import MotionLimits, Waypoints
+    from unicycle_tracking.core.trajectory.reference_grid import SampleGrid
+    from unicycle_tracking.core.trajectory.timeline import PlanTiming, ReferenceTimeline
+    line = ReferenceTimeline(None, SampleGrid(10 * MS, 100 * MS), TimeScaling(0.5),
+                             plans=PlanTiming(MotionLimits(0.5, 0.5, 1.0, 1.0)))
+    line.resume(0)
+    x = np.linspace(0.0, 4.0, 81)
+    plan = Waypoints(np.column_stack((x, 0.1 * np.sin(x))))
+    line.new_plan(plan)
+    for k in range(300):  # 3 s on, about 1 m along
+        line.due(k * 10 * MS, 0.0)
+    tau = line.scaling.peek(line.grid.time_of(300 * MS)).tau
+    robot = line.reference.pose(tau - 0.2)  # the robot a little behind
+    again = plan.rest_from(Pose(float(robot.x), float(robot.y) + 0.005, float(robot.theta)))
+    assert line.follows(again, tau)  # the planner's path from the robot: the same
+    assert line.follows(Waypoints(plan.points[::2]), tau)  # coarser, the same shape
+    detour = again.points.copy()
+    detour[-20:-15, 1] += 0.05  # 5 cm aside near the end (an obstacle ahead)
+    assert not line.follows(Waypoints(detour), tau)
+    assert not line.follows(Waypoints(again.points[:-5]), tau)  # another end
+    assert not line.follows(Waypoints(again.points, end_heading=1.0), tau)  # another yaw
+    shortcut = np.delete(again.points, range(10, 40), axis=0)  # a chord across the bends
+    assert not line.follows(Waypoints(shortcut), tau)
+    line.new_plan(again)
+    assert line.reference is not None and line.grid.start_ns == 0  # kept: not taken over

@@ -140,3 +140,18 @@ def test_a_takeover_at_the_end_of_a_plan_it_has_reached_brakes_and_turns_to_its_
     end = reference.pose(reference.period)
     assert math.hypot(end.x - goal.x, end.y - goal.y) < 1e-6
     assert abs(se2.wrap_angle(end.theta - goal.theta)) < 1e-6
+
+
+def test_a_takeover_on_the_plan_followed_joins_it_a_few_cm_on():
+    """On a 1.5 m arc at speed: under 8 cm of the next 30 cm fed straight (17 cm at JOIN_TIME)."""
+    radius, step = 1.5, 0.05
+    angles = np.arange(0.0, 1.5, step / radius)
+    arc = np.column_stack((radius * np.sin(angles), radius * (1.0 - np.cos(angles))))
+    start = 0.4  # rad along the arc: the reference there, on its tangent
+    here = se2.Pose(radius * math.sin(start), radius * (1.0 - math.cos(start)), start)
+    reference = takeover(here, 0.45, arc, LIMITS, 0.9)
+    t = np.linspace(0.0, 0.3 / 0.45, 400)  # the first 30 cm or so
+    u = reference.control_input(t)
+    assert float(u.v[0]) == pytest.approx(0.45, abs=1e-9)
+    straight = np.mean(np.abs(u.omega / u.v) < 0.5 / radius) * 0.3  # m fed under half of it
+    assert straight < 0.08

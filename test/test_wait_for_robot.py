@@ -12,9 +12,8 @@ zone) or as a base whose wheels turn slower than commanded (v and Omega
 alike). The cross-track error -- the robot's distance from the path, until it
 is within the goal tolerance of the end, where the goal checker takes over --
 stays within 1 cm of the unslowed run's, the robot never outruns the plan's
-speed limit, and it arrives within the tolerance; the wheels at 0.5 also with
-a replan about once a second (Nav2's default), the rest of the path from the
-robot.
+speed limit, and it arrives within the tolerance; also with a replan about
+once a second (Nav2's default), the rest of the path from the robot.
 """
 
 import math
@@ -137,10 +136,9 @@ CASES = {  # what each slowed run drives with (made afresh: a zone remembers its
     'wheels 0.5': lambda: {'wheels': 0.5},
     'wheels 0.3': lambda: {'wheels': 0.3},
 }
-# replans about once a second (Nav2's default), their phase against the curve varied: the
-# wheels at 0.5 keep within 1 cm of the unslowed run replanned alike (0.5-1.0 cm, against
-# 6-17 cm with the far join of JOIN_TIME at every replan); the slowdown zone is not asserted
-# replanned (0.5-3.7 cm with the phase: NOTES.md, round 17), nor the wheels at 0.3
+# replans about once a second (Nav2's default), their phase against the curve varied: a
+# replan of the path followed is kept (ReferenceTimeline.follows), so each slowed run keeps
+# within 1 cm of the unslowed run replanned alike
 REPLANS = (None, 950, 1000, 1050)
 
 
@@ -149,8 +147,9 @@ def unslowed():
     return {replan_ms: drive(replan_ms=replan_ms) for replan_ms in REPLANS}
 
 
-@pytest.mark.parametrize('case, replan_ms', [(case, None) for case in CASES]
-                         + [('wheels 0.5', replan_ms) for replan_ms in REPLANS[1:]])
+@pytest.mark.parametrize('case, replan_ms', [(case, replan_ms) for case in CASES
+                                             for replan_ms in (None, 1000)]
+                         + [('slowdown zone 0.3', 950), ('slowdown zone 0.3', 1050)])
 def test_a_slowed_robot_keeps_to_the_path_as_an_unslowed_one(case, replan_ms, unslowed):
     worst, miss, fastest, t = drive(replan_ms=replan_ms, **CASES[case]())
     alike = unslowed[replan_ms]
@@ -159,9 +158,10 @@ def test_a_slowed_robot_keeps_to_the_path_as_an_unslowed_one(case, replan_ms, un
     assert t > alike[3]  # slowed, it took longer: nothing was made up by a sprint
 
 
-def test_a_replan_of_the_path_followed_joins_it_a_few_cm_on(unslowed):
-    """Replanned about once a second, unslowed: within 1 cm of the path (5-9 cm joining far)."""
-    assert all(unslowed[replan_ms][0] < 0.01 for replan_ms in REPLANS[1:])
+def test_a_replan_of_the_path_followed_changes_nothing(unslowed):
+    """Replanned about once a second from the robot: the run of one plan, to float rounding."""
+    for replan_ms in REPLANS[1:]:
+        assert unslowed[replan_ms][0] == pytest.approx(unslowed[None][0], abs=1e-9)
 
 
 def test_the_wait_asks_the_plans_speed_where_a_reference_scaled_with_it_would_not():

@@ -49,11 +49,11 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from unicycle_tracking.core.geometry import plausibility
-from unicycle_tracking.core.geometry.se2 import compose_poses, Pose, UnicycleInput
+from unicycle_tracking.core.geometry.se2 import compose_poses, Pose, UnicycleInput, wrap_angle
 from unicycle_tracking.core.trajectory.path_timing import MotionLimits, replan_from, Waypoints
 from unicycle_tracking.core.trajectory.reference_grid import SampleGrid
 from unicycle_tracking.core.trajectory.references import anchored_at
-from unicycle_tracking.core.trajectory.smooth_timing import takeover, time_smooth
+from unicycle_tracking.core.trajectory.smooth_timing import ALIGNED, takeover, time_smooth
 from unicycle_tracking.core.trajectory.time_scaling import TimeScaling
 
 PATH_TIMINGS = ('smooth', 'stop')
@@ -62,6 +62,10 @@ WAITING = 'waiting for the robot'  # the wait rule's reason to slow the referenc
 SPEED_LIMIT = 'speed limit'  # the speed limit's reason to slow the reference
 SPEED_LOOKS = 9  # reference speeds looked at over the horizon of the speed limit
 REMEMBERED_SAMPLES = 256  # samples kept for re-sending (2.5 s at 100 Hz: many windows)
+FOLLOWED_SLACK = 2.0  # path tolerances: a plan this close to the rest of the reference is it
+FOLLOWED_POSES = 1000  # a longer plan is taken over without the comparison
+OFF_CHUNK = 128  # points compared with a polyline at once
+FOLLOWED_STEP = 0.02  # s of the reference between two of its poses compared
 
 
 class Reference(Protocol):
@@ -311,6 +315,8 @@ class ReferenceTimeline:
         else:
             switch_ns = self.grid.next_ns
             then = self.scaling.at(self.grid.time_of(switch_ns))
+            if moved is None and self.follows(waypoints, then.tau):
+                return f'new plan: {len(waypoints.points)} poses, the path followed: kept'
             speed = then.input_rate * float(self.reference.control_input(then.tau).v)
             here = Pose(*map(float, self.reference.pose(then.tau)))
             if moved is not None:
@@ -327,6 +333,41 @@ class ReferenceTimeline:
                 self.scaling.restart(0.0 if self.scaling.holds else 1.0)
         self.path_changed = True
         return f'new plan: {len(waypoints.points)} poses, {self.reference.period:.1f} s'
+
+    def follows(self, waypoints: Waypoints, tau: float) -> bool:
+        """
+        Return True when ``waypoints`` is the path the reference drives on from ``tau``.
+
+        A planner replanning from the robot's pose (Nav2's bt_navigator, once
+        a second) sends the path being followed again; taking it over would
+        join it anew each time (a lead-in and a rounding: a kink of the fed
+        curvature at every replan). It is the same path when it ends where
+        the reference ends (and with its end heading, when it has one), has
+        no reversing segments, every vertex ahead of the reference lies within
+        FOLLOWED_SLACK path tolerances of the reference's rest, and every pose
+        of that rest within as much of the plan; the vertices behind the
+        reference (the robot's own place, a planner's first point) are not
+        compared.
+        """
+        points, reference = waypoints.points, self.reference
+        if len(points) < 2 or len(points) > FOLLOWED_POSES or (
+                waypoints.backward is not None and bool(np.any(waypoints.backward))):
+            return False
+        slack = FOLLOWED_SLACK * self.plans.tolerance
+        end = reference.pose(reference.period)
+        if math.hypot(points[-1][0] - end.x, points[-1][1] - end.y) > slack or (
+                waypoints.end_heading is not None
+                and abs(wrap_angle(waypoints.end_heading - end.theta)) > ALIGNED):
+            return False
+        count = max(2, min(FOLLOWED_POSES,
+                           math.ceil((reference.period - tau) / FOLLOWED_STEP)))
+        rest = reference.pose(np.linspace(tau, reference.period, count))
+        ahead = np.column_stack((rest.x, rest.y))
+        off, behind = _off(points, ahead)
+        if np.all(behind) or np.any(off[~behind] > slack):
+            return False
+        back, _ = _off(ahead, points[max(0, int(np.argmax(~behind)) - 1):])
+        return bool(np.all(back <= slack))
 
     def restart(self, waypoints: Waypoints) -> str:
         """
@@ -426,3 +467,26 @@ class ReferenceTimeline:
         if samples:
             self.last_publication = wall
         return samples
+
+
+def _off(points: np.ndarray, polyline: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return each point's distance to ``polyline``, and whether it lies behind its start.
+
+    Behind: its nearest place on the polyline is the start, approached from
+    before it (the projection on the first segment falls before the segment).
+    Computed OFF_CHUNK points at a time (a chunk's arrays are chunk x segments).
+    """
+    a, d = polyline[:-1], np.diff(polyline, axis=0)
+    length2 = np.einsum('ij,ij->i', d, d)
+    gaps, behind = [], []
+    for start in range(0, len(points), OFF_CHUNK):
+        rel = points[start:start + OFF_CHUNK, None, :] - a[None, :, :]
+        raw = np.einsum('pij,ij->pi', rel, d) / np.where(length2 > 0.0, length2, 1.0)
+        share = np.clip(raw, 0.0, 1.0)
+        gap = np.hypot(*(rel - share[:, :, None] * d[None, :, :]).transpose(2, 0, 1))
+        nearest = np.argmin(gap, axis=1)
+        rows = np.arange(len(gap))
+        gaps.append(gap[rows, nearest])
+        behind.append((nearest == 0) & (raw[rows, 0] < 0.0))
+    return np.concatenate(gaps), np.concatenate(behind)
