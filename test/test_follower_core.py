@@ -267,3 +267,27 @@ def test_a_plan_is_the_path_followed_only_when_it_keeps_to_the_rest_of_the_refer
     assert not line.follows(Waypoints(shortcut), tau)
     line.new_plan(again)
     assert line.reference is not None and line.grid.start_ns == 0  # kept: not taken over
+
+
+def test_a_turn_in_place_waits_for_a_robot_that_turns_slower():
+    """The heading left to turn is TURN_LEVER m/rad of lag: the pose waits, its input does not."""
+    from unicycle_tracking.core.trajectory.path_timing import MotionLimits, Waypoints
+    from unicycle_tracking.core.trajectory.reference_grid import SampleGrid
+    from unicycle_tracking.core.trajectory.timeline import (
+        PlanTiming, ReferenceTimeline, TURN_LEVER)
+    line = ReferenceTimeline(None, SampleGrid(10 * MS, 100 * MS), TimeScaling(0.5),
+                             plans=PlanTiming(MotionLimits(0.5, 0.5, 1.0, 1.0)), wait=WaitRule())
+    line.resume(0)
+    line.new_plan(Waypoints(np.array([[0.0, 0.0]]), 0.0, math.pi))  # a turn to face back
+    now = 0
+    for _ in range(100):  # 1 s into the turn, the robot still facing 0
+        samples = line.due(now, now * 1e-9)
+        line.on_odometry(now, Pose(0.0, 0.0, 0.0))
+        now += 10 * MS
+    tau = line.scaling.peek(line.grid.time_of(now)).tau
+    heading = float(line.reference.pose(tau).theta)
+    assert line.behind_of(now, Pose(0.0, 0.0, 0.0)) == pytest.approx(abs(heading) * TURN_LEVER)
+    further = Pose(0.0, 0.0, heading + math.copysign(0.1, heading))
+    assert line.behind_of(now, further) < 0.0  # turned further than the pose: ahead
+    assert line.scaling.rate == WaitRule().floor and line.scaling.input_rate == 1.0
+    assert samples[-1].waiting and samples[-1].control_input.omega * heading > 0.0

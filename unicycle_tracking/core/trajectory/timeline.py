@@ -20,7 +20,8 @@ topics, services and timers to it. Its parts:
   ``odom_timeout``, holds it; within half of max_lag releases it;
 * the wait for the robot (:class:`WaitRule`, a followed path): the further
   the robot is behind the reference along its travel at its odometry's
-  stamp, the slower the reference's pose runs -- at full rate within
+  stamp (in a turn in place, the heading left to turn at TURN_LEVER m/rad),
+  the slower the reference's pose runs -- at full rate within
   ``near``, standing from ``far`` on, linear between -- while its input
   stays the plan's (:meth:`~time_scaling.TimeScaling.wait`), so a robot
   slowed downstream (a collision monitor's slowdown zone, a velocity
@@ -62,6 +63,7 @@ WAITING = 'waiting for the robot'  # the wait rule's reason to slow the referenc
 SPEED_LIMIT = 'speed limit'  # the speed limit's reason to slow the reference
 SPEED_LOOKS = 9  # reference speeds looked at over the horizon of the speed limit
 REMEMBERED_SAMPLES = 256  # samples kept for re-sending (2.5 s at 100 Hz: many windows)
+TURN_LEVER = 1.0  # m/rad: a turn in place's heading lag as a lag (the wait's 3 cm: 0.03 rad)
 FOLLOWED_SLACK = 2.0  # path tolerances: a plan this close to the rest of the reference is it
 FOLLOWED_POSES = 1000  # a longer plan is taken over without the comparison
 OFF_CHUNK = 128  # points compared with a polyline at once
@@ -283,14 +285,19 @@ class ReferenceTimeline:
         Return how far (m) ``pose`` is behind the reference at ``stamp_ns`` along its travel.
 
         The reference's position minus the robot's, on the reference's heading
-        signed by its speed (a reference backing up travels against it); 0 at a
-        reference that turns in place or stands, negative for a robot ahead;
-        None before a reference.
+        signed by its speed (a reference backing up travels against it); at a
+        reference that turns in place, the heading the robot has still to turn
+        at TURN_LEVER m/rad (a slowed base's turn is waited for too, and a goal's
+        yaw is reached within the band: 0.03-0.06 rad); 0 at one that stands;
+        negative for a robot ahead; None before a reference.
         """
         if self.reference is None or self.grid.start_ns is None or self.grid.next_ns is None:
             return None
         tau = self._tau_at(stamp_ns)
-        want, speed = self.reference.pose(tau), float(self.reference.control_input(tau).v)
+        want, u = self.reference.pose(tau), self.reference.control_input(tau)
+        speed, turn = float(u.v), float(u.omega)
+        if speed == 0.0:  # a turn in place: the heading left to turn, at TURN_LEVER m/rad
+            return float(wrap_angle(float(want.theta) - pose.theta) * np.sign(turn) * TURN_LEVER)
         along = (math.cos(want.theta) * (want.x - pose.x)
                  + math.sin(want.theta) * (want.y - pose.y))
         return float(along * np.sign(speed))
