@@ -22,7 +22,7 @@ topics, services and timers to it. Its parts:
   the robot is behind the reference along its travel at its odometry's
   stamp (in a turn in place, the heading left to turn at TURN_LEVER m/rad),
   the slower the reference's pose runs -- at full rate within
-  ``near``, standing from ``far`` on, linear between -- while its input
+  ``near``, at ``floor`` from ``far`` on, linear between -- while its input
   stays the plan's (:meth:`~time_scaling.TimeScaling.wait`), so a robot
   slowed downstream (a collision monitor's slowdown zone, a velocity
   smoother, a heavy load) is asked for the plan's speed where it is on the
@@ -161,8 +161,9 @@ class WaitRule:
     all. The floor lets the pose creep on to the plan's end, where the
     plan's speed, and with it the law's push, vanishes: the robot left
     short is then started again from where it is (path_follower). A robot
-    that stands (a collision monitor's stop zone) finds the pose a floor's
-    share of the plan ahead: 11 cm after 5 s at 0.45 m/s.
+    that stands (a collision monitor's stop zone) finds the pose ahead by
+    the band, the ramp's overshoot and the floor's creep (11 cm in 5 s at
+    0.45 m/s): 27 cm after a stop of 5 s in the core simulation.
     """
 
     near: float = 0.03  # m: full rate within this
