@@ -225,14 +225,16 @@ def test_a_goal_running_at_a_stop_signal_is_answered_and_the_last_word_is_a_zero
         probe.wait_for(lambda: navigator.commands[-1].linear.x == 0.0, 10, 'a zero')
 
 
-@pytest.mark.parametrize('held', [6.0, None])
-def test_a_robot_held_back_is_driven_to_the_end_once_freed_or_its_goal_fails(held):
+@pytest.mark.parametrize('held, replanned', [(6.0, False), (None, False), (None, True)])
+def test_a_robot_held_back_is_driven_to_the_end_once_freed_or_its_goal_fails(held, replanned):
     """
     A person in the way for 6 s on a 2 m line: the goal ends at its end (NONE); for good: it fails.
 
-    The reference waits (it creeps on at a quarter of its rate), arrives
+    The reference waits (it creeps on at a twentieth of its rate), arrives
     before the freed robot, and starts again from it; held for good, the
-    goal ends FAILED_TO_MAKE_PROGRESS within ``movement_time_allowance``.
+    goal ends FAILED_TO_MAKE_PROGRESS within ``movement_time_allowance``,
+    also while bt_navigator sends the path again once a second (a
+    replacement keeps the progress counted, as Nav2's controller server).
     """
     with Probe() as probe, NodeProcess('unicycle_simulator', *SIMULATOR), \
             NodeProcess('path_follower', *FOLLOWER, '-r', 'cmd_vel:=cmd_vel_nav'):
@@ -245,10 +247,19 @@ def test_a_robot_held_back_is_driven_to_the_end_once_freed_or_its_goal_fails(hel
         if held is not None:
             probe.wait_for(lambda: time.monotonic() > since + held, held + 1.0, 'the hold')
             relay.scale = 1.0
+        replans = 0
+        while replanned:  # the same path once a second, each goal replacing the last
+            ending = handle.get_result_async()
+            probe.wait_for(lambda: ending.done() or time.monotonic() > since + replans + 1,
+                           30, 'the next second or the end')
+            if ending.done() or time.monotonic() > since + 20.0:
+                break
+            handle, replans = navigator.send(path_msg(straight(2.0))), replans + 1
         result = navigator.result(handle, timeout=60)
         if held is None:
             assert result.error_code == FollowPath.Result.FAILED_TO_MAKE_PROGRESS
             assert time.monotonic() - since < 10.0 + 2.0  # the allowance, a tick, delivery
+            assert replans >= 8 or not replanned
         else:
             assert result.error_code == FollowPath.Result.NONE, result.error_msg
             assert math.dist(navigator.robot(), (2.0, 0.0)) < 0.05 + 0.02

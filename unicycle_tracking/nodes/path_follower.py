@@ -495,11 +495,13 @@ class PathFollower(CommandingNode):
             return
         if running is not None:  # no zero: the robot drives on under the new goal
             running.finish('abort', result.NONE, 'replaced by a new goal')
+        else:  # as Nav2: a replacement (a replan) keeps the progress and failures counted,
+            # or a robot stuck under bt_navigator's replans would never fail
+            self.failures = FailureTolerance(self.config.failure_tolerance)
+            self.progress.reset()
         new.start_ns = clock_ns(self.get_clock())
         self.goal = new
         self.tf_watch = TransformWatch(self.config.transform_tolerance, TF_GRACE)
-        self.failures = FailureTolerance(self.config.failure_tolerance)
-        self.progress.reset()
         self.get_logger().info(line)
 
     def from_the_robot(self, goal: Goal) -> Waypoints:
