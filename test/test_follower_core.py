@@ -291,3 +291,22 @@ def test_a_turn_in_place_waits_for_a_robot_that_turns_slower():
     assert line.behind_of(now, further) < 0.0  # turned further than the pose: ahead
     assert line.scaling.rate == WaitRule().floor and line.scaling.input_rate == 1.0
     assert samples[-1].waiting and samples[-1].control_input.omega * heading > 0.0
+
+
+def test_a_restarted_reference_is_asked_at_tau_0_before_its_start():
+    """Asked in the same tick as a restart (path_follower's goal check): no clock yet, tau 0."""
+    from unicycle_tracking.core.trajectory.path_timing import MotionLimits, Waypoints
+    from unicycle_tracking.core.trajectory.reference_grid import SampleGrid
+    from unicycle_tracking.core.trajectory.timeline import PlanTiming, ReferenceTimeline
+    line = ReferenceTimeline(None, SampleGrid(10 * MS, 100 * MS), TimeScaling(0.5),
+                             plans=PlanTiming(MotionLimits(0.5, 0.5, 1.0, 1.0)), wait=WaitRule())
+    line.resume(0)
+    line.new_plan(Waypoints(np.array([[0.0, 0.0], [1.0, 0.0]])))
+    for k in range(500):
+        line.due(k * 10 * MS, 0.0)
+    assert line.arrived(5000 * MS)
+    line.restart(Waypoints(np.array([[0.8, 0.0], [1.0, 0.0]]), 0.0))
+    assert line.grid.start_ns is None  # from the next publication on
+    assert not line.arrived(5000 * MS)
+    assert line.turns_in_place(5000 * MS)  # at rest at tau 0, as a plan from rest starts
+    assert line.behind_of(5000 * MS, Pose(0.8, 0.0, 0.0)) is None

@@ -238,8 +238,7 @@ class ReferenceTimeline:
         """Cap the rate so that no speed due within the ramp and look-ahead exceeds the limit."""
         if self.speed_limit is None or self.reference is None:
             return
-        t = self.grid.time_of(now_ns) if self.grid.start_ns is not None else 0.0
-        tau = self.scaling.peek(t).tau
+        tau = self._tau_at(now_ns)
         horizon = self.scaling.ramp + self.grid.lookahead_ns * 1e-9
         ahead = np.linspace(tau, min(tau + horizon, self.reference.period), SPEED_LOOKS)
         fastest = max(abs(float(self.reference.control_input(float(k)).v)) for k in ahead)
@@ -407,7 +406,14 @@ class ReferenceTimeline:
         return tau < self.reference.period and float(self.reference.control_input(tau).v) == 0.0
 
     def _tau_at(self, stamp_ns: int) -> float:
-        """Return the reference's own time at clock time ``stamp_ns`` (computing nothing)."""
+        """
+        Return the reference's own time at clock time ``stamp_ns`` (computing nothing).
+
+        0 for a reference that starts at the next publication (a new plan from
+        rest, a restart: its clock has no start yet).
+        """
+        if self.grid.start_ns is None:
+            return 0.0
         return self.scaling.peek(self.grid.time_of(stamp_ns)).tau
 
     # --- output -----------------------------------------------------------
