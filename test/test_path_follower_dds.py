@@ -17,6 +17,7 @@ from bond.msg import Status
 from geometry_msgs.msg import PoseStamped, TransformStamped, Twist
 from nav2_msgs.action import FollowPath
 from nav_msgs.msg import Odometry, Path
+from plan_shapes import curve
 import pytest
 from rclpy.action import ActionClient
 from ros_harness import NodeProcess, Probe
@@ -27,24 +28,6 @@ pytestmark = pytest.mark.dds
 SIMULATOR = ('-p', 'rate_hz:=50.0', '-p', 'initial_pose:=[-0.5, 0.0, 0.0]')  # map (0, 0)
 FOLLOWER = ('-p', 'xy_goal_tolerance:=0.05', '-p', 'yaw_goal_tolerance:=0.1')
 AMCL_POST_DATE_NS = 1_000_000_000
-
-
-def curve(step=0.05):
-    """Return a plan in map as a planner makes it: a point every 5 cm, line, arc, line."""
-    points, x, y, theta = [(0.0, 0.0)], 0.0, 0.0, 0.0
-    for kind, a, b in (('line', 1.5, 0), ('arc', 1.5, math.pi / 2), ('line', 1.5, 0)):
-        if kind == 'line':
-            for _ in range(round(a / step)):
-                x, y = x + step * math.cos(theta), y + step * math.sin(theta)
-                points.append((x, y))
-        else:
-            cx, cy = x - a * math.sin(theta), y + a * math.cos(theta)
-            n = round(a * b / step)
-            for _ in range(n):
-                theta += b / n
-                x, y = cx + a * math.sin(theta), cy - a * math.cos(theta)
-                points.append((x, y))
-    return points
 
 
 def path_msg(points, frame='map'):

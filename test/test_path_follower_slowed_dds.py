@@ -23,9 +23,10 @@ import time
 from nav2_msgs.action import FollowPath
 from nav_msgs.msg import Odometry
 import numpy as np
+from plan_shapes import cross_track, curve
 import pytest
 from ros_harness import NodeProcess, Probe
-from test_path_follower_dds import curve, FOLLOWER, Navigator, path_msg, SIMULATOR
+from test_path_follower_dds import FOLLOWER, Navigator, path_msg, SIMULATOR
 from test_path_follower_endings_dds import Relay, started, under_way
 
 pytestmark = pytest.mark.dds
@@ -34,13 +35,6 @@ SLOWDOWN = (0.3, 5.0)  # the relay's scale, for this long (s)
 ARC_ENTRY = 1.5  # m along map x: the arc starts here
 TOLERANCE = 0.05  # FOLLOWER's xy_goal_tolerance
 WHEELS = ('-p', 'speed_scale:=0.5', '-p', 'track_scale:=2.0')
-
-
-def cross_track(points, position):
-    """Return the distance (m) from ``position`` to the polyline ``points``."""
-    a, d = points[:-1], np.diff(points, axis=0)
-    share = np.clip(np.einsum('ij,ij->i', position - a, d) / np.einsum('ij,ij->i', d, d), 0, 1)
-    return float(np.min(np.hypot(*(a + share[:, None] * d - position).T)))
 
 
 def drive(slowed=False, simulator=(), drift_step=0.0005):

@@ -19,6 +19,7 @@ once a second (Nav2's default), the rest of the path from the robot.
 import math
 
 import numpy as np
+from plan_shapes import cross_track, curve
 import pytest
 
 from unicycle_tracking.core.geometry import se2
@@ -45,31 +46,6 @@ PLANS = PlanTiming(MotionLimits(0.45, 0.9, 0.9, 1.8), 0.9, 0.01)
 PERIOD_NS, LOOKAHEAD_NS, RAMP = 10 * MS, 100 * MS, 0.5
 
 
-def curve(step=0.05):
-    """Return the plan: a point every 5 cm, 1.5 m of line, a quarter circle of 1.5 m, a line."""
-    points, x, y, theta = [(0.0, 0.0)], 0.0, 0.0, 0.0
-    for kind, a, b in (('line', 1.5, 0), ('arc', 1.5, math.pi / 2), ('line', 1.5, 0)):
-        if kind == 'line':
-            for _ in range(round(a / step)):
-                x, y = x + step * math.cos(theta), y + step * math.sin(theta)
-                points.append((x, y))
-        else:
-            cx, cy = x - a * math.sin(theta), y + a * math.cos(theta)
-            n = round(a * b / step)
-            for _ in range(n):
-                theta += b / n
-                x, y = cx + a * math.sin(theta), cy - a * math.cos(theta)
-                points.append((x, y))
-    return np.array(points)
-
-
-def cross_track(points, position):
-    """Return the distance (m) from ``position`` to the polyline ``points``."""
-    a, d = points[:-1], np.diff(points, axis=0)
-    share = np.clip(np.einsum('ij,ij->i', position - a, d) / np.einsum('ij,ij->i', d, d), 0, 1)
-    return float(np.min(np.hypot(*(a + share[:, None] * d - position).T)))
-
-
 def drive(scale=lambda t, x: 1.0, wheels=1.0, wait=WaitRule(), replan_ms=None):
     """
     Drive the curve from rest; return (largest cross-track m, miss m, fastest m/s, time s).
@@ -79,7 +55,7 @@ def drive(scale=lambda t, x: 1.0, wheels=1.0, wait=WaitRule(), replan_ms=None):
     a new plan arrives, the rest of the path from the robot (as a planner plans
     from the robot's pose: Nav2's default is once a second).
     """
-    points = curve()
+    points = np.array(curve())
     gate = CommandGate(build_loop(tracking_config({**default_values(), **LIMITS})),
                        gate_config(tracking_config({**default_values(), **LIMITS}), False))
     gate.activate()
