@@ -151,9 +151,17 @@ def test_two_fleet_processes_share_the_robots_under_names_of_their_own():
                         for name, ns in probe.node.get_node_names_and_namespaces()]
             probe.wait_for(lambda: own <= set(names()), 20, 'both fleets in the graph')
             diagnostics.wait_converged(4)
-            # a participant seen twice while discovery settles (a loaded machine) lists its
-            # nodes twice for a moment; a name taken twice stays
-            probe.wait_for(lambda: len(names()) == len(set(names())), 10, 'each name once')
+            # a participant seen twice while discovery settles (a loaded machine), or one of an
+            # earlier test whose goodbye was lost, lists its nodes twice until Fast DDS drops it
+            # at the end of its lease (20 s by default, announced every 3 s); a name taken
+            # twice stays
+            try:
+                probe.wait_for(lambda: len(names()) == len(set(names())), 20 + 3 + 2,
+                               'each name once')
+            except AssertionError:
+                graph = names()
+                raise AssertionError(
+                    f'named twice: {sorted({n for n in graph if graph.count(n) > 1})}') from None
             graph = names()
             assert '/fleet' not in graph and '/fleet_simulator' not in graph
             reports = [f'/fleet_simulator_{tag}: cycles' for tag, _ in halves]

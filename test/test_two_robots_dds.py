@@ -55,12 +55,14 @@ def test_two_namespaced_robots_track_their_own_references():
                            f'{RUN_SECONDS:g} s of tracking by both robots')
             for process in processes:
                 assert process.process.poll() is None, process.log()
+            # what was heard while both stacks ran: the stops go one process after the other,
+            # and a robot whose reference publisher has stopped is held, not tracking
+            with probe.lock:
+                odometry = {ns: list(msgs) for ns, msgs in odometry.items()}
+                references = {ns: list(msgs) for ns, msgs in references.items()}
         finally:
             codes = [p.stop() for p in processes]
         assert codes == [0] * len(processes)
-        with probe.lock:
-            odometry = {ns: list(msgs) for ns, msgs in odometry.items()}
-            references = {ns: list(msgs) for ns, msgs in references.items()}
     for ns, origin in ROBOTS.items():
         buffer = ReferenceBuffer(horizon=math.inf)
         for msg in references[ns]:
