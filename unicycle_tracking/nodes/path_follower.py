@@ -42,6 +42,9 @@ Results, with Nav2's error codes (FollowPath.Result):
 * FAILED_TO_MAKE_PROGRESS: the robot moved less than
   ``required_movement_radius`` in ``movement_time_allowance`` of moving
   reference (Nav2's SimpleProgressChecker);
+* UNKNOWN: the node was deactivated or is shutting down, or following
+  the path raised an error (a defect: its one line is the result's
+  message and the log's error line; the traceback is logged at debug);
 * a cancel: the robot is sent a zero command.
 
 Feedback at ``controller_frequency``: ``distance_to_goal`` (m, the length
@@ -66,6 +69,7 @@ import math
 import sys
 import threading
 import time
+import traceback
 from typing import Any, Mapping, NamedTuple
 
 from geometry_msgs.msg import PolygonStamped
@@ -101,7 +105,7 @@ from unicycle_tracking.ros.commanding_node import CommandingNode
 from unicycle_tracking.ros.conversions import BadMessage, read_path, report_dropped
 from unicycle_tracking.ros.costmap import footprint_msg, read_grid, read_update
 from unicycle_tracking.ros.graph import matched_subscriptions
-from unicycle_tracking.ros.runner import AUTOSTART, run
+from unicycle_tracking.ros.runner import AUTOSTART, one_line, run
 
 BOND_TOPIC = 'bond'  # Nav2's lifecycle_manager and servers: bond id = node name
 BOND_HEARTBEAT_PERIOD = 0.1  # s, as nav2_util::LifecycleNode
@@ -580,7 +584,14 @@ class PathFollower(CommandingNode):
 
     # --- the loop ---------------------------------------------------------
     def tick(self) -> None:
-        """Start goals taken in; send the reference (moved into odom); check the goal."""
+        """
+        Start goals taken in and follow the running one.
+
+        An error while following ends the goal aborted (UNKNOWN) with a zero
+        command, and the node serves the next goal; one in ending it, or with
+        no goal running, ends the node (:func:`~unicycle_tracking.ros.runner.run`:
+        a zero command, exit 1).
+        """
         if self.gate is None:
             return
         while self.inbox:
@@ -589,6 +600,16 @@ class PathFollower(CommandingNode):
         self.publish_footprint()
         if goal is None:
             return
+        try:
+            self.follow(goal)
+        except Exception as error:  # noqa: B902 - as Nav2's controller server: the goal ends
+            self.get_logger().error(f'following the path failed: {one_line(error)}')
+            self.get_logger().debug(traceback.format_exc())
+            self.end_goal('abort', self.action.Result.UNKNOWN,
+                          f'the controller failed: {one_line(error)}')
+
+    def follow(self, goal: Goal) -> None:
+        """Send the goal's reference (moved into odom); end it when done, failed or canceled."""
         if goal.handle.is_cancel_requested:
             self.end_goal('canceled', self.action.Result.NONE, 'canceled')
             return
