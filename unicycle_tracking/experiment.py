@@ -188,13 +188,17 @@ def _wait_for_node(observer: object, name: str, processes: Sequence[NodeProcess]
     deadline = time.monotonic() + timeout
     while name not in observer.node.get_node_names():
         stop.check()
-        for node in processes:
-            if not node.running():
-                raise RunFailed(f'{node.name} exited with {node.process.returncode}:\n'
-                                f'{node.log()}')
+        _check_running(processes)
         if time.monotonic() > deadline:
             raise RunFailed(f'{name} did not appear in the ROS graph within {timeout:g} s')
         time.sleep(0.05)
+
+
+def _check_running(processes: Sequence[NodeProcess]) -> None:
+    """Raise :class:`RunFailed` with its log for a process of the run that has exited."""
+    for node in processes:
+        if not node.running():
+            raise RunFailed(f'{node.name} exited with {node.process.returncode}:\n{node.log()}')
 
 
 def _stop_all(processes: list[NodeProcess]) -> list[NodeProcess]:
@@ -270,10 +274,7 @@ def run_one(spec: RunSpec, directory: Path, report: Callable[[float], None],
         deadline = time.monotonic() + timeout
         while simulator.running():
             stop.check()
-            for node in processes:
-                if not node.running():
-                    raise RunFailed(f'{node.name} exited with {node.process.returncode}:\n'
-                                    f'{node.log()}')
+            _check_running(processes)
             if time.monotonic() > deadline:
                 raise RunFailed(f'time-out: the run did not finish in {timeout:g} s')
             report(spec.duration)
