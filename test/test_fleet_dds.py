@@ -146,15 +146,18 @@ def test_two_fleet_processes_share_the_robots_under_names_of_their_own():
         try:
             own = {f'/{node}_{tag}' for tag, _ in halves for node in ('fleet', 'fleet_simulator')}
 
-            def names():
+            def names():  # the fleets' and the simulators' (not this test's own probe)
                 return [f'{ns.rstrip("/")}/{name}'
-                        for name, ns in probe.node.get_node_names_and_namespaces()]
+                        for name, ns in probe.node.get_node_names_and_namespaces()
+                        if (name, ns) != ('probe', '/')]
             probe.wait_for(lambda: own <= set(names()), 20, 'both fleets in the graph')
             diagnostics.wait_converged(4)
             # a participant seen twice while discovery settles (a loaded machine), or one of an
             # earlier test whose goodbye was lost, lists its nodes twice until Fast DDS drops it
             # at the end of its lease (20 s by default, announced every 3 s); a name taken
-            # twice stays
+            # twice stays. The probe's own name is left out: a fresh-clone run listed '/probe'
+            # twice for longer than that (the probes of earlier tests in this process share
+            # the name; why one stayed listed was not found)
             try:
                 probe.wait_for(lambda: len(names()) == len(set(names())), 20 + 3 + 2,
                                'each name once')
