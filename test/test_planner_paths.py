@@ -183,6 +183,12 @@ def test_without_reversing_a_reversing_segment_is_driven_forward_turning_at_its_
 
 
 def test_a_replan_while_backing_up_takes_over_at_speed_and_goes_on_backing_up():
+    """
+    At its speed, slowing only where its join turns, then on at the plan's speed.
+
+    The join's turn onto the arc (r 0.8 m) is rounded tighter than the arc, and taken at
+    the speed its step of curvature allows (STEP_LAG, smooth_timing).
+    """
     poses = planners.hybrid((0.0, 0.0, 0.0), MANOEUVRE)
     waypoints, reference = timed(poses, reversing=True)
     t, _, u = sampled(reference)
@@ -193,8 +199,10 @@ def test_a_replan_while_backing_up_takes_over_at_speed_and_goes_on_backing_up():
     again = takeover(here, speed, points[nearest:], LIMITS, 0.9, waypoints.end_heading,
                      TOLERANCE, waypoints.backward[nearest:])
     assert float(again.control_input(0.0).v) == pytest.approx(speed, abs=1e-9)
-    assert float(again.control_input(0.2).v) < 0.8 * speed  # no brake: on at speed
     assert again.pose(0.0) == pytest.approx(tuple(here), abs=1e-9)
+    assert np.all(again.control_input(np.arange(0.0, 1.5, 0.005)).v < 0.0)  # on backing up
+    after = again.control_input(np.arange(0.5, 1.5, 0.005)).v
+    assert float(np.min(after)) == pytest.approx(-LIMITS.max_linear_speed)  # the plan's again
 
 
 def test_repeated_points_are_dropped_and_an_in_place_turn_of_state_lattice_is_kept():

@@ -19,8 +19,9 @@ from unicycle_tracking.core.control.limits import CommandLimits
 from unicycle_tracking.core.geometry import se2
 from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
 from unicycle_tracking.core.loop.tracking import TrackingLoop
+from unicycle_tracking.core.trajectory import smooth_timing
 from unicycle_tracking.core.trajectory.path_timing import MotionLimits, Waypoints
-from unicycle_tracking.core.trajectory.smooth_timing import takeover, time_smooth
+from unicycle_tracking.core.trajectory.smooth_timing import STEP_LAG, takeover, time_smooth
 from unicycle_tracking.core.trajectory.timeline import PlanTiming
 
 LIMITS = MotionLimits(0.45, 0.9, 0.9, 1.8)  # 90 % of the base's below
@@ -155,3 +156,38 @@ def test_a_takeover_on_the_plan_followed_joins_it_a_few_cm_on():
     assert float(u.v[0]) == pytest.approx(0.45, abs=1e-9)
     straight = np.mean(np.abs(u.omega / u.v) < 0.5 / radius) * 0.3  # m fed under half of it
     assert straight < 0.08
+
+
+def heading_lag(reference, angular_acceleration, dt=0.001):
+    """Return the largest heading lag of a robot whose Omega chases Omega_d at a bounded rate."""
+    omega, lag, worst = 0.0, 0.0, 0.0
+    for wanted in reference.control_input(np.arange(0.0, reference.period, dt)).omega:
+        omega += min(max(wanted - omega, -angular_acceleration * dt), angular_acceleration * dt)
+        lag += (wanted - omega) * dt
+        worst = max(worst, abs(lag))
+    return worst
+
+
+def omega_steps(reference, dt=0.001):
+    """Return the largest change of Omega_d between two samples dt apart (a step)."""
+    return float(np.max(np.abs(np.diff(
+        reference.control_input(np.arange(0.0, reference.period, dt)).omega))))
+
+
+def test_where_the_curvature_steps_omega_steps_by_what_step_lag_allows(monkeypatch):
+    """
+    A right angle rounded by one arc (r 0.48 m): Omega steps where the line meets it.
+
+    Capped, the step is sqrt(2 a STEP_LAG) (a = 1.8 rad/s^2, the plan's): what a robot
+    ramping its Omega at a falls behind by, STEP_LAG, where Omega_d then stays; it rises
+    on along the arc at most at a. Uncapped the step is the angular speed limit, 0.9 rad/s,
+    and a robot ramping at its own 2.0 rad/s^2 falls further behind.
+    """
+    points = np.array([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0)])
+    capped = time_smooth(points, LIMITS, 0.9, tolerance=0.4)
+    allowed = math.sqrt(2.0 * LIMITS.max_angular_acceleration * STEP_LAG)
+    assert omega_steps(capped) == pytest.approx(allowed, abs=0.01)  # the grid's 1 cm
+    monkeypatch.setattr(smooth_timing, 'STEP_LAG', math.inf)
+    uncapped = time_smooth(points, LIMITS, 0.9, tolerance=0.4)
+    assert omega_steps(uncapped) == pytest.approx(LIMITS.max_angular_speed, abs=1e-6)
+    assert heading_lag(capped, 2.0) < heading_lag(uncapped, 2.0) - 0.02

@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 from plan_shapes import cross_track, curve
+import planner_paths as planners
 import pytest
 
 from unicycle_tracking.core.geometry import se2
@@ -32,6 +33,7 @@ from unicycle_tracking.core.trajectory.path_timing import MotionLimits, Waypoint
 from unicycle_tracking.core.trajectory.reference_grid import SampleGrid
 from unicycle_tracking.core.trajectory.time_scaling import TimeScaling
 from unicycle_tracking.core.trajectory.timeline import PlanTiming, ReferenceTimeline, WaitRule
+from unicycle_tracking.ros.conversions import read_path
 
 MS = 1_000_000
 STEP_MS = 10  # the simulation's step: commands are held over it, integrated exactly
@@ -46,24 +48,35 @@ PLANS = PlanTiming(MotionLimits(0.45, 0.9, 0.9, 1.8), 0.9, 0.01)
 PERIOD_NS, LOOKAHEAD_NS, RAMP = 10 * MS, 100 * MS, 0.5
 
 
-def drive(scale=lambda t, x: 1.0, wheels=1.0, wait=WaitRule(), replan_ms=None):
+def along_the_curve(robot):
+    """Return the curve's waypoints (from the robot on, a robot given: a replan)."""
+    plan = Waypoints(np.array(curve()), 0.0, None)
+    return plan if robot is None else plan.rest_from(robot)
+
+
+def drive(scale=lambda t, x: 1.0, wheels=1.0, wait=WaitRule(), replan_ms=None,
+          plan=along_the_curve, plans=PLANS):
     """
-    Drive the curve from rest; return (largest cross-track m, miss m, fastest m/s, time s).
+    Drive a plan from rest; return (largest cross-track m, miss m, fastest m/s, time s).
 
     ``scale(t, x)`` scales each command as it leaves the controller (downstream);
     ``wheels`` is the share of every command the base realises; every ``replan_ms``
-    a new plan arrives, the rest of the path from the robot (as a planner plans
-    from the robot's pose: Nav2's default is once a second).
+    a new plan arrives, ``plan(robot)``: the rest of the path from the robot (as a
+    planner plans from the robot's pose: Nav2's default is once a second); the
+    first is ``plan(None)``, the robot at its start and heading. The cross-track
+    error is measured from the first plan.
     """
-    points = np.array(curve())
+    first = plan(None)
+    points = first.points
+    robot = Pose(*points[0], first.start_heading)
     gate = CommandGate(build_loop(tracking_config({**default_values(), **LIMITS})),
                        gate_config(tracking_config({**default_values(), **LIMITS}), False))
     gate.activate()
     line = ReferenceTimeline(None, SampleGrid(PERIOD_NS, LOOKAHEAD_NS), TimeScaling(RAMP),
-                             plans=PLANS, wait=wait)
+                             plans=plans, wait=wait)
     line.resume(0)
-    line.new_plan(Waypoints(points, 0.0, None))
-    robot, command, in_flight = Pose(0.0, 0.0, 0.0), (0.0, 0.0), []
+    line.new_plan(first)
+    command, in_flight = (0.0, 0.0), []
     worst, fastest = 0.0, 0.0
     for ms in range(0, 120_000, STEP_MS):
         t, now = ms * 1e-3, ms * MS
@@ -77,7 +90,7 @@ def drive(scale=lambda t, x: 1.0, wheels=1.0, wait=WaitRule(), replan_ms=None):
                                                         share * event.command.omega)))
                     fastest = max(fastest, abs(event.command.v))
         if replan_ms and ms % replan_ms == 0 and ms > 0:
-            line.new_plan(Waypoints(points, 0.0, None).rest_from(robot))
+            line.new_plan(plan(robot))
         if ms % TICK_MS == 0:
             line.on_odometry(gate.latest.stamp_ns, gate.latest.pose)
             for sample in line.window(now, t):
@@ -87,7 +100,7 @@ def drive(scale=lambda t, x: 1.0, wheels=1.0, wait=WaitRule(), replan_ms=None):
             if miss < TOLERANCE:
                 return worst, miss, fastest, t
             if line.arrived(now) and not gate.moving:  # path_follower's start from the robot
-                line.restart(Waypoints(points, 0.0, None).rest_from(robot))
+                line.restart(first.rest_from(robot))
                 gate.loop.references.clear()
         worst = max(worst, cross_track(points, np.array([robot.x, robot.y])))
         v, omega = (wheels * c for c in command)
@@ -150,3 +163,50 @@ def test_the_wait_asks_the_plans_speed_where_a_reference_scaled_with_it_would_no
     never = WaitRule(near=10.0, far=20.0)
     worst, _, _, _ = drive(scale=zone(0.3), wait=never)
     assert worst > drive(scale=zone(0.3))[0] + 0.03
+
+
+# NavFn (Jazzy's default planner) round a wall, replanned from the robot as bt_navigator's
+# default tree does, under path_follower's default path_tolerance (a cell of the costmap)
+WALL = planners.Costmap((100, 80), 0.05, (-1.0, -1.0), [(1.0, -1.0, 1.6, 1.0)])
+GOAL, GOAL_YAW = (3.0, 0.2), 0.5
+NAVFN_PLANS = PlanTiming(PLANS.limits, PLANS.lateral_acceleration, 0.05)
+
+
+def navfn(robot):
+    """Return NavFn's plan from the robot (the start first) as path_follower reads it."""
+    start = (0.0, 0.0) if robot is None else (robot.x, robot.y)
+    poses = planners.navfn(WALL, start, GOAL, GOAL_YAW)
+    waypoints = read_path(planners.path_msg(poses), 'map', False)
+    if robot is None:  # a robot facing along the path's start (path_follower's from_the_robot)
+        heading = planners.tangent_at(np.array([p[:2] for p in poses]), *start)
+        return Waypoints(waypoints.points, heading, waypoints.end_heading)
+    return waypoints
+
+
+@pytest.fixture(scope='module')
+def navfn_once():
+    return drive(plan=navfn, plans=NAVFN_PLANS)
+
+
+def test_a_grid_planners_path_is_driven_at_speed_within_the_tolerance(navfn_once):
+    """
+    The kinks of NavFn's path (grid moves of 30-50 degrees a few cm apart) are simplified away.
+
+    Rounded one by one they took 2.5 times as long as the path's length at the plan's
+    speed (a crawl at 2-5 cm/s) and put the robot 12 cm off the plan at its corners.
+    """
+    worst, miss, _, t = navfn_once
+    points = navfn(None).points
+    length = float(np.sum(np.hypot(*np.diff(points, axis=0).T)))
+    assert miss < TOLERANCE
+    assert t < 1.5 * length / PLANS.limits.max_linear_speed
+    assert worst < NAVFN_PLANS.tolerance
+
+
+@pytest.mark.parametrize('replan_ms', [950, 1000, 1050])
+def test_a_grid_planner_replanning_from_the_robot_once_a_second_costs_nothing(
+        navfn_once, replan_ms):
+    """Each replan is NavFn's from the robot's cell; the run is the one-plan run's."""
+    worst, miss, _, t = drive(plan=navfn, plans=NAVFN_PLANS, replan_ms=replan_ms)
+    assert miss < TOLERANCE
+    assert worst <= navfn_once[0] + 0.01 and t <= 1.1 * navfn_once[3]

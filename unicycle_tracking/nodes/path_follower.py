@@ -151,7 +151,9 @@ class FollowerConfig:
         'straight segments with turns in place at every vertex',
         validation.one_of(PATH_TIMINGS))
     path_tolerance: float = setting(
-        0.01, 'the reference keeps within this (m) of the path (vertex rounding)',
+        0.05, 'the reference keeps within this (m) of the path: half for simplifying it, half '
+        "for rounding its vertices (a grid planner's kinks are a few cm: one cell of Nav2's "
+        'default costmap)',
         validation.bounded(0.0, 10.0, low_open=True))
     max_lateral_acceleration: float = setting(
         1.0, 'bound on v^2 kappa along the path (m/s^2)', validation.bounded(0.01, 100.0))

@@ -123,7 +123,8 @@ class ReferenceConfig(SubscriberWaitConfig):
         validation.bounded_array(4, 0.0, 100.0, low_open=True))
     path_tolerance: float = setting(
         0.01, 'a waypoints or path reference keeps within this (m) of the given points (smooth: '
-        'the rounding of each vertex; stop: the vertices dropped)',
+        'half for the points dropped, half for the rounding of each vertex; stop: the points '
+        'dropped)',
         validation.bounded(0.0, 10.0, low_open=True))
     path_timing: str = setting(
         'smooth', 'how waypoints and paths are driven: smooth = along the tangent, slowing only '

@@ -56,6 +56,7 @@ from unicycle_tracking.core.trajectory.timed_poses import read_rows, require_fin
 LINE, TURN, BRAKE = 0, 1, 2  # BRAKE: a line from speed ``peak`` down to rest
 MIN_TURN = 1e-9  # rad: a smaller heading change needs no turn
 MIN_LENGTH = 1e-9  # m: consecutive points closer than this are one point
+CHUNK = 128  # points compared with a polyline at once (distances_to)
 
 
 @dataclass(frozen=True)
@@ -147,7 +148,7 @@ class TimedPath:
         return u if np.ndim(t) else UnicycleInput(float(u.omega), float(u.v))
 
 
-def simplify(points: np.ndarray, tolerance: float) -> np.ndarray:
+def simplify(points: np.ndarray, tolerance: float, longest: float = math.inf) -> np.ndarray:
     """
     Return the vertices kept: every dropped point within ``tolerance`` of its segment.
 
@@ -156,7 +157,8 @@ def simplify(points: np.ndarray, tolerance: float) -> np.ndarray:
     direction stays inside every earlier point's cone of directions within
     ``tolerance`` of it, and no earlier point lies further out than the end
     (by more than ``tolerance``): a path that turns back (0 -> 4 -> 2 m) keeps
-    its far point, and a zig-zag costs no more than a straight line.
+    its far point, and a zig-zag costs no more than a straight line. No
+    segment kept is longer than ``longest`` unless two points are.
     """
     count = len(points)
     xs, ys = points[:, 0].tolist(), points[:, 1].tolist()
@@ -168,8 +170,8 @@ def simplify(points: np.ndarray, tolerance: float) -> np.ndarray:
         end = anchor + 1
         for k in range(anchor + 1, count):
             distance = math.hypot(xs[k] - ax, ys[k] - ay)
-            if distance + tolerance < reach:
-                break  # it came back: the far point must stay
+            if distance + tolerance < reach or (distance > longest and k > anchor + 1):
+                break  # it came back: the far point must stay; or the segment is long enough
             if distance > tolerance:
                 direction = math.atan2(ys[k] - ay, xs[k] - ax)
                 if bearing is None:
@@ -184,6 +186,29 @@ def simplify(points: np.ndarray, tolerance: float) -> np.ndarray:
         keep.append(end)
         anchor = end
     return points[keep]
+
+
+def distances_to(points: np.ndarray, polyline: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return each point's distance to ``polyline``, and whether it lies behind its start.
+
+    Behind: its nearest place on the polyline is the start, approached from
+    before it (the projection on the first segment falls before the segment).
+    Computed CHUNK points at a time (a chunk's arrays are chunk x segments).
+    """
+    a, d = polyline[:-1], np.diff(polyline, axis=0)
+    length2 = np.einsum('ij,ij->i', d, d)
+    gaps, behind = [], []
+    for start in range(0, len(points), CHUNK):
+        rel = points[start:start + CHUNK, None, :] - a[None, :, :]
+        raw = np.einsum('pij,ij->pi', rel, d) / np.where(length2 > 0.0, length2, 1.0)
+        share = np.clip(raw, 0.0, 1.0)
+        gap = np.hypot(*(rel - share[:, :, None] * d[None, :, :]).transpose(2, 0, 1))
+        nearest = np.argmin(gap, axis=1)
+        rows = np.arange(len(gap))
+        gaps.append(gap[rows, nearest])
+        behind.append((nearest == 0) & (raw[rows, 0] < 0.0))
+    return np.concatenate(gaps), np.concatenate(behind)
 
 
 def distinct(points: Sequence[Sequence[float]], backward: Sequence[bool] | None = None
@@ -216,6 +241,32 @@ def runs(flags: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(bounds[:-1], bounds[1:])) if len(flags) else []
 
 
+def simplified(table: np.ndarray, flags: np.ndarray, tolerance: float,
+               longest: float = math.inf, ends: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return :func:`distinct`'s points simplified within ``tolerance``, and their flags.
+
+    Each run of segments driven one way is simplified on its own
+    (:func:`simplify`, segments up to ``longest``), so every segment kept is
+    driven one way and the vertices where the way changes stay; ``ends``:
+    the segments on either side of such a vertex stay as they are too
+    (their directions are the headings there, a planner's at a cusp).
+    """
+    vertices, kept = [table[:1]], []
+    bounds = runs(flags)
+    for index, (first, last) in enumerate(bounds):
+        head = first + 1 if ends and index > 0 else first
+        tail = last - 1 if ends and index < len(bounds) - 1 else last
+        if tail - head < 2:
+            part = table[first:last + 1]
+        else:
+            part = np.vstack((table[first:head], simplify(table[head:tail + 1], tolerance,
+                                                          longest), table[tail + 1:last + 1]))
+        vertices.append(part[1:])
+        kept.extend([bool(flags[first])] * (len(part) - 1))
+    return np.vstack(vertices), np.array(kept, dtype=bool)
+
+
 def heading_of(direction: float, backward: bool) -> float:
     """Return the heading of a segment of ``direction``: against it when driven backward."""
     return float(wrap_angle(direction + math.pi)) if backward else direction
@@ -243,12 +294,7 @@ def time_path(points: Sequence[Sequence[float]], limits: MotionLimits,
     if len(table) < 2 and end_heading is None:
         raise ValueError(f'a path needs at least 2 distinct points, got {len(table)} (and no '
                          'end heading to turn to)')
-    vertices, kept = [table[:1]], []
-    for first, last in runs(flags):
-        part = simplify(table[first:last + 1], tolerance)
-        vertices.append(part[1:])
-        kept.extend([bool(flags[first])] * (len(part) - 1))
-    vertices = np.vstack(vertices)
+    vertices, kept = simplified(table, flags, tolerance)
     moves = []  # (kind, x, y, theta, signed length)
     heading = start_heading if start_heading is not None or len(vertices) > 1 else end_heading
     for a, b, back in zip(vertices[:-1], vertices[1:], kept):

@@ -9,11 +9,16 @@ and curves. Driven straight with a turn in place at each vertex
 unicycle motion (paper eq. (desired_trajectory_dynamics): Xdot_d = X_d u_d^)
 that slows only where the curvature or the goal asks for it:
 
-* **Geometry.** Each vertex of the polyline is rounded by the circular arc
+* **Geometry.** The polyline is first simplified within SIMPLIFIED x
+  ``tolerance`` (:func:`~path_timing.simplify`, segments up to ``CHORD``,
+  the segments either side of a change between forward and backing up kept):
+  a grid planner's kinks, a few cm each, go, and a densely sampled curve
+  keeps its shape. Each vertex kept is rounded by the circular arc
   tangent to its two segments, its tangent points at L_k = min(l_{k-1}/2,
   l_k/2, tol / tan(|D_k|/4)) from the vertex (D_k the turn there, l the
-  segment lengths): the arc passes L_k tan(|D_k|/4) <= ``tolerance`` inside
-  the vertex, and neighbouring arcs never overlap. The result is lines and
+  segment lengths, tol the rest of ``tolerance``): the arc passes
+  L_k tan(|D_k|/4) <= tol inside the vertex, and neighbouring arcs never
+  overlap; the reference keeps within ``tolerance`` of the points. The result is lines and
   arcs with a continuous heading: the heading is the tangent everywhere, a
   densely sampled curve becomes arcs of (nearly) its own radius. A turn of
   more than ``CUSP`` at a vertex (the path reverses) is a cusp: the robot
@@ -31,7 +36,10 @@ that slows only where the curvature or the goal asks for it:
   u_j = min(cap_j, u_{j-1} + 2 a_j ds) on u = v^2 have the closed form of a
   running minimum (numpy's ``minimum.accumulate``): linear in the path's
   length. Where the curvature steps (a straight meets an arc) Omega = v kappa
-  steps with it; the controller's own rate limits bound the command there.
+  steps with it, by at most sqrt(2 max_angular_acceleration STEP_LAG): the
+  heading lag of a robot ramping its Omega there is then STEP_LAG. A takeover
+  that cannot brake for such a cap in time is timed without them: its speed
+  stays continuous.
 * **Time.** Between grid points the acceleration is constant, so v is
   continuous and piecewise linear in t (t_{j+1} - t_j = 2 ds / (v_j +
   v_{j+1})); the pose is the path's at s(t) and u_d = (kappa v, v): an exact
@@ -41,9 +49,10 @@ that slows only where the curvature or the goal asks for it:
 speed (a replan), backing up too: the new plan is joined at the point
 nearest the current reference, the join rounded like any vertex, so pose,
 heading and speed continue; only a new plan that turns back (a cusp at the
-join) or drives the join the other way brakes first. A plan from rest at the
-robot's heading is joined the same way, turning in place first only when
-that heading is more than ``ALIGNED`` off the join.
+join) or drives the join the other way brakes first; a plan beside the
+reference is joined no closer than its distance / tan(JOIN_ANGLE). A plan
+from rest at the robot's heading is joined the same way, turning in place
+first only when that heading is more than ``ALIGNED`` off the join.
 """
 
 from __future__ import annotations
@@ -55,7 +64,7 @@ import numpy as np
 
 from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput, wrap_angle
 from unicycle_tracking.core.trajectory.path_timing import (
-    distinct, heading_of, MIN_LENGTH, MotionLimits)
+    distances_to, distinct, heading_of, MIN_LENGTH, MotionLimits, simplified)
 
 CUSP = math.pi / 2  # rad: a sharper turn at a vertex is a stop and a turn in place
 SPACING = 0.01  # m between rows of the reference (the speed profile's grid)
@@ -65,12 +74,36 @@ MIN_TURN = 1e-9  # rad: a smaller heading change needs no turn
 JOIN_DISTANCE = 0.05  # m: a takeover joins the new plan no closer than this ...
 JOIN_TIME = 0.5  # s: ... nor than this long at the current speed, unless it travels along it:
 JOIN_SLOPE = 0.1  # rad: a vertex within this of the travel, JOIN_DISTANCE on, is joined
+# rad: a plan beside the reference is joined no closer than its distance / tan(JOIN_ANGLE), so
+# the join turns by about this much, not across at the speed it has (a plan from a robot off the
+# reference, Nav2's once a second: joined a few cm on, each join slower than the last)
+JOIN_ANGLE = 0.2
+# rad: where the curvature steps (a line meets an arc) Omega steps by v |dkappa|; a robot that
+# ramps its Omega at max_angular_acceleration a falls behind the reference's heading by
+# (v |dkappa|)^2 / (2 a) there, so v is capped at sqrt(2 a STEP_LAG) / |dkappa| (NavFn's rounded
+# corners taken at the angular speed limit put a robot 10-15 cm off them)
+STEP_LAG = 0.1
 # rad: a start heading this close to the direction of the join (a takeover at rest) needs no
 # turn in place first; a larger difference is turned in place first: the join's
 # tight rounded corner is then tracked worse (offline, RAMSETE, the 10.5 m plan of
 # test_smooth_timing, max distance to it: 9.0 mm joined / 10.6 mm turned at 0.05 rad,
 # 11.4 / 10.9 mm at 0.1 rad)
 ALIGNED = 0.05
+# the share of the tolerance taken by the plan's simplification (the points dropped); the
+# rounding of the vertices kept takes the rest: the reference keeps within the tolerance
+SIMPLIFIED = 0.5
+CHORD = 0.1  # m: the longest segment the simplification makes (a chord of a curve: fed straight)
+
+
+def _thinned(table: np.ndarray, flags: np.ndarray, tolerance: float
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return a plan's distinct points simplified within SIMPLIFIED x ``tolerance``, and flags.
+
+    Segments up to CHORD long; each run's first and last segment kept, so
+    the headings at its start, its cusps and its end are the plan's.
+    """
+    return simplified(table, flags, SIMPLIFIED * tolerance, CHORD, ends=True)
 
 
 def _directions(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -115,12 +148,13 @@ class RoundedPath:
         self.start = np.concatenate(([0.0], np.cumsum(self.length)[:-1]))
         self.total = float(np.sum(self.length))
 
-    def _piece(self, s: np.ndarray) -> np.ndarray:
+    def piece_at(self, s: np.ndarray) -> np.ndarray:
+        """Return the index of the piece (line k: 2k, arc at vertex k + 1: 2k + 1) at ``s``."""
         return np.clip(np.searchsorted(self.start, s, side='right') - 1, 0, len(self.start) - 1)
 
     def pose(self, s: np.ndarray) -> Pose:
         """Return the poses at arc lengths ``s`` (an array)."""
-        k = self._piece(s)
+        k = self.piece_at(s)
         u = np.clip(s - self.start[k], 0.0, self.length[k])
         half = 0.5 * self.curvature[k] * u
         chord = u * np.sinc(half / np.pi)  # sin(half) / half, 1 on a line
@@ -130,11 +164,16 @@ class RoundedPath:
 
     def curvature_at(self, s: np.ndarray) -> np.ndarray:
         """Return |kappa| of the piece each arc length ``s`` falls in."""
-        return np.abs(self.curvature[self._piece(s)])
+        return np.abs(self.curvature[self.piece_at(s)])
 
     def signed_curvature_at(self, s: np.ndarray) -> np.ndarray:
         """Return kappa (positive: turning left) of the piece each arc length ``s`` falls in."""
-        return self.curvature[self._piece(s)]
+        return self.curvature[self.piece_at(s)]
+
+
+def _step_omega(limits: MotionLimits) -> float:
+    """Return the largest step of Omega where the curvature steps (STEP_LAG)."""
+    return math.sqrt(2.0 * limits.max_angular_acceleration * STEP_LAG)
 
 
 def _speed_profile(path: RoundedPath, s: np.ndarray, limits: MotionLimits, lateral: float,
@@ -155,10 +194,20 @@ def _speed_profile(path: RoundedPath, s: np.ndarray, limits: MotionLimits, later
     cap[0] = start_speed ** 2  # the speed it already has
     cap[-1] = 0.0  # at rest at the end
     gain = np.concatenate(([0.0], np.cumsum(2.0 * accel * ds)))
-    forward = gain + np.minimum.accumulate(cap - gain)
     back_gain = np.concatenate(([0.0], np.cumsum((2.0 * accel * ds)[::-1])))
-    backward = (back_gain + np.minimum.accumulate(cap[::-1] - back_gain))[::-1]
-    return np.sqrt(np.maximum(np.minimum(forward, backward), 0.0))
+
+    def within(cap: np.ndarray) -> np.ndarray:  # the forward and backward passes on v^2
+        forward = gain + np.minimum.accumulate(cap - gain)
+        backward = (back_gain + np.minimum.accumulate(cap[::-1] - back_gain))[::-1]
+        return np.sqrt(np.maximum(np.minimum(forward, backward), 0.0))
+    # a step of the curvature, seen between two grid intervals (a piece shorter than SPACING,
+    # a line between two arcs, is no step), caps v (STEP_LAG) unless the start speed cannot
+    # brake for it in time (a takeover's join at speed): the reference's speed is continuous
+    jump = np.concatenate(([0.0], np.abs(np.diff(path.signed_curvature_at(middle))), [0.0]))
+    with np.errstate(divide='ignore'):
+        stepped = np.minimum(cap, (_step_omega(limits) / jump) ** 2)
+    v = within(stepped)
+    return v if v[0] >= start_speed * (1.0 - 1e-12) else within(cap)
 
 
 class _Drive:
@@ -378,16 +427,17 @@ def time_smooth(points: Sequence[Sequence[float]], limits: MotionLimits, lateral
                                   end_heading if start_heading is None else start_heading))
         legs.turn_to(end_heading)
         return legs.timed()
-    parts = _parts(table, flags)
-    first = _first_heading(parts)
-    legs = _Legs(limits, Pose(float(table[0, 0]), float(table[0, 1]),
-                              first if start_heading is None else start_heading))
-    head, backward = parts[0]
+    head, backward = _parts(table, flags)[0]
     reach = np.flatnonzero(np.hypot(*(head[1:] - head[0]).T) >= JOIN_DISTANCE)
+    start = (float(table[0, 0]), float(table[0, 1]))
     if start_heading is None or not len(reach):
+        parts = _parts(*_thinned(table, flags, tolerance))
+        first = _first_heading(parts)
+        legs = _Legs(limits, Pose(*start, first if start_heading is None else start_heading))
         legs.turn_to(first)
-        _drive(legs, parts, lateral, tolerance)
+        _drive(legs, parts, lateral, (1.0 - SIMPLIFIED) * tolerance)
     else:  # from the robot's heading: join the path as a takeover at rest does
+        legs = _Legs(limits, Pose(*start, start_heading))
         join = heading_of(math.atan2(*(head[reach[0] + 1] - head[0])[::-1]), backward)
         if abs(wrap_angle(join - start_heading)) > ALIGNED:
             legs.turn_to(join)
@@ -403,7 +453,8 @@ def _lead_in(here: np.ndarray, heading: np.ndarray, speed: float, target: np.nda
     Return how far to go on along the current heading before turning towards ``target``.
 
     Far enough for the rounded turn to be taken at ``speed`` (its radius at
-    least speed / max_angular_speed and speed^2 / lateral), or, where the
+    least speed / max_angular_speed, speed^2 / lateral and speed over the
+    step of Omega STEP_LAG allows where the turn starts), or, where the
     tolerance allows only a tighter turn, to brake to that turn's speed first.
     """
     lead = 2.0 * tolerance
@@ -413,14 +464,16 @@ def _lead_in(here: np.ndarray, heading: np.ndarray, speed: float, target: np.nda
                                     - math.atan2(heading[1], heading[0]))))
         if turn <= MIN_TURN:
             return lead
-        radius = max(speed / limits.max_angular_speed, speed * speed / lateral)
+        radius = max(speed / limits.max_angular_speed, speed * speed / lateral,
+                     speed / _step_omega(limits))
         needed = radius * math.tan(turn / 2.0)
         allowed = tolerance / math.tan(turn / 4.0)
         if needed <= allowed:
             lead = max(2.0 * needed, 2.0 * tolerance)
         else:
             tight = allowed / math.tan(turn / 2.0)
-            slow = min(limits.max_angular_speed * tight, math.sqrt(lateral * tight))
+            slow = min(limits.max_angular_speed * tight, math.sqrt(lateral * tight),
+                       _step_omega(limits) * tight)
             lead = 2.0 * allowed + max(speed * speed - slow * slow, 0.0) / (
                 2.0 * limits.max_linear_acceleration)
         lead = min(lead, 0.5 * float(np.hypot(*(target - here))))
@@ -428,7 +481,8 @@ def _lead_in(here: np.ndarray, heading: np.ndarray, speed: float, target: np.nda
 
 
 def _joined(ahead: np.ndarray, here: np.ndarray, heading: np.ndarray, speed: float,
-            limits: MotionLimits, lateral: float, tolerance: float, near: bool) -> int:
+            limits: MotionLimits, lateral: float, tolerance: float, near: bool,
+            aside: float = 0.0) -> int:
     """
     Return the index in ``ahead`` (the plan from its vertex nearest on) of the vertex joined.
 
@@ -447,7 +501,7 @@ def _joined(ahead: np.ndarray, here: np.ndarray, heading: np.ndarray, speed: flo
     offset = ahead - here
     distance = np.hypot(*offset.T)
     along = np.einsum('ij,j->i', offset, heading) / np.maximum(distance, 1e-12)
-    far = max(JOIN_DISTANCE, JOIN_TIME * speed)
+    far = max(JOIN_DISTANCE, JOIN_TIME * speed, aside / math.tan(JOIN_ANGLE))
     for index, (way, cosine) in enumerate(zip(distance, along)):
         if way >= far:
             return index
@@ -492,39 +546,44 @@ def _join(legs: _Legs, plan: np.ndarray, flags: np.ndarray, reversing: bool, spe
     """
     Append the legs from ``legs.end`` at ``speed`` (>= 0) onto ``plan`` (:func:`takeover`).
 
-    ``near``: the join may be a vertex a few cm on (:func:`_joined`).
+    ``near``: the join may be a vertex a few cm on (:func:`_joined`). The
+    plan is joined at one of its own vertices; what follows the join is
+    simplified within SIMPLIFIED x ``tolerance`` and rounded within the rest.
     """
+    rounding = (1.0 - SIMPLIFIED) * tolerance
     current = legs.end
     travel = current.theta + (math.pi if reversing else 0.0)
     here = np.array([current.x, current.y])
     heading = np.array([math.cos(travel), math.sin(travel)])
     nearest = int(np.argmin(np.hypot(*(plan - here).T)))
     # the nearest vertex is joined unless it is already behind (or at) the reference
-    behind = float(np.dot(plan[nearest] - here, heading)) <= tolerance
+    behind = float(np.dot(plan[nearest] - here, heading)) <= rounding
     first = nearest + 1 if behind else nearest
     if first < len(plan):
-        first += _joined(plan[first:], here, heading, speed, legs.limits, lateral, tolerance,
-                         near)
+        aside = float(distances_to(here[None], plan)[0][0]) if len(plan) > 1 else 0.0
+        first += _joined(plan[first:], here, heading, speed, legs.limits, lateral, rounding,
+                         near, aside)
     ahead, ahead_flags = plan[first:], flags[first:]
     stop = speed * speed / (2.0 * legs.limits.max_linear_acceleration)
     if len(ahead) == 0:  # at the plan's end already: brake where it goes
         ahead, ahead_flags, into = (here + heading * (stop + 1e-6))[None], flags[:0], reversing
     else:  # driven as the plan's segment into its first vertex (one point: as it travels)
         into = bool(flags[max(first - 1, 0)]) if len(flags) else reversing
+        ahead, ahead_flags = _thinned(ahead, ahead_flags, tolerance)
     join = math.atan2(*(ahead[0] - here)[::-1])
     if abs(wrap_angle(join - travel)) > CUSP or into != reversing:
         if stop > MIN_LENGTH:
             _drive(legs, [(np.array([here, here + heading * stop]), reversing)], lateral,
-                   tolerance, speed)
+                   rounding, speed)
             here = here + heading * stop
         table, table_flags = distinct(np.vstack(([here], ahead)),
                                       np.concatenate(([into], ahead_flags)))
         if len(table) > 1:
             parts = _parts(table, table_flags)
             legs.turn_to(_first_heading(parts))
-            _drive(legs, parts, lateral, tolerance)
+            _drive(legs, parts, lateral, rounding)
     else:
-        lead = _lead_in(here, heading, speed, ahead[0], legs.limits, lateral, tolerance)
+        lead = _lead_in(here, heading, speed, ahead[0], legs.limits, lateral, rounding)
         joined = np.vstack(([here, here + heading * lead], ahead))
         parts = _parts(joined, np.concatenate(([into, into], ahead_flags)))
-        _drive(legs, parts, lateral, tolerance, speed)
+        _drive(legs, parts, lateral, rounding, speed)

@@ -51,7 +51,8 @@ import numpy as np
 
 from unicycle_tracking.core.geometry import plausibility
 from unicycle_tracking.core.geometry.se2 import compose_poses, Pose, UnicycleInput, wrap_angle
-from unicycle_tracking.core.trajectory.path_timing import MotionLimits, replan_from, Waypoints
+from unicycle_tracking.core.trajectory.path_timing import (
+    distances_to, MotionLimits, replan_from, Waypoints)
 from unicycle_tracking.core.trajectory.reference_grid import SampleGrid
 from unicycle_tracking.core.trajectory.references import anchored_at
 from unicycle_tracking.core.trajectory.smooth_timing import ALIGNED, takeover, time_smooth
@@ -64,9 +65,8 @@ SPEED_LIMIT = 'speed limit'  # the speed limit's reason to slow the reference
 SPEED_LOOKS = 9  # reference speeds looked at over the horizon of the speed limit
 REMEMBERED_SAMPLES = 256  # samples kept for re-sending (2.5 s at 100 Hz: many windows)
 TURN_LEVER = 1.0  # m/rad: a turn in place's heading lag as a lag (the wait's 3 cm: 0.03 rad)
-FOLLOWED_SLACK = 2.0  # path tolerances: a plan this close to the rest of the reference is it
+FOLLOWED_SLACK = 1.0  # path tolerances: a plan this close to the rest of the reference is it
 FOLLOWED_POSES = 1000  # a longer plan is taken over without the comparison
-OFF_CHUNK = 128  # points compared with a polyline at once
 FOLLOWED_STEP = 0.02  # s of the reference between two of its poses compared
 
 
@@ -370,10 +370,10 @@ class ReferenceTimeline:
                            math.ceil((reference.period - tau) / FOLLOWED_STEP)))
         rest = reference.pose(np.linspace(tau, reference.period, count))
         ahead = np.column_stack((rest.x, rest.y))
-        off, behind = _off(points, ahead)
+        off, behind = distances_to(points, ahead)
         if np.all(behind) or np.any(off[~behind] > slack):
             return False
-        back, _ = _off(ahead, points[max(0, int(np.argmax(~behind)) - 1):])
+        back, _ = distances_to(ahead, points[max(0, int(np.argmax(~behind)) - 1):])
         return bool(np.all(back <= slack))
 
     def restart(self, waypoints: Waypoints) -> str:
@@ -481,26 +481,3 @@ class ReferenceTimeline:
         if samples:
             self.last_publication = wall
         return samples
-
-
-def _off(points: np.ndarray, polyline: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """
-    Return each point's distance to ``polyline``, and whether it lies behind its start.
-
-    Behind: its nearest place on the polyline is the start, approached from
-    before it (the projection on the first segment falls before the segment).
-    Computed OFF_CHUNK points at a time (a chunk's arrays are chunk x segments).
-    """
-    a, d = polyline[:-1], np.diff(polyline, axis=0)
-    length2 = np.einsum('ij,ij->i', d, d)
-    gaps, behind = [], []
-    for start in range(0, len(points), OFF_CHUNK):
-        rel = points[start:start + OFF_CHUNK, None, :] - a[None, :, :]
-        raw = np.einsum('pij,ij->pi', rel, d) / np.where(length2 > 0.0, length2, 1.0)
-        share = np.clip(raw, 0.0, 1.0)
-        gap = np.hypot(*(rel - share[:, :, None] * d[None, :, :]).transpose(2, 0, 1))
-        nearest = np.argmin(gap, axis=1)
-        rows = np.arange(len(gap))
-        gaps.append(gap[rows, nearest])
-        behind.append((nearest == 0) & (raw[rows, 0] < 0.0))
-    return np.concatenate(gaps), np.concatenate(behind)
