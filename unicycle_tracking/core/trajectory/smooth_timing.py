@@ -18,8 +18,8 @@ that slows only where the curvature or the goal asks for it:
   l_k/2, tol / tan(|D_k|/4)) from the vertex (D_k the turn there, l the
   segment lengths, tol the rest of ``tolerance``): the arc passes
   L_k tan(|D_k|/4) <= tol inside the vertex, and neighbouring arcs never
-  overlap; the reference keeps within ``tolerance`` of the points. The result is lines and
-  arcs with a continuous heading: the heading is the tangent everywhere, a
+  overlap; the reference keeps within ``tolerance`` of the points. The
+  result is lines and arcs with a continuous heading: the heading is the tangent everywhere, a
   densely sampled curve becomes arcs of (nearly) its own radius. A turn of
   more than ``CUSP`` at a vertex (the path reverses) is a cusp: the robot
   stops there and turns in place, as at a start or goal heading that needs
@@ -100,8 +100,8 @@ def _thinned(table: np.ndarray, flags: np.ndarray, tolerance: float
     """
     Return a plan's distinct points simplified within SIMPLIFIED x ``tolerance``, and flags.
 
-    Segments up to CHORD long; each run's first and last segment kept, so
-    the headings at its start, its cusps and its end are the plan's.
+    Segments up to CHORD long; the segments either side of a change between
+    forward and backing up kept, so the headings at a planner's cusp are its own.
     """
     return simplified(table, flags, SIMPLIFIED * tolerance, CHORD, ends=True)
 
@@ -496,7 +496,8 @@ def _joined(ahead: np.ndarray, here: np.ndarray, heading: np.ndarray, speed: flo
     tangent at every replan (at JOIN_TIME, one a second cut a 1.5 m arc's
     curvature by a sixth: 8 cm off the path). :func:`takeover` joins far
     where the near join would start below the current speed (a curve soon
-    after the join).
+    after the join). ``aside``: the reference's distance from the plan; the
+    join is no closer than aside / tan(JOIN_ANGLE).
     """
     offset = ahead - here
     distance = np.hypot(*offset.T)
