@@ -20,11 +20,14 @@ import time
 
 from geometry_msgs.msg import Twist
 from nav2_msgs.action import FollowPath
+import numpy as np
 import pytest
 from ros_harness import NodeProcess, Probe
 from test_path_follower_dds import curve, FOLLOWER, Navigator, path_msg, SIMULATOR
 from test_ros_tools_dds import ros2
 from tf2_msgs.msg import TFMessage
+
+from unicycle_tracking.ros.conversions import to_seconds
 
 pytestmark = pytest.mark.dds
 
@@ -324,7 +327,10 @@ def test_an_on_time_map_to_odom_at_5_hz_is_followed_without_tf_errors():
     A localiser stamping map -> odom on time at 5 Hz, as robot_localization does.
 
     It runs in a process of its own, as a localiser does: a timer in the
-    test's busy process slips by more than ``transform_tolerance``.
+    test's busy process slips by more than ``transform_tolerance``. On a
+    loaded machine the localiser's own process can be late too (a fresh-clone
+    run once stamped two transforms 0.43 s apart): then the goal ends
+    TF_ERROR, as it must, and its stamps show the gap.
     """
     localiser = subprocess.Popen([sys.executable, '-c', LOCALISER, '5.0'])
     try:
@@ -335,8 +341,16 @@ def test_an_on_time_map_to_odom_at_5_hz_is_followed_without_tf_errors():
             # the localiser's process may start last on a loaded machine: a goal before
             # its first transform (and the grace after it) is a TF_ERROR by design
             probe.wait_for(lambda: len(transforms) >= 2, 60, "the localiser's map -> odom")
+            before = len(transforms) - 1  # the last transform before the goal, and on
             result = navigator.result(navigator.send(path_msg(curve())))
-            assert result.error_code == FollowPath.Result.NONE, result.error_msg
+            with probe.lock:
+                stamps = [to_seconds(t.header.stamp) for m in transforms[before:]
+                          for t in m.transforms]
+            late = max(np.diff(stamps)) > 0.2 + 0.1  # its period and transform_tolerance
+            if result.error_code == FollowPath.Result.TF_ERROR:
+                assert late, (result.error_msg, np.round(np.diff(stamps), 3).tolist())
+            else:
+                assert result.error_code == FollowPath.Result.NONE, result.error_msg
     finally:
         localiser.kill()
         localiser.wait()

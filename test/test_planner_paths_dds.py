@@ -24,6 +24,7 @@ error code NONE.
 """
 
 import math
+import time
 
 from nav2_msgs.action import FollowPath
 from nav_msgs.msg import Odometry
@@ -136,3 +137,63 @@ def test_one_pose_at_the_robot_turns_it_in_place_and_ends_none():
         assert np.max(np.hypot(*(odom - odom[0]).T)) < 0.01  # it stays where it was
         assert max(c.angular.z for c in navigator.commands) > 0.5  # turned, at speed
         assert follower.stop() == 0
+
+
+def drive_replanned(costmap, goal, yaw, heading, replan_s):
+    """
+    Send NavFn's plan and, every ``replan_s`` (None: never), NavFn's again from the robot.
+
+    Return the last goal's result, the seconds from the first goal to it, the first plan
+    and the robot's map poses: bt_navigator's default tree (ComputePathToPose at 1 Hz).
+    """
+    with Probe() as probe, NodeProcess('unicycle_simulator', *robot_at(heading)), \
+            NodeProcess('path_follower', *FOLLOWER) as follower:
+        navigator = MapNavigator(probe)
+        probe.wait_for(lambda: navigator.odometry, 30, 'odometry')
+        assert navigator.client.wait_for_server(timeout_sec=30.0), 'follow_path'
+        published = navigator.published
+        probe.wait_for(lambda: navigator.published > published + 20, 30, 'map -> odom')
+        first = planners.navfn(costmap, (0.0, 0.0), goal, yaw)
+        start = time.monotonic()
+        handle = navigator.send(planners.path_msg(first))
+        future = handle.get_result_async()
+        while not future.done():
+            due = time.monotonic() + (replan_s or 120.0)
+            probe.wait_for(lambda: future.done() or time.monotonic() > due, 130, 'the result')
+            if not future.done():
+                with probe.lock:
+                    here = navigator.robot()
+                handle = navigator.send(planners.path_msg(planners.navfn(costmap, here, goal,
+                                                                         yaw)))
+                future = handle.get_result_async()
+        seconds = time.monotonic() - start
+        assert follower.stop() == 0
+        with probe.lock:
+            return future.result().result, seconds, first, np.array(navigator.poses)
+
+
+def test_navfn_replanned_from_the_robot_once_a_second_is_driven_as_one_plan():
+    """
+    Nav2's default inflation (0.55 m, scaling 3) round a wall: NavFn's kinks at its edge.
+
+    Replanned once a second from where the robot is (each goal replacing the last), the
+    run takes as long as the one-plan run and keeps as close to the first plan. Measured
+    (twice, to the goal's NONE): one plan 15.2 s and 3.2 cm, replanned 15.7 s and 2.4 /
+    4.3 cm; the bounds are that spread (the replans' phase against the corners) with a
+    margin. The core's copy of this loop (test_wait_for_robot): 12.8 s, 4.2 cm both ways.
+    """
+    costmap = planners.Costmap((100, 80), 0.05, (-1.0, -1.0), [(1.0, -1.0, 1.6, 1.0)])
+    goal, yaw = (3.0, 0.2), 0.5
+    plan = np.array([p[:2] for p in planners.navfn(costmap, (0.0, 0.0), goal, yaw)])
+    heading = planners.tangent_at(plan, 0.0, 0.0)
+    runs = {}
+    for name, replan_s in (('one plan', None), ('replanned', 1.0)):
+        result, seconds, first, driven = drive_replanned(costmap, goal, yaw, heading, replan_s)
+        assert result.error_code == FollowPath.Result.NONE, (name, result.error_msg)
+        points = np.array([p[:2] for p in first])
+        off = max(planners.distance_to(points, x, y) for x, y, *_ in driven)
+        runs[name] = (seconds, off)
+    print({name: tuple(round(v, 3) for v in values) for name, values in runs.items()})
+    assert runs['one plan'][1] < 0.05 + 0.02  # path_tolerance, and the tracking's 2 cm
+    assert runs['replanned'][0] <= 1.15 * runs['one plan'][0]
+    assert runs['replanned'][1] <= runs['one plan'][1] + 0.03
