@@ -67,8 +67,13 @@ class MapNavigator(Navigator):
                            yaw_from_quaternion(q.x, q.y, q.z, q.w), msg.twist.twist.linear.x))
 
 
-def drive(poses, heading):
-    """Send a plan from rest; return the result and the robot's map poses."""
+def drive(poses, heading, replan=None, every=1.0):
+    """
+    Send a plan from rest; return the last goal's result, the seconds to it, the robot's poses.
+
+    ``replan(here)``: every ``every`` s a new goal with the plan it returns from the robot's
+    map position (bt_navigator's default tree: ComputePathToPose at 1 Hz), replacing the last.
+    """
     with Probe() as probe, NodeProcess('unicycle_simulator', *robot_at(heading)), \
             NodeProcess('path_follower', *FOLLOWER) as follower:
         navigator = MapNavigator(probe)
@@ -80,10 +85,19 @@ def drive(poses, heading):
         assert navigator.client.wait_for_server(timeout_sec=30.0), 'follow_path'
         published = navigator.published
         probe.wait_for(lambda: navigator.published > published + 20, 30, 'map -> odom')
-        result = navigator.result(navigator.send(planners.path_msg(poses)))
+        start = time.monotonic()
+        future = navigator.send(planners.path_msg(poses)).get_result_async()
+        while not future.done():
+            due = time.monotonic() + (every if replan else 120.0)
+            probe.wait_for(lambda: future.done() or time.monotonic() > due, 130, 'the result')
+            if not future.done():
+                with probe.lock:
+                    here = navigator.robot()
+                future = navigator.send(planners.path_msg(replan(here))).get_result_async()
+        seconds = time.monotonic() - start
         assert follower.stop() == 0
         with probe.lock:
-            return result, np.array(navigator.poses)
+            return future.result().result, seconds, np.array(navigator.poses)
 
 
 def errors(plan, driven):
@@ -108,7 +122,7 @@ def test_a_navfn_plan_is_driven_as_close_as_the_same_plan_with_tangent_orientati
     heading = planners.tangent_at(plan, 0.0, 0.0, span=0.2)  # about 90 degrees off map's x
     measured = {}
     for name, poses in (('tangents', planners.with_tangents(navfn)), ('identity', navfn)):
-        result, driven = drive(poses, heading)
+        result, _, driven = drive(poses, heading)
         assert result.error_code == FollowPath.Result.NONE, (name, result.error_msg)
         end = driven[-1]
         assert math.dist(end[:2], plan[-1]) < 0.05 + 0.02 and abs(wrap_angle(end[2])) < 0.1
@@ -139,39 +153,6 @@ def test_one_pose_at_the_robot_turns_it_in_place_and_ends_none():
         assert follower.stop() == 0
 
 
-def drive_replanned(costmap, goal, yaw, heading, replan_s):
-    """
-    Send NavFn's plan and, every ``replan_s`` (None: never), NavFn's again from the robot.
-
-    Return the last goal's result, the seconds from the first goal to it, the first plan
-    and the robot's map poses: bt_navigator's default tree (ComputePathToPose at 1 Hz).
-    """
-    with Probe() as probe, NodeProcess('unicycle_simulator', *robot_at(heading)), \
-            NodeProcess('path_follower', *FOLLOWER) as follower:
-        navigator = MapNavigator(probe)
-        probe.wait_for(lambda: navigator.odometry, 30, 'odometry')
-        assert navigator.client.wait_for_server(timeout_sec=30.0), 'follow_path'
-        published = navigator.published
-        probe.wait_for(lambda: navigator.published > published + 20, 30, 'map -> odom')
-        first = planners.navfn(costmap, (0.0, 0.0), goal, yaw)
-        start = time.monotonic()
-        handle = navigator.send(planners.path_msg(first))
-        future = handle.get_result_async()
-        while not future.done():
-            due = time.monotonic() + (replan_s or 120.0)
-            probe.wait_for(lambda: future.done() or time.monotonic() > due, 130, 'the result')
-            if not future.done():
-                with probe.lock:
-                    here = navigator.robot()
-                handle = navigator.send(planners.path_msg(planners.navfn(costmap, here, goal,
-                                                                         yaw)))
-                future = handle.get_result_async()
-        seconds = time.monotonic() - start
-        assert follower.stop() == 0
-        with probe.lock:
-            return future.result().result, seconds, first, np.array(navigator.poses)
-
-
 def test_navfn_replanned_from_the_robot_once_a_second_is_driven_as_one_plan():
     """
     Nav2's default inflation (0.55 m, scaling 3) round a wall: NavFn's kinks at its edge.
@@ -184,14 +165,17 @@ def test_navfn_replanned_from_the_robot_once_a_second_is_driven_as_one_plan():
     """
     costmap = planners.Costmap((100, 80), 0.05, (-1.0, -1.0), [(1.0, -1.0, 1.6, 1.0)])
     goal, yaw = (3.0, 0.2), 0.5
-    plan = np.array([p[:2] for p in planners.navfn(costmap, (0.0, 0.0), goal, yaw)])
+    first = planners.navfn(costmap, (0.0, 0.0), goal, yaw)
+    plan = np.array([p[:2] for p in first])
     heading = planners.tangent_at(plan, 0.0, 0.0)
+
+    def again(here):
+        return planners.navfn(costmap, here, goal, yaw)
     runs = {}
-    for name, replan_s in (('one plan', None), ('replanned', 1.0)):
-        result, seconds, first, driven = drive_replanned(costmap, goal, yaw, heading, replan_s)
+    for name, replan in (('one plan', None), ('replanned', again)):
+        result, seconds, driven = drive(first, heading, replan)
         assert result.error_code == FollowPath.Result.NONE, (name, result.error_msg)
-        points = np.array([p[:2] for p in first])
-        off = max(planners.distance_to(points, x, y) for x, y, *_ in driven)
+        off = max(planners.distance_to(plan, x, y) for x, y, *_ in driven)
         runs[name] = (seconds, off)
     print({name: tuple(round(v, 3) for v in values) for name, values in runs.items()})
     assert runs['one plan'][1] < 0.05 + 0.02  # path_tolerance, and the tracking's 2 cm

@@ -148,13 +148,12 @@ class RoundedPath:
         self.start = np.concatenate(([0.0], np.cumsum(self.length)[:-1]))
         self.total = float(np.sum(self.length))
 
-    def piece_at(self, s: np.ndarray) -> np.ndarray:
-        """Return the index of the piece (line k: 2k, arc at vertex k + 1: 2k + 1) at ``s``."""
+    def _piece(self, s: np.ndarray) -> np.ndarray:
         return np.clip(np.searchsorted(self.start, s, side='right') - 1, 0, len(self.start) - 1)
 
     def pose(self, s: np.ndarray) -> Pose:
         """Return the poses at arc lengths ``s`` (an array)."""
-        k = self.piece_at(s)
+        k = self._piece(s)
         u = np.clip(s - self.start[k], 0.0, self.length[k])
         half = 0.5 * self.curvature[k] * u
         chord = u * np.sinc(half / np.pi)  # sin(half) / half, 1 on a line
@@ -164,11 +163,11 @@ class RoundedPath:
 
     def curvature_at(self, s: np.ndarray) -> np.ndarray:
         """Return |kappa| of the piece each arc length ``s`` falls in."""
-        return np.abs(self.curvature[self.piece_at(s)])
+        return np.abs(self.curvature[self._piece(s)])
 
     def signed_curvature_at(self, s: np.ndarray) -> np.ndarray:
         """Return kappa (positive: turning left) of the piece each arc length ``s`` falls in."""
-        return self.curvature[self.piece_at(s)]
+        return self.curvature[self._piece(s)]
 
 
 def _step_omega(limits: MotionLimits) -> float:
