@@ -68,8 +68,12 @@ def test_two_namespaced_robots_track_their_own_references():
         for msg in references[ns]:
             buffer.add(read_reference(msg, 'odom'))
         assert len(buffer) > 100, ns
+        # judged where the reference was heard: odometry newer than the last reference
+        # heard (its publisher late on a loaded machine) has nothing to compare with yet
+        heard = buffer.latest.t
         tail = [read_odometry(m, 'odom', 'base_link') for m in odometry[ns]]
-        tail = [(t, pose) for t, pose, _ in tail if t > tail[-1][0] - 1.0]
+        tail = [(t, pose) for t, pose, _ in tail if t <= heard]
+        tail = [(t, pose) for t, pose in tail if t > tail[-1][0] - 1.0]
         errors = [math.hypot(p.x - buffer.at(t).pose.x, p.y - buffer.at(t).pose.y)
                   for t, p in tail]
         assert max(errors) < 0.1, f'{ns} did not converge: {max(errors):.3f} m'
