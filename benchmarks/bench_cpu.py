@@ -38,7 +38,6 @@ import signal
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from typing import Callable
 
@@ -46,10 +45,9 @@ from benchmarks.bench_ros import _cpu_seconds
 from benchmarks.timing import Row, verdict
 from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Odometry, Path as PathMsg
-import rclpy
 from rclpy.action import ActionClient
-from rclpy.executors import SingleThreadedExecutor
 from unicycle_tracking.processes import executable
+from unicycle_tracking.ros.background import BackgroundNode
 
 HERE = Path(__file__).resolve().parent
 ODOMETRY_HZ = 50.0
@@ -61,13 +59,11 @@ PATH_LENGTH = 60.0  # m: about 130 s at path_follower's default speed limit (0.9
 PATH_STEP = 0.05  # m between two poses, as a planner's path
 
 
-class Feeder:
+class Feeder(BackgroundNode):
     """The robot: 50 Hz odometry of a unicycle driven by cmd_vel; counts the commands."""
 
     def __init__(self) -> None:
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node('cpu_feeder', context=self.context)
+        super().__init__('cpu_feeder')
         self.odom = self.node.create_publisher(Odometry, 'odom', 10)
         self.cmd = self.node.create_subscription(Twist, 'cmd_vel', self.on_command, 10)
         self.x = self.y = self.theta = 0.0
@@ -75,16 +71,6 @@ class Feeder:
         self.sent = self.commands = self.moving = 0
         self.period = 1.0 / ODOMETRY_HZ
         self.node.create_timer(self.period, self.tick)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self.thread = threading.Thread(target=self._spin, name='feeder', daemon=True)
-        self.thread.start()
-
-    def _spin(self) -> None:
-        try:
-            self.executor.spin()
-        except Exception:  # noqa: B902 - the context shut down under the spin
-            pass
 
     def on_command(self, msg: Twist) -> None:
         self.v, self.omega = msg.linear.x, msg.angular.z
@@ -110,12 +96,6 @@ class Feeder:
     def matched(self) -> bool:
         """Return True once a node subscribes odom and publishes cmd_vel, both matched."""
         return bool(self.odom.get_subscription_count() and self.cmd.get_publisher_count())
-
-    def close(self) -> None:
-        self.executor.shutdown(timeout_sec=1.0)
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
-        self.thread.join(timeout=2.0)
 
 
 def straight_path(length: float = PATH_LENGTH, step: float = PATH_STEP) -> PathMsg:
@@ -253,12 +233,12 @@ def measure_path_follower(tracking: bool, source: Path | None = None,
         if not tracking:
             _settle(node, feeder, commands=False)
             return _window(node, feeder, window)
-        sent = client.send_goal_async(FollowPath.Goal(path=straight_path(),
-                                                      controller_id='FollowPath'))
+        sent = feeder.call(lambda: client.send_goal_async(FollowPath.Goal(
+            path=straight_path(), controller_id='FollowPath')))
         node.wait_for(sent.done, 'goal response')
         if not sent.result().accepted:
             raise RuntimeError('path_follower refused the goal')
-        result = sent.result().get_result_async()
+        result = feeder.call(sent.result().get_result_async)
         node.wait_for(lambda: feeder.moving, 'moving command')
         _settle(node, feeder, commands=True)
         measured = _window(node, feeder, window)

@@ -78,19 +78,31 @@ class Navigator:
         """Return True once the follower's bond heartbeats have been seen (it is active)."""
         return any(h.id == 'path_follower' for h in list(self.heartbeats))
 
-    def send(self, path):
-        """Send a goal once the follower is active (an inactive one rejects goals, as Nav2's)."""
+    def send_goal(self, goal):
+        """Send ``goal`` once the follower is active; return its handle, accepted or not."""
         assert self.client.wait_for_server(timeout_sec=30.0), 'follow_path'
         self.probe.wait_for(self.active, 30, 'an active follower')
-        goal = FollowPath.Goal(path=path, controller_id='FollowPath')
-        sent = self.client.send_goal_async(goal, feedback_callback=self.feedback.append)
+        sent = self.probe.call(lambda: self.client.send_goal_async(
+            goal, feedback_callback=self.feedback.append))
         self.probe.wait_for(sent.done, 30, 'the goal response')
-        handle = sent.result()
+        return sent.result()
+
+    def send(self, path):
+        """Send a path as a goal (an inactive follower rejects goals, as Nav2's); its handle."""
+        handle = self.send_goal(FollowPath.Goal(path=path, controller_id='FollowPath'))
         assert handle.accepted
         return handle
 
+    def ending(self, handle):
+        """Return the future of ``handle``'s result (requested from the probe's spin)."""
+        return self.probe.call(handle.get_result_async)
+
+    def cancel(self, handle):
+        """Return the future of the cancel of ``handle`` (requested from the probe's spin)."""
+        return self.probe.call(handle.cancel_goal_async)
+
     def result(self, handle, timeout=120.0):
-        future = handle.get_result_async()
+        future = self.ending(handle)
         self.probe.wait_for(future.done, timeout, 'the result')
         return future.result().result
 
@@ -185,7 +197,7 @@ def test_a_robot_that_does_not_move_fails_to_make_progress_and_a_cancel_stops_it
         handle = navigator.send(path_msg(curve()))
         probe.wait_for(lambda: any(c.linear.x > 0.0 for c in navigator.commands[-5:]), 30,
                        'commands')
-        cancel = handle.cancel_goal_async()
+        cancel = navigator.cancel(handle)
         probe.wait_for(cancel.done, 30, 'the cancel')
         navigator.result(handle)
         probe.wait_for(lambda: navigator.commands[-1].linear.x == 0.0, 10, 'a zero')

@@ -18,6 +18,7 @@ import subprocess
 import sys
 import time
 
+from action_msgs.msg import GoalStatus
 from geometry_msgs.msg import Twist
 from nav2_msgs.action import FollowPath
 import numpy as np
@@ -84,9 +85,9 @@ def test_deactivate_aborts_the_goal_with_a_zero_and_the_follower_configures_agai
         handle = navigator.send(path_msg(curve()))
         under_way(probe, navigator, navigator.commands)
         assert ros2('lifecycle', 'set', '/path_follower', 'deactivate')[0] == 0
-        future = handle.get_result_async()
+        future = navigator.ending(handle)
         probe.wait_for(future.done, 30, 'the result')
-        assert future.result().status == 6  # GoalStatus.STATUS_ABORTED
+        assert future.result().status == GoalStatus.STATUS_ABORTED
         probe.wait_for(lambda: navigator.commands[-1].linear.x == 0.0, 10, 'a zero')
         count = len(navigator.commands)
         for transition in ('cleanup', 'configure', 'activate'):
@@ -199,7 +200,7 @@ def test_every_goal_ending_leaves_zeros_then_silence(ending):
         elif ending == 'no_progress':
             relay.scale = 0.0  # held: a person in the way
         elif ending == 'cancel':
-            cancel = handle.cancel_goal_async()
+            cancel = navigator.cancel(handle)
             probe.wait_for(cancel.done, 30, 'the cancel')
         elif ending == 'invalid_replan':
             navigator.result(navigator.send(path_msg([(0.0, 0.0), (math.nan, 1.0)])))
@@ -221,10 +222,10 @@ def test_a_goal_running_at_a_stop_signal_is_answered_and_the_last_word_is_a_zero
         navigator = started(probe, Navigator(probe))
         handle = navigator.send(path_msg(straight(4.0)))
         under_way(probe, navigator, navigator.commands)
-        future = handle.get_result_async()
+        future = navigator.ending(handle)
         assert follower.stop() == 0  # SIGINT
         probe.wait_for(future.done, 10, 'the result')
-        assert future.result().status == 6  # GoalStatus.STATUS_ABORTED
+        assert future.result().status == GoalStatus.STATUS_ABORTED
         probe.wait_for(lambda: navigator.commands[-1].linear.x == 0.0, 10, 'a zero')
 
 
@@ -250,15 +251,23 @@ def test_a_robot_held_back_is_driven_to_the_end_once_freed_or_its_goal_fails(hel
         if held is not None:
             probe.wait_for(lambda: time.monotonic() > since + held, held + 1.0, 'the hold')
             relay.scale = 1.0
+        endings = [navigator.ending(handle)]
+
+        def ended():
+            """Return the result of the goal that ended: a replaced one ends aborted, NONE."""
+            return next((f.result().result for f in endings if f.done() and (
+                f.result().status == GoalStatus.STATUS_SUCCEEDED
+                or f.result().result.error_code != FollowPath.Result.NONE)), None)
         replans = 0
-        while replanned:  # the same path once a second, each goal replacing the last
-            ending = handle.get_result_async()
-            probe.wait_for(lambda: ending.done() or time.monotonic() > since + replans + 1,
-                           30, 'the next second or the end')
-            if ending.done() or time.monotonic() > since + 20.0:
+        while replanned and time.monotonic() < since + 20.0:  # the path once a second
+            probe.wait_for(lambda: ended() or time.monotonic() > since + replans + 1, 30,
+                           'the next second or the end')
+            if ended():  # a goal that ends as its replacement goes out is the one judged
                 break
             handle, replans = navigator.send(path_msg(straight(2.0))), replans + 1
-        result = navigator.result(handle, timeout=60)
+            endings.append(navigator.ending(handle))
+        probe.wait_for(ended, 60, 'the end of the goal')
+        result = ended()
         if held is None:
             assert result.error_code == FollowPath.Result.FAILED_TO_MAKE_PROGRESS
             assert time.monotonic() - since < 10.0 + 2.0  # the allowance, a tick, delivery
@@ -290,7 +299,7 @@ def test_live_parameters_are_checked_as_at_start_up_and_take_effect_at_once():
         probe.wait_for(lambda: len(navigator.commands) > count + 50, 30, 'commands')
         assert max(c.linear.x for c in navigator.commands[count:]) <= 0.2
         assert 'successful' in set_parameter('controller', 'kanayama')[1]
-        handle.cancel_goal_async()
+        navigator.cancel(handle)
         navigator.result(handle)
         for transition in ('deactivate', 'cleanup', 'configure', 'activate'):
             assert ros2('lifecycle', 'set', '/path_follower', transition)[0] == 0
@@ -370,10 +379,10 @@ def test_a_replan_in_another_frame_takes_over_at_speed_and_a_cancel_then_a_goal_
         assert navigator.result(first).error_code == FollowPath.Result.NONE  # replaced
         probe.wait_for(lambda: len(navigator.commands) > count + 40, 30, 'commands')
         assert min(c.linear.x for c in navigator.commands[count:count + 40]) > 0.1
-        cancel = second.cancel_goal_async()
+        cancel = navigator.cancel(second)
         third = navigator.send(path_msg(straight(1.0)))
         probe.wait_for(cancel.done, 30, 'the cancel')
-        future = second.get_result_async()
+        future = navigator.ending(second)
         probe.wait_for(future.done, 30, 'the result')
-        assert future.result().status == 5  # GoalStatus.STATUS_CANCELED
-        third.cancel_goal_async()
+        assert future.result().status == GoalStatus.STATUS_CANCELED
+        navigator.cancel(third)

@@ -80,10 +80,7 @@ def test_a_goal_naming_a_plugin_the_node_has_not_ends_invalid_controller(field, 
         navigator = started(probe, Navigator(probe))
         goal = FollowPath.Goal(path=path_msg(straight(0.5)), controller_id='FollowPath')
         setattr(goal, field, value)
-        assert navigator.client.wait_for_server(timeout_sec=30.0)
-        sent = navigator.client.send_goal_async(goal)
-        probe.wait_for(sent.done, 30, 'the goal response')
-        result = navigator.result(sent.result())
+        result = navigator.result(navigator.send_goal(goal))
         assert result.error_code == code, result.error_msg
         if code != FollowPath.Result.NONE:
             assert value in result.error_msg

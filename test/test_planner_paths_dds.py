@@ -86,14 +86,14 @@ def drive(poses, heading, replan=None, every=1.0):
         published = navigator.published
         probe.wait_for(lambda: navigator.published > published + 20, 30, 'map -> odom')
         start = time.monotonic()
-        future = navigator.send(planners.path_msg(poses)).get_result_async()
+        future = navigator.ending(navigator.send(planners.path_msg(poses)))
         while not future.done():
             due = time.monotonic() + (every if replan else 120.0)
             probe.wait_for(lambda: future.done() or time.monotonic() > due, 130, 'the result')
             if not future.done():
                 with probe.lock:
                     here = navigator.robot()
-                future = navigator.send(planners.path_msg(replan(here))).get_result_async()
+                future = navigator.ending(navigator.send(planners.path_msg(replan(here))))
         seconds = time.monotonic() - start
         assert follower.stop() == 0
         with probe.lock:

@@ -5,11 +5,14 @@
 from __future__ import annotations
 
 import threading
-from typing import Any
+import time
+from typing import Any, Callable, TypeVar
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
+
+T = TypeVar('T')
 
 
 class BackgroundNode:
@@ -22,6 +25,7 @@ class BackgroundNode:
     """
 
     def __init__(self, name: str) -> None:
+        self.name = name
         self.context = rclpy.Context()
         rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node(name, context=self.context)
@@ -37,6 +41,38 @@ class BackgroundNode:
                 self.executor.spin_once(timeout_sec=0.05)
             except Exception:  # the context was shut down under the spin
                 return
+
+    def call(self, function: Callable[[], T], timeout: float = 10.0) -> T:
+        """
+        Return ``function()`` as called in the spin thread; what it raises is raised here.
+
+        rclpy's ActionClient files a goal, cancel or result request under its
+        sequence number only after sending it, so a spin in another thread can
+        take the answer first, drop it ("Ignoring unexpected goal response")
+        and leave the future pending for ever (ros2/rclpy#1123). Sent from the
+        spin thread, a request is filed before any answer is taken. TimeoutError
+        after ``timeout`` s (the spin thread is held up); RuntimeError once closed.
+        """
+        if not self.context.ok():
+            raise RuntimeError(f'{self.name} is closed: nothing spins to call {function}')
+        outcome: list[tuple[Any, BaseException | None]] = []
+
+        def run() -> None:  # an error raised in a task would end the spin thread
+            try:
+                outcome.append((function(), None))
+            except Exception as error:  # noqa: B902 - handed to the caller
+                outcome.append((None, error))
+        task = self.executor.create_task(run)
+        deadline = time.monotonic() + timeout
+        while not outcome:
+            if time.monotonic() > deadline:
+                task.cancel()
+                raise TimeoutError(f'the spin thread did not run {function} in {timeout} s')
+            time.sleep(0.001)
+        value, error = outcome[0]
+        if error is not None:
+            raise error
+        return value
 
     def close(self) -> None:
         """Shut the context down, join the thread, destroy the node."""
