@@ -13,6 +13,7 @@ lifecycle is driven with the real ``ros2 lifecycle`` and a manager-side
 bond; live parameters with ``ros2 param set``. Waits are on conditions.
 """
 
+import bisect
 import math
 import subprocess
 import sys
@@ -21,6 +22,7 @@ import time
 from action_msgs.msg import GoalStatus
 from geometry_msgs.msg import Twist
 from nav2_msgs.action import FollowPath
+from nav_msgs.msg import Odometry
 import numpy as np
 import pytest
 from ros_harness import NodeProcess, Probe
@@ -141,7 +143,7 @@ print(result.result().result.error_code, result.result().result.error_msg)
 
 def test_an_oversized_replan_never_blinds_the_command_path():
     """
-    200,000 poses (14 MB) while a goal runs: refused INVALID_PATH; commands flow meanwhile.
+    200,000 poses (14 MB) while a goal runs: refused INVALID_PATH; odometry answered meanwhile.
 
     The big goal comes from a process of its own, so that building and
     sending it does not hold up the probe that times the commands.
@@ -149,8 +151,10 @@ def test_an_oversized_replan_never_blinds_the_command_path():
     with Probe() as probe, NodeProcess('unicycle_simulator', *SIMULATOR), \
             NodeProcess('path_follower', *FOLLOWER) as follower:
         navigator = started(probe, Navigator(probe))
-        stamps = []
-        probe.node.create_subscription(Twist, 'cmd_vel', lambda _: stamps.append(
+        commands, odometry = [], []  # when each was heard; a command: if it moves
+        probe.node.create_subscription(Twist, 'cmd_vel', lambda msg: commands.append(
+            (time.monotonic(), msg.linear.x != 0.0 or msg.angular.z != 0.0)), 100)
+        probe.node.create_subscription(Odometry, 'odom', lambda _: odometry.append(
             time.monotonic()), 100)
         running = navigator.send(path_msg(straight(20.0)))
         under_way(probe, navigator, navigator.commands)
@@ -162,10 +166,13 @@ def test_an_oversized_replan_never_blinds_the_command_path():
         # as Nav2: the goal it was to replace ends too, with a zero
         assert navigator.result(running).error_code == FollowPath.Result.INVALID_PATH
         with probe.lock:
-            answered = [t for t in stamps if t >= sent]
-        gaps = [b - a for a, b in zip(answered, answered[1:])]
-        # odometry at 50 Hz is answered throughout: never as long as odom_timeout (0.5 s)
-        assert answered and max(gaps) < 0.5, max(gaps)
+            heard = [t for t, _ in commands]
+            last = max(t for t, moving in commands if moving)  # the running goal's last
+            asked = [t for t in odometry if sent <= t <= last]
+        # each odometry heard while the goal ran is answered within odom_timeout (0.5 s);
+        # a pause of the simulator, or of this probe, is no wait of the follower's
+        waits = [heard[bisect.bisect_left(heard, t)] - t for t in asked]
+        assert len(asked) > 50 and max(waits) < 0.5, max(waits)
         probe.wait_for(lambda: navigator.commands[-1].linear.x == 0.0, 10, 'a zero')
         assert follower.stop() == 0
 
