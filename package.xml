@@ -43,6 +43,7 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>bond</test_depend>
   <test_depend>tf2_msgs</test_depend>
+  <test_depend>action_msgs</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

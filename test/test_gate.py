@@ -17,7 +17,7 @@ from unicycle_tracking.core.control.controllers import make_controller
 from unicycle_tracking.core.control.limits import CommandLimits, ZERO
 from unicycle_tracking.core.geometry.se2 import Pose, UnicycleInput
 from unicycle_tracking.core.loop.gate import (
-    CommandGate, GateConfig, HoldUntilSubscribed, Notice, Publish)
+    CommandGate, GateConfig, HoldUntilSubscribed, Notice, Publish, STILL_CLOCK_WAIT)
 from unicycle_tracking.core.loop.health import GraphFacts, Level, TrackingHealth
 from unicycle_tracking.core.loop.reference_buffer import (
     Continuity, ReferenceBuffer, ReferenceSample)
@@ -155,6 +155,28 @@ def test_wait_for_reference_holds_the_odometry_until_the_sample_arrives():
     assert gate.on_watchdog(100.1, 0) == []
     (publish,) = commands(gate.on_watchdog(100.25, 0))
     assert publish.stamp_ns == 10 * NS + 10**7 and publish.output.status is Status.OK
+
+
+def test_on_a_clock_that_stands_still_the_reference_is_waited_for_longer():
+    """Lockstep: the simulation waits for this answer; a late reference costs it nothing."""
+    gate = make_gate(wait_for_reference=True, sim_time=True)
+    gate.on_reference(reference_at(10.0), 0.0)
+    assert commands(gate.on_odometry(10.0, 10 * NS, STATE, 0.0, now_ns=10 * NS))
+    clock = 10 * NS + 10**7  # the next step's /clock, and its odometry
+    assert gate.on_odometry(10.01, clock, STATE, 1.0, now_ns=clock) == []
+    assert gate.on_watchdog(1.0 + STILL_CLOCK_WAIT - 0.05, clock) == []  # way past 0.2 s
+    (publish,) = commands(gate.on_reference(reference_at(10.01), 1.0 + STILL_CLOCK_WAIT - 0.01))
+    assert publish.command == pytest.approx(LAW, abs=1e-15)  # the exact sample, at last
+    # a reference that never comes: answered after STILL_CLOCK_WAIT with what there is
+    clock += 10**7
+    assert gate.on_odometry(10.02, clock, STATE, 10.0, now_ns=clock) == []
+    (publish,) = commands(gate.on_watchdog(10.0 + STILL_CLOCK_WAIT + 0.01, clock))
+    assert publish.stamp_ns == clock
+    # the clock moving meanwhile (a simulation in real time): reference_wait as without /clock
+    clock += 10**7
+    assert gate.on_odometry(10.03, clock, STATE, 20.0, now_ns=clock) == []
+    assert gate.on_watchdog(20.1, clock + 10**7) == []
+    assert commands(gate.on_watchdog(20.25, clock + 2 * 10**7))
 
 
 def test_the_reference_wait_counts_from_the_first_reference():

@@ -42,8 +42,10 @@ late discovery matches them.
 With ``wait_for_reference`` (by default: under ``use_sim_time``) an odometry
 message newer than what the reference reaches waits for the reference to
 catch up, so lockstep runs use the exact reference sample at every step: at
-most ``reference_wait`` of wall time once a reference has been seen, and until
-the first one arrives (a lockstep start). With the default ``discrete``
+most ``reference_wait`` of wall time once a reference has been seen (while the
+clock stands still for this answer, as in lockstep, up to 5 s: a reference
+publisher held up on a loaded machine), and until the first one arrives (a
+lockstep start). With the default ``discrete``
 feed-forward and the reference publisher's default ``lookahead`` (0.1 s), a
 hand-written lockstep configuration is exact with nothing else tuned: the
 spatial L never rises by more than 1e-8 in a step (``test_closed_loop_dds``).

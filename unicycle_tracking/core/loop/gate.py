@@ -20,7 +20,12 @@ The rules:
 * with ``wait_for_reference``, odometry newer than the reference waits for
   it: until the reference catches up, or ``reference_wait`` of wall time
   counted from the later of the odometry's arrival and the first reference
-  sample's (until the first one, a lockstep start, it waits on);
+  sample's (until the first one, a lockstep start, it waits on); on /clock,
+  while the clock has stood still since the odometry came (lockstep: the
+  simulation waits for this answer, so waiting costs it nothing), up to
+  ``STILL_CLOCK_WAIT`` instead: a reference publisher that a loaded machine
+  holds up for longer than ``reference_wait`` no longer makes the run
+  inexact, and a dead one still gets an answer;
 * odometry that stops for ``odom_timeout`` while the robot may be moving:
   a zero command at each watchdog tick until it returns; before any odometry
   nothing is published (a base never commanded stands still, and in
@@ -57,6 +62,7 @@ from unicycle_tracking.core.loop.reference_buffer import ReferenceSample
 from unicycle_tracking.core.loop.tracking import Status, TrackingLoop, TrackingOutput
 
 THROTTLE = 2.0  # s between repeats of the same notice
+STILL_CLOCK_WAIT = 5.0  # s (wall): the longest wait for the reference while the clock stands still
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -235,9 +241,15 @@ class CommandGate:
         if (self.pending_since is not None
                 and (self.moving or self.first_reference_at is not None)
                 and wall - max(self.pending_since, self.first_reference_at or -math.inf)
-                > self.config.reference_wait):
+                > (STILL_CLOCK_WAIT if self.clock_stands_still(now_ns)
+                   else self.config.reference_wait)):
             return events + self._act(wall)
         return events
+
+    def clock_stands_still(self, now_ns: int) -> bool:
+        """Return True when on /clock and the clock has not moved since the odometry came."""
+        arrived = None if self.latest is None else self.latest.arrived_ns
+        return self.config.sim_time and arrived is not None and now_ns == arrived
 
     # --- lifecycle --------------------------------------------------------
     def activate(self) -> None:

@@ -32,7 +32,7 @@ from unicycle_tracking.core.control.feedforward import FEEDFORWARD_MODES
 from unicycle_tracking.core.control.limits import CommandLimits, from_optional, from_parameter
 from unicycle_tracking.core.geometry.plausibility import (
     MAX_ANGULAR_SPEED, MAX_LINEAR_SPEED, MAX_POSITION)
-from unicycle_tracking.core.loop.gate import GateConfig
+from unicycle_tracking.core.loop.gate import GateConfig, STILL_CLOCK_WAIT
 from unicycle_tracking.core.loop.reference_buffer import Continuity
 from unicycle_tracking.core.loop.tracking import TrackingLoop
 
@@ -143,7 +143,8 @@ class TrackingConfig:
         'auto = true with use_sim_time (the clock waits for the controller, so waiting costs '
         'nothing)', wait_mode)
     reference_wait: float = setting(
-        0.2, 'longest wait for the reference (s, wall)',
+        0.2, 'longest wait for the reference (s, wall); on a /clock that has stood still since '
+        f'the odometry came (lockstep) up to {STILL_CLOCK_WAIT:g} s',
         validation.bounded(0.0, MAX_TIMEOUT, low_open=True))
     idle_zeros: int = setting(
         0, 'zero commands sent once the reference is gone (none, or stale), then silence: '
