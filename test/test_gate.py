@@ -167,14 +167,20 @@ def test_on_a_clock_that_stands_still_the_reference_is_waited_for_longer():
     assert gate.on_watchdog(1.0 + STILL_CLOCK_WAIT - 0.05, clock) == []  # way past 0.2 s
     (publish,) = commands(gate.on_reference(reference_at(10.01), 1.0 + STILL_CLOCK_WAIT - 0.01))
     assert publish.command == pytest.approx(LAW, abs=1e-15)  # the exact sample, at last
+    # the odometry taken before its /clock: the clock then stands at the odometry's stamp
+    clock += 10**7
+    assert gate.on_odometry(10.02, clock, STATE, 6.0, now_ns=clock - 10**7) == []
+    assert gate.on_watchdog(6.0 + STILL_CLOCK_WAIT - 0.05, clock) == []
+    (publish,) = commands(gate.on_reference(reference_at(10.02), 6.0 + STILL_CLOCK_WAIT - 0.01))
+    assert publish.command == pytest.approx(LAW, abs=1e-15)
     # a reference that never comes: answered after STILL_CLOCK_WAIT with what there is
     clock += 10**7
-    assert gate.on_odometry(10.02, clock, STATE, 10.0, now_ns=clock) == []
-    (publish,) = commands(gate.on_watchdog(10.0 + STILL_CLOCK_WAIT + 0.01, clock))
+    assert gate.on_odometry(10.03, clock, STATE, 12.0, now_ns=clock) == []
+    (publish,) = commands(gate.on_watchdog(12.0 + STILL_CLOCK_WAIT + 0.01, clock))
     assert publish.stamp_ns == clock
     # the clock moving meanwhile (a simulation in real time): reference_wait as without /clock
     clock += 10**7
-    assert gate.on_odometry(10.03, clock, STATE, 20.0, now_ns=clock) == []
+    assert gate.on_odometry(10.04, clock, STATE, 20.0, now_ns=clock) == []
     assert gate.on_watchdog(20.1, clock + 10**7) == []
     assert commands(gate.on_watchdog(20.25, clock + 2 * 10**7))
 

@@ -247,9 +247,16 @@ class CommandGate:
         return events
 
     def clock_stands_still(self, now_ns: int) -> bool:
-        """Return True when on /clock and the clock has not moved since the odometry came."""
-        arrived = None if self.latest is None else self.latest.arrived_ns
-        return self.config.sim_time and arrived is not None and now_ns == arrived
+        """
+        Return True when on /clock and the clock stands where the latest odometry found it.
+
+        That is its arrival's clock or its stamp: a lockstep simulator's clock
+        stands at the instant it stamped, whether /clock or the odometry was
+        taken first.
+        """
+        latest = self.latest
+        return (self.config.sim_time and latest is not None and latest.arrived_ns is not None
+                and now_ns in (latest.arrived_ns, latest.stamp_ns))
 
     # --- lifecycle --------------------------------------------------------
     def activate(self) -> None:
