@@ -5,7 +5,6 @@
 from __future__ import annotations
 
 import threading
-import time
 from typing import Any, Callable, TypeVar
 
 import rclpy
@@ -56,19 +55,19 @@ class BackgroundNode:
         if not self.context.ok():
             raise RuntimeError(f'{self.name} is closed: nothing spins to call {function}')
         outcome: list[tuple[Any, BaseException | None]] = []
+        done = threading.Event()
 
         def run() -> None:  # an error raised in a task would end the spin thread
             try:
                 outcome.append((function(), None))
             except Exception as error:  # noqa: B902 - handed to the caller
                 outcome.append((None, error))
+            finally:
+                done.set()
         task = self.executor.create_task(run)
-        deadline = time.monotonic() + timeout
-        while not outcome:
-            if time.monotonic() > deadline:
-                task.cancel()
-                raise TimeoutError(f'the spin thread did not run {function} in {timeout} s')
-            time.sleep(0.001)
+        if not done.wait(timeout):
+            task.cancel()
+            raise TimeoutError(f'the spin thread did not run {function} in {timeout} s')
         value, error = outcome[0]
         if error is not None:
             raise error
